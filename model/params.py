@@ -1,0 +1,171 @@
+"""Physical parameters of the ballbot (thesis Table 3.3; DESIGN §2, §3).
+
+``BallbotParams`` is a frozen, validated dataclass. ``BallbotParams.thesis()`` returns Table 3.3
+with the damping default of erratum E6; ``BallbotParams.from_toml(path)`` reads a parameter file
+whose keys are the field names (any subset; the rest are the thesis values)::
+
+    # my_robot.toml
+    m_b = 51.66            # kg
+    I_b = [12.59, 12.48, 0.66]   # kg m², principal moments in B
+    D_v = 0.5              # N m s/rad
+
+An invalid value raises :class:`ParameterError` (a ``ValueError``) naming the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+GRAVITY = 9.81  # m/s², thesis/DESIGN §2
+
+# Erratum E6: the thesis gives no value for the ball–ground viscous damping D_v. 0.5 N·m·s/rad is
+# small, as the thesis's remark on 1.838 (calculated, no damping) vs 1.832 m/s (simulated) implies.
+DEFAULT_DAMPING = 0.5  # N m s / rad
+
+
+class ParameterError(ValueError):
+    """A parameter is missing, malformed or physically invalid; the message names the field."""
+
+
+def _positive_finite(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ParameterError(f"{name} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(f"{name} must be finite, got {value}")
+    if value <= 0.0:
+        raise ParameterError(f"{name} must be positive, got {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class BallbotParams:
+    """Ballbot parameters in SI units (thesis Tables 3.1, 3.3).
+
+    Attributes:
+        m_b: body mass (kg).
+        I_b: principal moments of inertia of the body about its COM, in B (kg m²); B's axes are
+            taken to be principal axes (thesis Table 3.3 gives only diagonal entries).
+        m_r: ball mass (kg).
+        I_r: ball moment of inertia about its centre (kg m², isotropic sphere). The thesis value
+            0.018 is a hollow-sphere value, 2/3 m r² = 0.0183 (erratum E7).
+        l: distance from the ball centre to the body COM (m).
+        r: ball radius (m).
+        D_v: viscous ball–ground damping on the ball's horizontal angular velocity (N m s/rad),
+            thesis (3.39) with errata E3, E6.
+        g: gravitational acceleration (m/s²).
+    """
+
+    m_b: float = 51.66
+    I_b: tuple[float, float, float] = (12.59, 12.48, 0.66)
+    m_r: float = 2.44
+    I_r: float = 0.018
+    l: float = 0.69
+    r: float = 0.106
+    D_v: float = DEFAULT_DAMPING
+    g: float = GRAVITY
+    _arrays: dict = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for name in ("m_b", "m_r", "I_r", "l", "r", "g"):
+            object.__setattr__(self, name, _positive_finite(name, getattr(self, name)))
+        d = self.D_v
+        if isinstance(d, bool) or not isinstance(d, (int, float, np.floating, np.integer)):
+            raise ParameterError(f"D_v must be a number, got {d!r}")
+        if not math.isfinite(float(d)) or float(d) < 0.0:
+            raise ParameterError(f"D_v must be finite and non-negative, got {d}")
+        object.__setattr__(self, "D_v", float(d))
+        inertia = self.I_b
+        if isinstance(inertia, (str, bytes)) or np.ndim(inertia) != 1 or len(inertia) != 3:
+            raise ParameterError(
+                f"I_b must be three principal moments [Ixx, Iyy, Izz], got {inertia!r}"
+            )
+        moments = tuple(_positive_finite(f"I_b[{i}]", v) for i, v in enumerate(inertia))
+        a, b, c = moments
+        # Triangle inequality of a physical rigid body (DESIGN §3); a little slack for round-off.
+        slack = 1e-12 * (a + b + c)
+        if a + b < c - slack or b + c < a - slack or a + c < b - slack:
+            raise ParameterError(
+                f"I_b = {list(moments)} violates the triangle inequality "
+                "(each principal moment must not exceed the sum of the other two)"
+            )
+        object.__setattr__(self, "I_b", moments)
+        object.__setattr__(self, "_arrays", {"I_b": np.diag(moments)})
+
+    # -- constructors -------------------------------------------------------------------------
+
+    @classmethod
+    def thesis(cls) -> BallbotParams:
+        """Table 3.3 of the thesis, g = 9.81, D_v = 0.5 (erratum E6)."""
+        return cls()
+
+    @classmethod
+    def from_mapping(cls, data: dict, source: str = "parameters") -> BallbotParams:
+        """Build from a mapping of field names (any subset); unknown keys are an error."""
+        names = [f.name for f in dataclasses.fields(cls) if f.init]
+        unknown = sorted(set(data) - set(names))
+        if unknown:
+            raise ParameterError(
+                f"{source}: unknown parameter(s) {', '.join(unknown)}; known: {', '.join(names)}"
+            )
+        values = dict(data)
+        if "I_b" in values and isinstance(values["I_b"], list):
+            values["I_b"] = tuple(values["I_b"])
+        try:
+            return cls(**values)
+        except ParameterError as exc:
+            raise ParameterError(f"{source}: {exc}") from None
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> BallbotParams:
+        """Read a TOML parameter file (keys = field names; missing ones take the thesis value)."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"{path}: not valid TOML ({exc})") from None
+        return cls.from_mapping(data, source=str(path))
+
+    # -- views ---------------------------------------------------------------------------------
+
+    def to_dict(self) -> dict:
+        """Plain mapping of the fields (JSON/TOML friendly)."""
+        return {
+            "m_b": self.m_b,
+            "I_b": list(self.I_b),
+            "m_r": self.m_r,
+            "I_r": self.I_r,
+            "l": self.l,
+            "r": self.r,
+            "D_v": self.D_v,
+            "g": self.g,
+        }
+
+    def to_toml(self) -> str:
+        """TOML text that :meth:`from_toml` reads back to an equal object."""
+        lines = []
+        for key, value in self.to_dict().items():
+            if isinstance(value, list):
+                lines.append(f"{key} = [{', '.join(repr(float(v)) for v in value)}]")
+            else:
+                lines.append(f"{key} = {float(value)!r}")
+        return "\n".join(lines) + "\n"
+
+    @property
+    def inertia_body(self) -> np.ndarray:
+        """I_b as a 3×3 matrix in B (kg m²)."""
+        return self._arrays["I_b"]
+
+    @property
+    def total_mass(self) -> float:
+        return self.m_b + self.m_r

@@ -1,0 +1,175 @@
+"""The planar ballbot (thesis §2.2, (2.19), (2.21)) and the decoupled 2.5D model (§2.3).
+
+Planar generalised coordinates s = (φ, θ): φ is the body's tilt from vertical, θ the ball's
+angle relative to the body, so φ + θ is the ball's absolute angle; the ball rolls with
+ẋ_r = −(θ̇ + φ̇) r (2.8). The equations of motion (2.19) are
+
+    [ a        a + c cosφ ] [θ̈]   [ −φ̇² c sinφ ]   [ τ − damping ]
+    [ c cosφ   b + c cosφ ] [φ̈] + [ −m_b g l sinφ ] = [ −τ          ]
+
+with a = I_r + (m_r + m_b) r², b = I_b + m_b l², c = m_b r l. Row 1 is the Lagrange equation of
+θ; row 2 is the φ equation minus the θ equation. Erratum E1: (2.18) carries a term
+−m_b φ̇ r l cosφ that the Lagrangian does not produce; (2.19) is correct and is what is used.
+
+Damping, erratum E2: (2.20) damps θ̇ (the ball *relative to the body*), while the text says
+"between ball and ground" and the 3D model (3.39) damps the ball's absolute rate. Both readings:
+
+* ``"ground"`` (default): a viscous torque −D_v (θ̇ + φ̇) on the ball from the ground. Its
+  generalised forces are Q_θ = Q_φ = −D_v (θ̇ + φ̇), so row 1 gets −D_v (θ̇ + φ̇) and row 2
+  nothing. With this reading the 3D model on a straight line reduces exactly to the planar one
+  (thesis §3.4).
+* ``"thesis"``: (2.21) as printed, −D_v θ̇ in row 1 only.
+
+Relation to the 3D model (used by the 2.5D model and the reduction tests). For a sagittal plane
+whose tilt axis is the world axis n ∈ {e_x, e_y}: φ = θ_n (the swing angle about n, DESIGN §4),
+φ̇ = ω_b · n, θ̇ + φ̇ = ω_r · n, and the planar τ equals −n · τ_W, τ_W = R_b τ_b the world input
+torque (the ball receives −τ_W, DESIGN §2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import BallbotParams
+
+DAMPING_READINGS = ("ground", "thesis")
+
+
+@dataclass(frozen=True)
+class PlanarModel:
+    """Planar ballbot of thesis (2.19)/(2.21) on one sagittal plane.
+
+    State ``s = [φ, θ, φ̇, θ̇]`` (thesis (2.1)); ``tau`` is the planar joint torque (N m),
+    positive on the ball, negative on the body.
+    """
+
+    params: BallbotParams
+    damping: str = "ground"
+    include_damping: bool = True
+
+    def __post_init__(self) -> None:
+        if self.damping not in DAMPING_READINGS:
+            raise ValueError(
+                f"unknown damping reading {self.damping!r}; choose {', '.join(DAMPING_READINGS)}"
+            )
+
+    @property
+    def a(self) -> float:
+        p = self.params
+        return p.I_r + (p.m_r + p.m_b) * p.r**2
+
+    @property
+    def b(self) -> float:
+        p = self.params
+        return p.I_b[0] + p.m_b * p.l**2
+
+    @property
+    def c(self) -> float:
+        p = self.params
+        return p.m_b * p.r * p.l
+
+    def _b_for(self, axis: int) -> float:
+        p = self.params
+        return p.I_b[axis] + p.m_b * p.l**2
+
+    def _damping_torque(self, phi_dot: float, theta_dot: float) -> float:
+        if not self.include_damping:
+            return 0.0
+        D = self.params.D_v
+        return D * (theta_dot + phi_dot) if self.damping == "ground" else D * theta_dot
+
+    def accelerations(
+        self, phi: float, phi_dot: float, theta_dot: float, tau: float, axis: int = 0
+    ) -> tuple[float, float]:
+        """(θ̈, φ̈) from (2.19)/(2.21). ``axis`` picks the body inertia I_b[axis] (0: x, 1: y)."""
+        a, c = self.a, self.c
+        b = self._b_for(axis)
+        cos, sin = np.cos(phi), np.sin(phi)
+        D = np.array([[a, a + c * cos], [c * cos, b + c * cos]])
+        rhs = np.array(
+            [
+                tau - self._damping_torque(phi_dot, theta_dot) + phi_dot**2 * c * sin,
+                -tau + self.params.m_b * self.params.g * self.params.l * sin,
+            ]
+        )
+        theta_ddot, phi_ddot = np.linalg.solve(D, rhs)
+        return float(theta_ddot), float(phi_ddot)
+
+    def derivative(self, s: np.ndarray, tau: float, axis: int = 0) -> np.ndarray:
+        """ṡ for s = [φ, θ, φ̇, θ̇]."""
+        phi, _theta, phi_dot, theta_dot = s
+        theta_ddot, phi_ddot = self.accelerations(phi, phi_dot, theta_dot, tau, axis)
+        return np.array([phi_dot, theta_dot, phi_ddot, theta_ddot])
+
+    def inverse_dynamics(
+        self, phi: float, phi_dot: float, theta_dot: float, phi_ddot: float, axis: int = 0
+    ) -> tuple[float, float]:
+        """(τ, θ̈) that make φ̈ equal ``phi_ddot`` (thesis (4.1) with (2.21)).
+
+        Solves (2.21) with τ and θ̈ as the unknowns:
+        [a, −1; c cosφ, 1] [θ̈, τ] = [−(a + c cosφ) φ̈ + φ̇² c sinφ − damping,
+                                      −(b + c cosφ) φ̈ + m_b g l sinφ].
+        """
+        a, c = self.a, self.c
+        b = self._b_for(axis)
+        p = self.params
+        cos, sin = np.cos(phi), np.sin(phi)
+        A = np.array([[a, -1.0], [c * cos, 1.0]])
+        rhs = np.array(
+            [
+                -(a + c * cos) * phi_ddot
+                + phi_dot**2 * c * sin
+                - self._damping_torque(phi_dot, theta_dot),
+                -(b + c * cos) * phi_ddot + p.m_b * p.g * p.l * sin,
+            ]
+        )
+        theta_ddot, tau = np.linalg.solve(A, rhs)
+        return float(tau), float(theta_ddot)
+
+    def energy(self, s: np.ndarray, axis: int = 0) -> float:
+        """Total energy (J), potential zero at the ball centre height."""
+        phi, _theta, phi_dot, theta_dot = s
+        a, c = self.a, self.c
+        b = self._b_for(axis)
+        alpha_dot = theta_dot + phi_dot
+        kinetic = (
+            0.5 * a * alpha_dot**2 + c * np.cos(phi) * alpha_dot * phi_dot + 0.5 * b * phi_dot**2
+        )
+        p = self.params
+        return float(kinetic + p.m_b * p.g * p.l * np.cos(phi))
+
+    def ball_position(self, s: np.ndarray, x0: float = 0.0) -> float:
+        """Ball centre along the plane's x axis (m), from (2.8) integrated: x_r = x0 − (φ + θ) r."""
+        return x0 - (s[0] + s[1]) * self.params.r
+
+
+@dataclass(frozen=True)
+class Decoupled25DModel:
+    """The 2.5D model (thesis §2.3): two planar models on the sagittal planes of world x and y.
+
+    Plane ``i`` (0: tilt about world x, 1: tilt about world y) uses φ_i = θ_i (swing angle),
+    φ̇_i = ω_b,i, θ̇_i = ω_r,i − ω_b,i and the body inertia I_b[i]. The world torque it asks for is
+    τ_W,i = −τ_i (see the module docstring).
+    """
+
+    params: BallbotParams
+    damping: str = "ground"
+
+    @property
+    def plane(self) -> PlanarModel:
+        return PlanarModel(self.params, self.damping)
+
+    def planar_states(self, theta, w_b, w_r) -> list[np.ndarray]:
+        """The two planar states [φ, θ (unknown, 0), φ̇, θ̇] from 3D attitude and rates."""
+        return [np.array([theta[i], 0.0, w_b[i], w_r[i] - w_b[i]]) for i in (0, 1)]
+
+    def world_torque(self, theta, w_b, w_r, phi_ddot) -> np.ndarray:
+        """World torque (τ_W,x, τ_W,y) that imposes φ̈_i = ``phi_ddot[i]`` in each plane (4.1)."""
+        plane = self.plane
+        out = np.empty(2)
+        for i in (0, 1):
+            tau, _ = plane.inverse_dynamics(theta[i], w_b[i], w_r[i] - w_b[i], phi_ddot[i], axis=i)
+            out[i] = -tau
+        return out

@@ -1,0 +1,310 @@
+"""The simulation environment of thesis §3.3 for the 3D models.
+
+Adaptive Runge–Kutta 4(5) (``scipy.integrate.solve_ivp``, the counterpart of MATLAB's ode45),
+relative tolerance 1e-5 and maximum step 0.1 s by default; quaternions normalised inside every
+evaluation (in :meth:`SpatialModel.kinematics`); every ``reset_interval`` (1 s) of simulated time
+the state is reset to the closest constraint-satisfying state (:meth:`SpatialModel.project`).
+
+The controller runs in continuous time inside the derivative, as in the thesis. A run that falls
+(tilt beyond ``fall_tilt_deg``), produces non-finite values or whose solver fails ends early
+with the reason recorded in ``Trajectory.metadata`` — never with an exception.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import scipy
+from scipy.integrate import solve_ivp
+
+from . import state as S
+from .controllers import Measurement
+from .references import ReferenceSample
+from .spatial import RESIDUAL_NAMES, ModelError, SpatialModel
+from .trajectory import Trajectory, attitude_series
+
+try:  # the distribution's version, when installed
+    from importlib.metadata import version as _dist_version
+
+    PACKAGE_VERSION = _dist_version("ballbot-workbench")
+except Exception:  # pragma: no cover - source tree without installation
+    PACKAGE_VERSION = "unknown"
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """Integrator and environment settings (defaults: thesis §3.3).
+
+    Attributes:
+        rtol: relative tolerance (thesis: 1e-5).
+        atol: absolute tolerance (the thesis does not state it; MATLAB's default is 1e-6).
+        max_step: largest integrator step (s) (thesis: 0.1).
+        method: ``solve_ivp`` method, ``"RK45"`` (ode45's Dormand–Prince pair) by default.
+        reset_interval: simulated time between resets to the constraint manifold (s); 0 = never.
+        sample_rate: output samples per second (Hz).
+        fall_tilt_deg: body tilt from vertical that counts as a fall (deg).
+    """
+
+    rtol: float = 1e-5
+    atol: float = 1e-8
+    max_step: float = 0.1
+    method: str = "RK45"
+    reset_interval: float = 1.0
+    sample_rate: float = 100.0
+    fall_tilt_deg: float = 60.0
+
+    def __post_init__(self) -> None:
+        for name in ("rtol", "atol", "max_step", "sample_rate", "fall_tilt_deg"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"simulation option {name} must be positive, got {v!r}")
+        if not (math.isfinite(self.reset_interval) and self.reset_interval >= 0):
+            raise ValueError(f"reset_interval must be >= 0, got {self.reset_interval}")
+
+
+class _Abort(Exception):
+    def __init__(self, status: str, reason: str) -> None:
+        super().__init__(reason)
+        self.status = status
+        self.reason = reason
+
+
+def versions() -> dict[str, str]:
+    """Versions that determine a run's numbers (recorded in every trajectory)."""
+    return {
+        "ballbot-workbench": PACKAGE_VERSION,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+    }
+
+
+class StandaloneSimulator:
+    """Closed-loop simulation of a :class:`SpatialModel` plant (thesis §3.3).
+
+    >>> sim = StandaloneSimulator(model, controller, reference)
+    >>> traj = sim.run(duration=60.0)
+    """
+
+    engine = "standalone"
+
+    def __init__(self, model: SpatialModel, controller, reference, options=None) -> None:
+        self.model = model
+        self.controller = controller
+        self.reference = reference
+        self.options = options or SimulationOptions()
+
+    def measurement(self, x: np.ndarray, t: float) -> Measurement:
+        k = self.model.kinematics(x)
+        return Measurement(t=t, q_b=k.q_b, w_b=k.w_b, p_r=x[S.P_R].copy(), v_r=k.v_r)
+
+    def control(self, t: float, x: np.ndarray) -> tuple[np.ndarray, ReferenceSample]:
+        ref = self.reference(t)
+        tau = np.asarray(self.controller.torque(self.measurement(x, t), ref), dtype=float)
+        if tau.shape != (3,) or not np.all(np.isfinite(tau)):
+            raise _Abort("non_finite", f"controller returned {tau!r} at t = {t:.4f} s")
+        return tau, ref
+
+    def _rhs(self, t: float, x: np.ndarray) -> np.ndarray:
+        if not np.all(np.isfinite(x)):
+            raise _Abort("non_finite", f"non-finite state at t = {t:.4f} s")
+        try:
+            tau, _ = self.control(t, x)
+            dx = self.model.derivative(x, tau)
+        except ModelError as exc:
+            raise _Abort(
+                "solver_failure", f"model evaluation failed at t = {t:.4f} s: {exc}"
+            ) from None
+        if not np.all(np.isfinite(dx)):
+            raise _Abort("non_finite", f"non-finite derivative at t = {t:.4f} s")
+        return dx
+
+    def _tilt_event(self):
+        limit = math.cos(math.radians(self.options.fall_tilt_deg))
+
+        def event(t, x):
+            q = x[S.Q_B] / np.linalg.norm(x[S.Q_B])
+            zb_z = 1.0 - 2.0 * (q[1] ** 2 + q[2] ** 2)  # body z · world z
+            return zb_z - limit
+
+        event.terminal = True
+        event.direction = -1.0
+        return event
+
+    def run(
+        self,
+        duration: float,
+        x0: np.ndarray | None = None,
+        progress: Callable[[float, float], None] | None = None,
+    ) -> Trajectory:
+        """Simulate from ``x0`` (default: upright at rest at the origin) for ``duration`` s."""
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration must be positive, got {duration}")
+        opt = self.options
+        x = self.model.project(self.model.consistent_state() if x0 is None else S.check_state(x0))
+        n_samples = math.floor(duration * opt.sample_rate + 1e-9) + 1
+        sample_times = np.arange(n_samples) / opt.sample_rate
+        states = np.empty((n_samples, S.STATE_SIZE))
+        filled = 0
+        status, reason = "ok", ""
+        t = 0.0
+        segment = opt.reset_interval if opt.reset_interval > 0 else duration
+        event = self._tilt_event()
+        wall0 = time.perf_counter()
+        n_resets = 0
+        max_reset_correction = 0.0
+        nfev = 0
+        while t < duration - 1e-12:
+            t_end = min(t + segment, duration)
+            last = t_end >= duration - 1e-12
+            # Samples in [t, t_end) — plus t_end itself on the last segment — then t_end, whose
+            # state is where the next segment starts after the reset.
+            upper = sample_times <= t_end + 1e-12 if last else sample_times < t_end - 1e-12
+            seg_samples = sample_times[(sample_times >= t - 1e-12) & upper]
+            t_eval = (
+                np.append(seg_samples, t_end)
+                if (not len(seg_samples) or seg_samples[-1] < t_end - 1e-12)
+                else seg_samples
+            )
+            try:
+                sol = solve_ivp(
+                    self._rhs,
+                    (t, t_end),
+                    x,
+                    method=opt.method,
+                    t_eval=t_eval,
+                    rtol=opt.rtol,
+                    atol=opt.atol,
+                    max_step=opt.max_step,
+                    events=event,
+                )
+            except _Abort as exc:
+                status, reason = exc.status, exc.reason
+                break
+            nfev += sol.nfev
+            k = min(sol.y.shape[1], len(seg_samples))
+            states[filled : filled + k] = sol.y.T[:k]
+            filled += k
+            if sol.status == -1:
+                status = "solver_failure"
+                reason = f"integrator failed at t = {sol.t[-1]:.4f} s: {sol.message}"
+                break
+            if sol.status == 1:
+                t_fall = float(sol.t_events[0][0])
+                status = "fell"
+                reason = f"body tilt exceeded {opt.fall_tilt_deg:g} deg at t = {t_fall:.3f} s"
+                break
+            x_end = sol.y[:, -1]
+            t = t_end
+            if opt.reset_interval > 0 and not last:
+                x_new = self.model.project(x_end)
+                correction = float(np.max(np.abs(x_new - x_end)))
+                max_reset_correction = max(max_reset_correction, correction)
+                x = x_new
+                n_resets += 1
+            else:
+                x = x_end
+            if progress is not None:
+                progress(t, duration)
+        wall = time.perf_counter() - wall0
+        meta = {
+            "engine": self.engine,
+            "variant": self.model.variant,
+            "controller": self.controller.describe(),
+            "reference": _describe_reference(self.reference),
+            "parameters": self.model.params.to_dict(),
+            "options": asdict(opt),
+            "duration": float(duration),
+            "status": status,
+            "reason": reason,
+            "t_end": float(sample_times[filled - 1]) if filled else 0.0,
+            "wall_time_s": wall,
+            "n_function_evaluations": int(nfev),
+            "n_resets": n_resets,
+            "max_reset_correction": max_reset_correction,
+            "versions": versions(),
+        }
+        return self.record(sample_times[:filled], states[:filled], meta)
+
+    def record(self, times: np.ndarray, states: np.ndarray, metadata: dict) -> Trajectory:
+        """Build the :class:`Trajectory` of sampled states (controller re-evaluated per sample)."""
+        m = self.model
+        n = len(times)
+        out = {
+            name: np.empty((n, w))
+            for name, w in (
+                ("q_b", 4),
+                ("w_b", 3),
+                ("p_b", 3),
+                ("p_r", 3),
+                ("v_r", 3),
+                ("q_r", 4),
+                ("w_r", 3),
+                ("tau_b", 3),
+                ("contact_force", 3),
+                ("reference", 2),
+            )
+        }
+        residuals = np.empty((n, len(RESIDUAL_NAMES)))
+        energy = np.empty(n)
+        for i, (t, x) in enumerate(zip(times, states, strict=True)):
+            k = m.kinematics(x)
+            try:
+                tau, ref = self.control(float(t), x)
+                F_r = m.solve(x, tau, k).F_r
+            except (_Abort, ModelError):
+                tau, ref = np.full(3, np.nan), self.reference(float(t))
+                F_r = np.full(3, np.nan)
+            out["q_b"][i] = k.q_b
+            out["w_b"][i] = k.w_b
+            out["p_b"][i] = x[S.P_B]
+            out["p_r"][i] = x[S.P_R]
+            out["v_r"][i] = k.v_r
+            out["q_r"][i] = k.q_r
+            out["w_r"][i] = k.w_r
+            out["tau_b"][i] = tau
+            out["contact_force"][i] = F_r
+            out["reference"][i] = ref.theta
+            residuals[i] = list(m.residuals(x).as_dict().values())
+            energy[i] = m.energy(x)
+        theta, psi, psi_dot = attitude_series(out["q_b"], out["w_b"])
+        return Trajectory(
+            times=times,
+            **out,
+            attitude=theta,
+            yaw=psi,
+            yaw_rate=psi_dot,
+            residuals=residuals,
+            energy=energy,
+            residual_names=RESIDUAL_NAMES,
+            metadata=metadata,
+        )
+
+
+def _describe_reference(reference) -> dict:
+    d = {"name": getattr(reference, "name", type(reference).__name__)}
+    for key in ("amplitude", "period", "t_setup", "heading"):
+        if hasattr(reference, key):
+            d[key] = float(getattr(reference, key))
+    return d
+
+
+def simulate(
+    model: SpatialModel,
+    controller,
+    reference,
+    duration: float,
+    x0=None,
+    options: SimulationOptions | None = None,
+    progress=None,
+) -> Trajectory:
+    """Convenience wrapper: ``StandaloneSimulator(model, controller, reference, options).run(...)``."""
+    return StandaloneSimulator(model, controller, reference, options).run(duration, x0, progress)
+
+
+__all__ = ["SimulationOptions", "StandaloneSimulator", "simulate", "versions"]

@@ -1,0 +1,540 @@
+"""The coupled 3D free-body ballbot model of thesis §3.2, with its four variants.
+
+Two free rigid bodies (body B, ball R) with the state (3.13). At every evaluation the unknown
+vector U of accelerations and constraint forces is solved from the linear system M U = N
+(thesis (3.35), (3.44), (3.52)) built from
+
+=====================  ===========================================================  ===========
+rows                   equation                                                      thesis
+=====================  ===========================================================  ===========
+``newton_b``           Ṗ_b − F_b = m_b g_w                                          (3.15)
+``newton_r``           Ṗ_r − F_r + F_b = m_r g_w                                    (3.16)
+``euler_b``            L̇_b + d_b × F_b − R_b e_z τ_bz = R_b τ_b                     (3.17),(3.50)
+``euler_r``            L̇_r − r_w × F_r − e_z τ_rz + R_b e_z τ_bz = −R_b τ_b − D ω_r (3.39),(3.42),(3.49)
+``omega_b``            I_b,W ω̇_b − L̇_b = −ω_b × L_b                                 (3.19)
+``omega_r``            I_r,W ω̇_r − L̇_r = −ω_r × L_r                                 (3.20)
+``joint``              Ṗ_b/m_b − Ṗ_r/m_r + Ω_{d_b} ω̇_b = ω_b × (ω_b × d_b)          (3.31)
+``rolling``            Ṗ_r/m_r − Ω_{r_w} ω̇_r = 0                                    (3.33)
+``ball_yaw``           e_z · ω̇_r = 0                                                (3.41), E4
+``imd``                z_b · (ω̇_b − ω̇_r) = z_b · (ω_b × (ω_b − ω_r))               (3.48)
+=====================  ===========================================================  ===========
+
+with d_b = R_b [0, 0, l] (ball centre → body COM), r_w = [0, 0, −r], z_b = R_b e_z and
+D = D_v diag(1, 1, 0) acting on the *ball's* angular velocity (erratum E3; the thesis writes w_b).
+
+Variants (each a superset of the one before, DESIGN §3):
+
+* ``unconstrained``: constraints 1, 2 (joint, rolling), no damping whatever ``D_v`` says;
+* ``damped``: + ball–ground viscous damping D_v (3.39);
+* ``ball_yaw``: + constraint 3, the ball's vertical angular velocity is zero (3.41–3.44);
+* ``imd``: + constraint 4, no relative yaw between body and ball about body z (3.45–3.52);
+  only τ_x, τ_y are actuated.
+
+The input torque τ_b is given in B and acts +R_b τ_b on the body, −R_b τ_b on the ball (DESIGN §2).
+
+Inverse dynamics (thesis §4.1.3, (4.2)–(4.5)): the input torque becomes unknown and the rows
+L̇_b,x = τ*_x, L̇_b,y = τ*_y (and L̇_b,z = τ*_z when three torques are actuated) are appended.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import quaternion as quat
+from . import state as S
+from .params import BallbotParams
+
+VARIANTS = ("unconstrained", "damped", "ball_yaw", "imd")
+
+E_Z = np.array([0.0, 0.0, 1.0])
+
+# --- unknown vector U (thesis (3.34), (3.43), (3.51), (4.2), (4.3)) -----------------------------
+U_PDOT_B = slice(0, 3)
+U_LDOT_B = slice(3, 6)
+U_WDOT_B = slice(6, 9)
+U_PDOT_R = slice(9, 12)
+U_LDOT_R = slice(12, 15)
+U_WDOT_R = slice(15, 18)
+U_F_B = slice(18, 21)
+U_F_R = slice(21, 24)
+N_BASE_UNKNOWNS = 24
+
+# --- equation rows ----------------------------------------------------------------------------
+R_NEWTON_B = slice(0, 3)
+R_NEWTON_R = slice(3, 6)
+R_EULER_B = slice(6, 9)
+R_EULER_R = slice(9, 12)
+R_OMEGA_B = slice(12, 15)
+R_OMEGA_R = slice(15, 18)
+R_JOINT = slice(18, 21)
+R_ROLLING = slice(21, 24)
+
+
+class ModelError(RuntimeError):
+    """The model cannot be evaluated at this state (singular system, non-finite values)."""
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    # np.cross costs ~10 µs on 3-vectors; this is the hot path.
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The solved unknowns of M U = N, by name (all in W unless noted).
+
+    Attributes:
+        Pdot_b, Pdot_r: linear momentum derivatives of body and ball (N).
+        Ldot_b, Ldot_r: angular momentum derivatives (N m).
+        wdot_b, wdot_r: angular accelerations (rad/s²).
+        F_b: constraint force on the body from the ball (N), thesis (3.15).
+        F_r: constraint force on the ball from the ground (N), thesis (3.16).
+        tau_rz: ball-yaw compensator torque about world z (N m), 0 where the variant has no
+            constraint 3.
+        tau_bz: IMD compensator torque about body z (N m), 0 where the variant has no constraint 4.
+        tau_b: input torque in B (N m), 3-vector (z = 0 for the IMD); given (forward) or solved
+            (inverse dynamics).
+    """
+
+    Pdot_b: np.ndarray
+    Ldot_b: np.ndarray
+    wdot_b: np.ndarray
+    Pdot_r: np.ndarray
+    Ldot_r: np.ndarray
+    wdot_r: np.ndarray
+    F_b: np.ndarray
+    F_r: np.ndarray
+    tau_rz: float
+    tau_bz: float
+    tau_b: np.ndarray
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Quantities derived once per evaluation from a state (all in W)."""
+
+    q_b: np.ndarray  # unit body quaternion
+    q_r: np.ndarray  # unit ball quaternion
+    R_b: np.ndarray  # rotation W <- B
+    d_b: np.ndarray  # ball centre -> body COM (m)
+    v_b: np.ndarray  # body COM velocity (m/s)
+    v_r: np.ndarray  # ball centre velocity (m/s)
+    w_b: np.ndarray  # body angular velocity (rad/s)
+    w_r: np.ndarray  # ball angular velocity (rad/s)
+    I_bw: np.ndarray  # body inertia about its COM in W
+    L_b: np.ndarray
+    L_r: np.ndarray
+
+
+@dataclass(frozen=True)
+class Residuals:
+    """Constraint residuals of a state (absolute values; units per entry).
+
+    ``joint_position`` (m), ``ground_height`` (m), ``joint_velocity`` (m/s), ``rolling`` (m/s),
+    ``ball_yaw_rate`` (rad/s, variants with constraint 3), ``imd_rate`` (rad/s, IMD only),
+    ``quaternion_norm`` (dimensionless, |‖q‖ − 1| of body and ball).
+    """
+
+    joint_position: float
+    ground_height: float
+    joint_velocity: float
+    rolling: float
+    ball_yaw_rate: float
+    imd_rate: float
+    quaternion_norm: float
+
+    def max(self) -> float:
+        return max(
+            self.joint_position,
+            self.ground_height,
+            self.joint_velocity,
+            self.rolling,
+            self.ball_yaw_rate,
+            self.imd_rate,
+            self.quaternion_norm,
+        )
+
+    def as_dict(self) -> dict[str, float]:
+        return dict(self.__dict__)
+
+
+RESIDUAL_NAMES = tuple(Residuals.__dataclass_fields__)
+
+
+class SpatialModel:
+    """Thesis 3D ballbot model for one parameter set and variant.
+
+    >>> from ballbot.model import BallbotParams, SpatialModel
+    >>> m = SpatialModel(BallbotParams.thesis(), variant="ball_yaw")
+    >>> x = m.consistent_state()            # upright, at rest
+    >>> dx = m.derivative(x, [0.0, 0.0, 0.0])
+    """
+
+    def __init__(self, params: BallbotParams, variant: str = "ball_yaw") -> None:
+        if variant not in VARIANTS:
+            raise ValueError(f"unknown variant {variant!r}; choose one of {', '.join(VARIANTS)}")
+        if not isinstance(params, BallbotParams):
+            raise TypeError("params must be a BallbotParams")
+        self.params = params
+        self.variant = variant
+        self.has_damping = variant != "unconstrained"
+        self.has_ball_yaw = variant in ("ball_yaw", "imd")
+        self.has_imd = variant == "imd"
+        self.damping = params.D_v if self.has_damping else 0.0
+        #: number of actuated torque components in B (thesis §3.2.3: the IMD has two)
+        self.n_inputs = 2 if self.has_imd else 3
+        p = params
+        self._I_b = p.inertia_body
+        self._r_w = np.array([0.0, 0.0, -p.r])
+        self._skew_rw = quat.skew(self._r_w)
+        self._g_w = np.array([0.0, 0.0, -p.g])
+        # Unknown columns beyond the 24 of (3.34).
+        col = N_BASE_UNKNOWNS
+        self._col_tau_rz = None
+        self._col_tau_bz = None
+        if self.has_ball_yaw:
+            self._col_tau_rz = col
+            col += 1
+        if self.has_imd:
+            self._col_tau_bz = col
+            col += 1
+        self.n_unknowns = col
+        self._row_ball_yaw = 24 if self.has_ball_yaw else None
+        self._row_imd = 25 if self.has_imd else None
+        self._template_forward = self._template(inverse=False)
+        self._template_inverse = self._template(inverse=True)
+
+    def __repr__(self) -> str:
+        return f"SpatialModel(variant={self.variant!r}, params={self.params!r})"
+
+    # -- assembly --------------------------------------------------------------------------------
+
+    def _template(self, inverse: bool) -> np.ndarray:
+        """The state-independent entries of M (forward) or M' (inverse dynamics)."""
+        p = self.params
+        n = self.n_unknowns + (self.n_inputs if inverse else 0)
+        M = np.zeros((n, n))
+        eye = np.eye(3)
+        # (3.15) Ṗ_b − F_b = m_b g_w
+        M[R_NEWTON_B, U_PDOT_B] = eye
+        M[R_NEWTON_B, U_F_B] = -eye
+        # (3.16) Ṗ_r − F_r + F_b = m_r g_w
+        M[R_NEWTON_R, U_PDOT_R] = eye
+        M[R_NEWTON_R, U_F_R] = -eye
+        M[R_NEWTON_R, U_F_B] = eye
+        # (3.17) L̇_b + d_b × F_b (... state-dependent part filled per evaluation)
+        M[R_EULER_B, U_LDOT_B] = eye
+        # (3.39) L̇_r − r_w × F_r
+        M[R_EULER_R, U_LDOT_R] = eye
+        M[R_EULER_R, U_F_R] = -self._skew_rw
+        # (3.19), (3.20): I_W ω̇ − L̇ = −ω × L
+        M[R_OMEGA_B, U_LDOT_B] = -eye
+        M[R_OMEGA_R, U_LDOT_R] = -eye
+        M[R_OMEGA_R, U_WDOT_R] = p.I_r * eye  # isotropic ball: I_r,W = I_r 1
+        # (3.31) Ṗ_b/m_b − Ṗ_r/m_r + Ω_{d_b} ω̇_b = ω_b × (ω_b × d_b)
+        M[R_JOINT, U_PDOT_B] = eye / p.m_b
+        M[R_JOINT, U_PDOT_R] = -eye / p.m_r
+        # (3.33) Ṗ_r/m_r − Ω_{r_w} ω̇_r = 0
+        M[R_ROLLING, U_PDOT_R] = eye / p.m_r
+        M[R_ROLLING, U_WDOT_R] = -self._skew_rw
+        if self.has_ball_yaw:
+            # (3.41)/E4: e_z · ω̇_r = 0, compensated by τ_rz about world z in (3.42)
+            M[self._row_ball_yaw, U_WDOT_R.start + 2] = 1.0
+            M[R_EULER_R.start + 2, self._col_tau_rz] = -1.0
+        if inverse:
+            # (4.4)/(4.5): L̇_b,i = τ*_i for the actuated axes i (rows after the model's own).
+            first_row = self.n_unknowns
+            for i in range(self.n_inputs):
+                M[first_row + i, U_LDOT_B.start + i] = 1.0
+        return M
+
+    def kinematics(self, x: np.ndarray) -> Kinematics:
+        """Velocities, rotation and lever arm of a state (quaternions normalised, thesis §3.3)."""
+        p = self.params
+        q_b = quat.normalize(x[S.Q_B])
+        q_r = quat.normalize(x[S.Q_R])
+        R_b = quat.to_matrix(q_b)
+        I_bw = R_b @ self._I_b @ R_b.T
+        L_b = x[S.ANG_B]
+        L_r = x[S.ANG_R]
+        w_b = np.linalg.solve(I_bw, L_b)
+        return Kinematics(
+            q_b=q_b,
+            q_r=q_r,
+            R_b=R_b,
+            d_b=R_b[:, 2] * p.l,
+            v_b=x[S.MOM_B] / p.m_b,
+            v_r=x[S.MOM_R] / p.m_r,
+            w_b=w_b,
+            w_r=L_r / p.I_r,
+            I_bw=I_bw,
+            L_b=L_b,
+            L_r=L_r,
+        )
+
+    def _input_world(self, k: Kinematics, tau_b) -> tuple[np.ndarray, np.ndarray]:
+        """Validated input torque: (τ_b as a 3-vector in B, R_b τ_b in W)."""
+        tau = np.asarray(tau_b, dtype=float).reshape(-1)
+        if self.has_imd:
+            if tau.shape == (3,):
+                if tau[2] != 0.0:
+                    raise ValueError("the IMD variant actuates only tau_x, tau_y; tau_z must be 0")
+                tau = tau[:2]
+            if tau.shape != (2,):
+                raise ValueError(f"IMD input torque must have shape (2,), got {tau.shape}")
+            tau3 = np.array([tau[0], tau[1], 0.0])
+        else:
+            if tau.shape != (3,):
+                raise ValueError(f"input torque must have shape (3,), got {tau.shape}")
+            tau3 = tau
+        return tau3, k.R_b @ tau3
+
+    def _fill(self, M: np.ndarray, k: Kinematics) -> np.ndarray:
+        """State-dependent entries of M and the common right-hand side (without inputs)."""
+        skew_d = quat.skew(k.d_b)
+        M[R_EULER_B, U_F_B] = skew_d
+        M[R_OMEGA_B, U_WDOT_B] = k.I_bw
+        M[R_JOINT, U_WDOT_B] = skew_d
+        N = np.zeros(M.shape[0])
+        N[R_NEWTON_B] = self.params.m_b * self._g_w
+        N[R_NEWTON_R] = self.params.m_r * self._g_w
+        N[R_EULER_R] = -self.damping * np.array([k.w_r[0], k.w_r[1], 0.0])
+        N[R_OMEGA_B] = -_cross(k.w_b, k.L_b)
+        N[R_OMEGA_R] = -_cross(k.w_r, k.L_r)
+        N[R_JOINT] = _cross(k.w_b, _cross(k.w_b, k.d_b))
+        if self.has_imd:
+            z_b = k.R_b[:, 2]
+            r = self._row_imd
+            M[r, U_WDOT_B] = z_b
+            M[r, U_WDOT_R] = -z_b
+            N[r] = z_b @ _cross(k.w_b, k.w_b - k.w_r)
+            # τ_bz about body z: +R_b e_z on the body (3.50), −R_b e_z on the ball (3.49).
+            M[R_EULER_B, self._col_tau_bz] = -z_b
+            M[R_EULER_R, self._col_tau_bz] = z_b
+        return N
+
+    def _solve_linear(self, M: np.ndarray, N: np.ndarray) -> np.ndarray:
+        try:
+            U = np.linalg.solve(M, N)
+        except np.linalg.LinAlgError as exc:
+            raise ModelError(f"singular constraint system ({exc})") from None
+        if not np.all(np.isfinite(U)):
+            raise ModelError("non-finite solution of the constraint system")
+        return U
+
+    def _solution(self, U: np.ndarray, tau3: np.ndarray) -> Solution:
+        return Solution(
+            Pdot_b=U[U_PDOT_B],
+            Ldot_b=U[U_LDOT_B],
+            wdot_b=U[U_WDOT_B],
+            Pdot_r=U[U_PDOT_R],
+            Ldot_r=U[U_LDOT_R],
+            wdot_r=U[U_WDOT_R],
+            F_b=U[U_F_B],
+            F_r=U[U_F_R],
+            tau_rz=float(U[self._col_tau_rz]) if self.has_ball_yaw else 0.0,
+            tau_bz=float(U[self._col_tau_bz]) if self.has_imd else 0.0,
+            tau_b=tau3,
+        )
+
+    # -- public API ------------------------------------------------------------------------------
+
+    def solve(self, x: np.ndarray, tau_b, k: Kinematics | None = None) -> Solution:
+        """Solve M U = N at state ``x`` with input torque ``tau_b`` (in B; shape (2,) for IMD)."""
+        x = S.check_state(x)
+        k = self.kinematics(x) if k is None else k
+        tau3, tau_w = self._input_world(k, tau_b)
+        M = self._template_forward.copy()
+        N = self._fill(M, k)
+        N[R_EULER_B] += tau_w
+        N[R_EULER_R] -= tau_w
+        return self._solution(self._solve_linear(M, N), tau3)
+
+    def derivative(self, x: np.ndarray, tau_b) -> np.ndarray:
+        """State derivative ẋ = f(x, τ_b) of thesis (3.36), quaternions normalised first."""
+        x = S.check_state(x)
+        k = self.kinematics(x)
+        u = self.solve(x, tau_b, k)
+        return self._derivative_from(k, u)
+
+    def _derivative_from(self, k: Kinematics, u: Solution) -> np.ndarray:
+        dx = np.empty(S.STATE_SIZE)
+        dx[S.P_B] = k.v_b
+        dx[S.MOM_B] = u.Pdot_b
+        dx[S.Q_B] = quat.rate(k.q_b, k.w_b)
+        dx[S.ANG_B] = u.Ldot_b
+        dx[S.P_R] = k.v_r
+        dx[S.MOM_R] = u.Pdot_r
+        dx[S.Q_R] = quat.rate(k.q_r, k.w_r)
+        dx[S.ANG_R] = u.Ldot_r
+        return dx
+
+    def inverse_dynamics(self, x: np.ndarray, Ldot_b_desired) -> Solution:
+        """Torque that imposes L̇_b (thesis (4.2)–(4.5)); returns the full solution.
+
+        ``Ldot_b_desired`` is (τ*_x, τ*_y, τ*_z) in W for three actuated torques, (τ*_x, τ*_y)
+        for the IMD. The returned ``tau_b`` (in B) applied in :meth:`solve` reproduces the
+        imposed components of L̇_b to round-off.
+        """
+        x = S.check_state(x)
+        target = np.asarray(Ldot_b_desired, dtype=float).reshape(-1)
+        if target.shape != (self.n_inputs,):
+            raise ValueError(
+                f"{self.variant}: desired L̇_b must have shape ({self.n_inputs},), got {target.shape}"
+            )
+        k = self.kinematics(x)
+        M = self._template_inverse.copy()
+        N = self._fill(M, k)
+        cols = slice(self.n_unknowns, self.n_unknowns + self.n_inputs)
+        actuated = k.R_b[:, : self.n_inputs]
+        # τ_b unknown: +R_b τ_b on the body (moved to the left: −R_b), −R_b τ_b on the ball.
+        M[R_EULER_B, cols] = -actuated
+        M[R_EULER_R, cols] = actuated
+        N[self.n_unknowns :] = target
+        U = self._solve_linear(M, N)
+        tau3 = np.zeros(3)
+        tau3[: self.n_inputs] = U[cols]
+        return self._solution(U, tau3)
+
+    # -- constraints, energy, consistent states ------------------------------------------------
+
+    def velocity_jacobian(self, k: Kinematics) -> np.ndarray:
+        """J with J v = 0 for v = [v_b, ω_b, v_r, ω_r] (12), the velocity-level constraints."""
+        rows = [
+            # joint (3.21) differentiated: v_b − v_r − ω_b × d_b = 0
+            np.hstack([np.eye(3), quat.skew(k.d_b), -np.eye(3), np.zeros((3, 3))]),
+            # rolling (3.32): v_r − r_w × ω_r = 0
+            np.hstack([np.zeros((3, 3)), np.zeros((3, 3)), np.eye(3), -self._skew_rw]),
+        ]
+        if self.has_ball_yaw:  # (3.41)/E4
+            rows.append(np.concatenate([np.zeros(9), E_Z])[None, :])
+        if self.has_imd:  # (3.45)
+            z_b = k.R_b[:, 2]
+            rows.append(np.concatenate([np.zeros(3), z_b, np.zeros(3), -z_b])[None, :])
+        return np.vstack(rows)
+
+    def residuals(self, x: np.ndarray) -> Residuals:
+        """Constraint residuals of a state; see :class:`Residuals`."""
+        x = S.check_state(x)
+        k = self.kinematics(x)
+        joint_pos = x[S.P_B] - x[S.P_R] - k.d_b
+        joint_vel = k.v_b - k.v_r - _cross(k.w_b, k.d_b)
+        rolling = k.v_r - _cross(self._r_w, k.w_r)
+        z_b = k.R_b[:, 2]
+        return Residuals(
+            joint_position=float(np.max(np.abs(joint_pos))),
+            ground_height=abs(float(x[S.P_R][2] - self.params.r)),
+            joint_velocity=float(np.max(np.abs(joint_vel))),
+            rolling=float(np.max(np.abs(rolling))),
+            ball_yaw_rate=abs(float(k.w_r[2])) if self.has_ball_yaw else 0.0,
+            imd_rate=abs(float(z_b @ (k.w_b - k.w_r))) if self.has_imd else 0.0,
+            quaternion_norm=max(
+                abs(float(np.linalg.norm(x[S.Q_B])) - 1.0),
+                abs(float(np.linalg.norm(x[S.Q_R])) - 1.0),
+            ),
+        )
+
+    def energy(self, x: np.ndarray) -> float:
+        """Total mechanical energy (J): kinetic + gravitational, potential zero at the ground."""
+        x = S.check_state(x)
+        k = self.kinematics(x)
+        p = self.params
+        kinetic = 0.5 * (
+            p.m_b * (k.v_b @ k.v_b) + k.w_b @ k.L_b + p.m_r * (k.v_r @ k.v_r) + k.w_r @ k.L_r
+        )
+        potential = p.g * (p.m_b * x[S.P_B][2] + p.m_r * x[S.P_R][2])
+        return float(kinetic + potential)
+
+    def kinetic_energy(self, x: np.ndarray) -> float:
+        """Kinetic energy (J) of a state."""
+        x = S.check_state(x)
+        p = self.params
+        return self.energy(x) - p.g * (p.m_b * x[S.P_B][2] + p.m_r * x[S.P_R][2])
+
+    def project(self, x: np.ndarray) -> np.ndarray:
+        """The closest constraint-satisfying state (thesis §3.3 reset), in the kinetic-energy metric.
+
+        Orientations are normalised and kept. Positions: the ball is put on the ground and the
+        body on the joint, keeping the horizontal system COM (the mass-weighted closest point
+        with orientations fixed). Velocities v = [v_b, ω_b, v_r, ω_r]: the M-orthogonal projection
+        onto {J v = 0}, M = diag(m_b 1, I_b,W, m_r 1, I_r 1), i.e. the smallest change in kinetic
+        energy norm.
+        """
+        x = S.check_state(x).copy()
+        p = self.params
+        x[S.Q_B] = quat.normalize(x[S.Q_B])
+        x[S.Q_R] = quat.normalize(x[S.Q_R])
+        k = self.kinematics(x)
+        com = (p.m_b * x[S.P_B] + p.m_r * x[S.P_R]) / p.total_mass
+        p_r = com - (p.m_b / p.total_mass) * k.d_b
+        p_r[2] = p.r
+        x[S.P_R] = p_r
+        x[S.P_B] = p_r + k.d_b
+        v = np.concatenate([k.v_b, k.w_b, k.v_r, k.w_r])
+        J = self.velocity_jacobian(k)
+        mass_diag_inv = np.zeros((12, 12))
+        mass_diag_inv[0:3, 0:3] = np.eye(3) / p.m_b
+        mass_diag_inv[3:6, 3:6] = np.linalg.inv(k.I_bw)
+        mass_diag_inv[6:9, 6:9] = np.eye(3) / p.m_r
+        mass_diag_inv[9:12, 9:12] = np.eye(3) / p.I_r
+        A = J @ mass_diag_inv @ J.T
+        v = v - mass_diag_inv @ J.T @ np.linalg.solve(A, J @ v)
+        x[S.MOM_B] = p.m_b * v[0:3]
+        x[S.ANG_B] = k.I_bw @ v[3:6]
+        x[S.MOM_R] = p.m_r * v[6:9]
+        x[S.ANG_R] = p.I_r * v[9:12]
+        return x
+
+    def consistent_state(
+        self,
+        q_b=quat.IDENTITY,
+        w_b=(0.0, 0.0, 0.0),
+        w_r=(0.0, 0.0, 0.0),
+        ball_xy=(0.0, 0.0),
+        q_r=quat.IDENTITY,
+    ) -> np.ndarray:
+        """A constraint-consistent state from body attitude/rate, ball rate and ball position.
+
+        The ball centre is at (x, y, r), the body COM at p_r + d_b; the ball velocity follows from
+        rolling (3.32) and the body's from the joint. Where the given rates violate a velocity
+        constraint of the variant (ball yaw, IMD), they are projected in the kinetic-energy metric.
+
+        Args:
+            q_b: body orientation (4,), normalised here.
+            w_b: body angular velocity in W (3,), rad/s.
+            w_r: ball angular velocity in W (3,), rad/s.
+            ball_xy: ball centre position (2,), m.
+            q_r: ball orientation (4,).
+        """
+        p = self.params
+        q_b = quat.normalize(np.asarray(q_b, dtype=float))
+        q_r = quat.normalize(np.asarray(q_r, dtype=float))
+        w_b = np.asarray(w_b, dtype=float)
+        w_r = np.asarray(w_r, dtype=float)
+        R_b = quat.to_matrix(q_b)
+        d_b = R_b[:, 2] * p.l
+        p_r = np.array([ball_xy[0], ball_xy[1], p.r], dtype=float)
+        v_r = _cross(self._r_w, w_r)
+        v_b = v_r + _cross(w_b, d_b)
+        I_bw = R_b @ self._I_b @ R_b.T
+        x = S.join(p_r + d_b, p.m_b * v_b, q_b, I_bw @ w_b, p_r, p.m_r * v_r, q_r, p.I_r * w_r)
+        return self.project(x)
+
+    # -- measurement interface -------------------------------------------------------------------
+
+    def state_from_measurement(self, q_b, w_b, p_r, v_r, q_r=quat.IDENTITY) -> np.ndarray:
+        """The consistent state a controller infers from what a robot measures.
+
+        Body attitude ``q_b`` and rate ``w_b`` (IMU), ball position ``p_r`` and velocity ``v_r``
+        (odometry). The ball's horizontal angular velocity follows from rolling (3.32); its yaw
+        rate is taken as zero (constraint 3). Used by model-based controllers (DESIGN §4).
+        """
+        p = self.params
+        v_r = np.asarray(v_r, dtype=float)
+        # Invert v_r = r_w × ω_r = r (ω_y, −ω_x, 0): ω_r = (−v_y / r, v_x / r, 0).
+        w_r = np.array([-v_r[1] / p.r, v_r[0] / p.r, 0.0])
+        return self.consistent_state(q_b, w_b, w_r, (p_r[0], p_r[1]), q_r)

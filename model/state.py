@@ -1,0 +1,42 @@
+"""The thesis state vector (3.13) and its named parts.
+
+``x = [p_b(3), P_b(3), q_b(4), L_b(3), p_r(3), P_r(3), q_r(4), L_r(3)]`` (length 26), positions
+and momenta in W, quaternions scalar-first (DESIGN §2). Every simulator reports its state in this
+layout; these slices are the only place that knows the indices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+STATE_SIZE = 26
+
+P_B = slice(0, 3)  # body COM position in W (m)
+MOM_B = slice(3, 6)  # body linear momentum in W (kg m/s)
+Q_B = slice(6, 10)  # body orientation, W <- B
+ANG_B = slice(10, 13)  # body angular momentum about its COM, in W (kg m²/s)
+P_R = slice(13, 16)  # ball centre position in W (m)
+MOM_R = slice(16, 19)  # ball linear momentum in W
+Q_R = slice(19, 23)  # ball orientation, W <- R
+ANG_R = slice(23, 26)  # ball angular momentum about its centre, in W
+
+NAMES = ("p_b", "P_b", "q_b", "L_b", "p_r", "P_r", "q_r", "L_r")
+SLICES = (P_B, MOM_B, Q_B, ANG_B, P_R, MOM_R, Q_R, ANG_R)
+
+
+def check_state(x: np.ndarray) -> np.ndarray:
+    """Return ``x`` as a float array of shape (26,), or raise ``ValueError``."""
+    x = np.asarray(x, dtype=float)
+    if x.shape != (STATE_SIZE,):
+        raise ValueError(f"thesis state must have shape (26,), got {x.shape}")
+    return x
+
+
+def split(x: np.ndarray) -> dict[str, np.ndarray]:
+    """The named parts of a state (views into ``x``)."""
+    return {name: x[s] for name, s in zip(NAMES, SLICES, strict=True)}
+
+
+def join(p_b, P_b, q_b, L_b, p_r, P_r, q_r, L_r) -> np.ndarray:
+    """Assemble a state vector from its parts (thesis (3.13) order)."""
+    return np.concatenate([p_b, P_b, q_b, L_b, p_r, P_r, q_r, L_r]).astype(float)

@@ -1,0 +1,214 @@
+"""``Trajectory``: the sampled record of one run — the common currency of every engine.
+
+The standalone simulator, the MuJoCo twin and the Rerun viewer all produce or consume this type.
+Arrays are sampled at ``times`` (N,); all vectors are in W unless noted.
+
+===============  =========  ===============================================================
+field            shape      meaning
+===============  =========  ===============================================================
+times            (N,)       s
+q_b              (N, 4)     body orientation, scalar-first
+w_b              (N, 3)     body angular velocity (rad/s)
+p_b              (N, 3)     body COM position (m)
+p_r              (N, 3)     ball centre position (m)
+v_r              (N, 3)     ball centre velocity ṗ_r (m/s)
+q_r              (N, 4)     ball orientation
+w_r              (N, 3)     ball angular velocity (rad/s)
+tau_b            (N, 3)     input torque in B (N m); z = 0 for the IMD
+contact_force    (N, 3)     ground reaction force on the ball F_r (N)
+reference        (N, 2)     θ_ref (rad)
+attitude         (N, 2)     θ, the swing angles of DESIGN §4 (rad)
+yaw              (N,)       ψ, the twist angle, unwrapped (rad)
+yaw_rate         (N,)       ψ̇ (rad/s), from q_b and w_b (no numerical differentiation)
+residuals        (N, K)     constraint residuals, columns named by ``residual_names``
+energy           (N,)       total mechanical energy (J)
+metadata         dict       variant, controller, reference, parameters, versions, status, …
+===============  =========  ===============================================================
+
+``metadata["status"]`` is ``"ok"`` for a completed run, otherwise the reason it ended early
+(``"fell"``, ``"non_finite"``, ``"solver_failure"``) with ``metadata["reason"]`` explaining it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+
+from . import quaternion as quat
+
+ARRAY_FIELDS = (
+    "times",
+    "q_b",
+    "w_b",
+    "p_b",
+    "p_r",
+    "v_r",
+    "q_r",
+    "w_r",
+    "tau_b",
+    "contact_force",
+    "reference",
+    "attitude",
+    "yaw",
+    "yaw_rate",
+    "residuals",
+    "energy",
+)
+
+FORMAT_VERSION = 1
+
+
+def attitude_series(q_b: np.ndarray, w_b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(θ (N,2), unwrapped ψ (N,), ψ̇ (N,)) from body quaternions and angular velocities.
+
+    ψ = 2 atan2(q_z, q_w) (DESIGN §4 twist), so ψ̇ = 2 (q_w q̇_z − q_z q̇_w) / (q_w² + q_z²) with
+    q̇ = ½ ω ∘ q (thesis (3.36)).
+    """
+    n = len(q_b)
+    theta = np.empty((n, 2))
+    psi = np.empty(n)
+    psi_dot = np.empty(n)
+    for i in range(n):
+        q = q_b[i] / np.linalg.norm(q_b[i])
+        theta[i], psi[i] = quat.swing_twist(q)
+        dq = quat.rate(q, w_b[i])
+        psi_dot[i] = 2.0 * (q[0] * dq[3] - q[3] * dq[0]) / (q[0] ** 2 + q[3] ** 2)
+    return theta, np.unwrap(psi), psi_dot
+
+
+@dataclass
+class Trajectory:
+    """Sampled run record; see the module docstring for the fields."""
+
+    times: np.ndarray
+    q_b: np.ndarray
+    w_b: np.ndarray
+    p_b: np.ndarray
+    p_r: np.ndarray
+    v_r: np.ndarray
+    q_r: np.ndarray
+    w_r: np.ndarray
+    tau_b: np.ndarray
+    contact_force: np.ndarray
+    reference: np.ndarray
+    attitude: np.ndarray
+    yaw: np.ndarray
+    yaw_rate: np.ndarray
+    residuals: np.ndarray
+    energy: np.ndarray
+    residual_names: tuple[str, ...] = ()
+    metadata: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n = len(self.times)
+        widths = {"q_b": 4, "q_r": 4, "reference": 2, "attitude": 2}
+        for name in ARRAY_FIELDS:
+            value = np.asarray(getattr(self, name), dtype=float)
+            setattr(self, name, value)
+            if len(value) != n:
+                raise ValueError(f"Trajectory.{name} has {len(value)} samples, times has {n}")
+            if name in ("times", "yaw", "yaw_rate", "energy"):
+                expected = (n,)
+            elif name == "residuals":
+                expected = (n, len(self.residual_names))
+            else:
+                expected = (n, widths.get(name, 3))
+            if value.shape != expected:
+                raise ValueError(f"Trajectory.{name} must have shape {expected}, got {value.shape}")
+        self.residual_names = tuple(self.residual_names)
+
+    # -- convenience -----------------------------------------------------------------------------
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+    @property
+    def status(self) -> str:
+        return self.metadata.get("status", "ok")
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    @property
+    def max_residual(self) -> np.ndarray:
+        """Largest constraint residual per sample (N,)."""
+        if self.residuals.shape[1] == 0:
+            return np.zeros(len(self))
+        return self.residuals.max(axis=1)
+
+    @property
+    def attitude_error(self) -> np.ndarray:
+        """θ_ref − θ (N, 2), rad."""
+        return self.reference - self.attitude
+
+    def residual(self, name: str) -> np.ndarray:
+        """One named residual column (N,)."""
+        return self.residuals[:, self.residual_names.index(name)]
+
+    # -- files -----------------------------------------------------------------------------------
+
+    def save(self, path: str | Path) -> Path:
+        """Write a ``.npz`` atomically (temporary file in the same folder, then rename)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        arrays = {name: getattr(self, name) for name in ARRAY_FIELDS}
+        arrays["residual_names"] = np.array(self.residual_names, dtype=str)
+        meta = {"format_version": FORMAT_VERSION, **self.metadata}
+        arrays["metadata_json"] = np.array(json.dumps(meta, default=_json_default))
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez_compressed(fh, **arrays)
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual file mode
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trajectory:
+        """Read a file written by :meth:`save`; raises ``ValueError`` for a file that is not one."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                missing = [n for n in (*ARRAY_FIELDS, "metadata_json") if n not in data.files]
+                if missing:
+                    raise ValueError(
+                        f"{path}: not a ballbot trajectory (missing {', '.join(missing)})"
+                    )
+                arrays = {name: data[name] for name in ARRAY_FIELDS}
+                names = tuple(str(s) for s in data["residual_names"])
+                meta = json.loads(str(data["metadata_json"]))
+        except (OSError, EOFError) as exc:
+            raise ValueError(f"{path}: cannot read trajectory ({exc})") from None
+        except Exception as exc:  # zipfile.BadZipFile, pickle refusal, JSON errors
+            if isinstance(exc, ValueError) and str(exc).startswith(str(path)):
+                raise
+            raise ValueError(f"{path}: not a ballbot trajectory file ({exc})") from None
+        return cls(**arrays, residual_names=names, metadata=meta)
+
+    def slice(self, start: int, stop: int | None = None) -> Trajectory:
+        """Samples [start, stop) as a new trajectory (same metadata)."""
+        kw = {name: getattr(self, name)[start:stop] for name in ARRAY_FIELDS}
+        return Trajectory(**kw, residual_names=self.residual_names, metadata=dict(self.metadata))
+
+
+def _json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def field_names() -> tuple[str, ...]:
+    return tuple(f.name for f in fields(Trajectory))

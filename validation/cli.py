@@ -1,0 +1,408 @@
+"""The ``ballbot`` command.
+
+``ballbot simulate …`` runs one closed-loop scenario and writes ``trajectory.npz``,
+``summary.json`` and PNG plots into ``--out``. Bad flags or files end with a message naming the
+problem and exit status 2, before anything is written; a run that falls or diverges writes its
+(complete) record with the failure recorded and exits with status 2 as well.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from ballbot.model import VARIANTS, BallbotParams, ParameterError, SpatialModel
+from ballbot.model.analysis import steady_metrics
+from ballbot.model.controllers import CONTROLLERS, DEFAULT_GAINS, Gains, make_controller
+from ballbot.model.references import REFERENCES, make_reference
+from ballbot.model.simulation import PACKAGE_VERSION, SimulationOptions, StandaloneSimulator
+from ballbot.model.spatial import RESIDUAL_NAMES
+
+from . import plots
+from .staging import StagedOutput
+
+EXIT_USAGE = 2
+ENGINES = ("standalone",)
+
+# Constraint residuals proper (thesis constraints 1–4); the quaternion norm is bookkeeping.
+CONSTRAINT_RESIDUALS = tuple(n for n in RESIDUAL_NAMES if n != "quaternion_norm")
+
+
+class UsageError(Exception):
+    """Bad input from the user: printed as ``ballbot: error: …`` with exit status 2."""
+
+
+def _number(kind: str, minimum: float | None = None, strict: bool = True):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{kind} must be finite, got {text!r}")
+        if minimum is not None and (value <= minimum if strict else value < minimum):
+            relation = ">" if strict else ">="
+            raise argparse.ArgumentTypeError(f"{kind} must be {relation} {minimum:g}, got {text}")
+        return value
+
+    return parse
+
+
+positive = _number("value", 0.0)
+non_negative = _number("value", 0.0, strict=False)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ballbot",
+        description="Ballbot workbench: the 3D ballbot model of İnal (Bilkent 2012) as software.",
+    )
+    parser.add_argument("--version", action="version", version=f"ballbot {PACKAGE_VERSION}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    sim = sub.add_parser(
+        "simulate",
+        help="run one closed-loop scenario and write trajectory, summary and plots",
+        description="Run one closed-loop scenario (thesis §3.3, §4.3) and write "
+        "DIR/trajectory.npz, DIR/summary.json and PNG plots.",
+    )
+    sim.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="standalone",
+        help="simulator (default: standalone thesis model)",
+    )
+    sim.add_argument(
+        "--variant",
+        choices=VARIANTS,
+        default="ball_yaw",
+        help="3D model variant, thesis §3.2 (default: ball_yaw)",
+    )
+    sim.add_argument(
+        "--controller",
+        choices=CONTROLLERS,
+        default="id3d",
+        help="attitude controller, thesis §4.1 (default: id3d)",
+    )
+    sim.add_argument(
+        "--reference",
+        choices=REFERENCES,
+        default="circle",
+        help="attitude reference (default: circle, thesis (4.6)-(4.7))",
+    )
+    sim.add_argument(
+        "--amplitude",
+        type=non_negative,
+        default=10.0,
+        metavar="DEG",
+        help="reference amplitude A_max in degrees (default 10)",
+    )
+    sim.add_argument(
+        "--period",
+        type=positive,
+        default=5.0,
+        metavar="S",
+        help="reference period t_cycle in seconds (default 5)",
+    )
+    sim.add_argument(
+        "--t-setup",
+        type=non_negative,
+        default=10.0,
+        metavar="S",
+        help="spiral-out duration in seconds (default 10)",
+    )
+    sim.add_argument(
+        "--heading",
+        type=_number("heading"),
+        default=0.0,
+        metavar="DEG",
+        help="direction of travel for --reference line, degrees from x (default 0)",
+    )
+    sim.add_argument(
+        "--duration",
+        type=positive,
+        default=60.0,
+        metavar="S",
+        help="simulated time in seconds (default 60)",
+    )
+    sim.add_argument(
+        "--kp",
+        type=non_negative,
+        default=None,
+        help="tilt P gain (pd, id3d: N m/rad; id25: 1/s²); default per controller: "
+        + ", ".join(f"{k} {g.kp:g}" for k, g in DEFAULT_GAINS.items()),
+    )
+    sim.add_argument(
+        "--kd",
+        type=non_negative,
+        default=None,
+        help="tilt D gain (pd, id3d: N m s/rad; id25: 1/s); default per controller: "
+        + ", ".join(f"{k} {g.kd:g}" for k, g in DEFAULT_GAINS.items()),
+    )
+    sim.add_argument(
+        "--kp-yaw",
+        type=non_negative,
+        default=100.0,
+        help="yaw P gain, N m/rad (default 100; not used by the IMD)",
+    )
+    sim.add_argument(
+        "--kd-yaw",
+        type=non_negative,
+        default=50.0,
+        help="yaw D gain, N m s/rad (default 50; not used by the IMD)",
+    )
+    sim.add_argument(
+        "--feedforward",
+        action="store_true",
+        help="add reference acceleration feed-forward (id25, id3d; off in the thesis)",
+    )
+    sim.add_argument(
+        "--damping",
+        type=non_negative,
+        default=None,
+        metavar="D_v",
+        help="ball-ground viscous damping D_v, N m s/rad (default 0.5, erratum E6)",
+    )
+    sim.add_argument(
+        "--params",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="parameter file (keys: m_b, I_b, m_r, I_r, l, r, D_v, g)",
+    )
+    sim.add_argument(
+        "--settle",
+        type=non_negative,
+        default=10.0,
+        metavar="S",
+        help="time after t_setup before the steady window starts (default 10)",
+    )
+    sim.add_argument("--rtol", type=positive, default=1e-5, help="integrator rtol (default 1e-5)")
+    sim.add_argument("--atol", type=positive, default=1e-8, help="integrator atol (default 1e-8)")
+    sim.add_argument(
+        "--max-step",
+        type=positive,
+        default=0.1,
+        metavar="S",
+        help="largest integrator step (default 0.1 s)",
+    )
+    sim.add_argument(
+        "--reset-interval",
+        type=non_negative,
+        default=1.0,
+        metavar="S",
+        help="reset to the constraint manifold every S seconds (default 1; 0 = never)",
+    )
+    sim.add_argument(
+        "--sample-rate",
+        type=positive,
+        default=100.0,
+        metavar="HZ",
+        help="output samples per second (default 100)",
+    )
+    sim.add_argument(
+        "--fall-tilt",
+        type=positive,
+        default=60.0,
+        metavar="DEG",
+        help="tilt that ends the run as a fall (default 60)",
+    )
+    sim.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    sim.add_argument("--quiet", action="store_true", help="no progress output")
+    sim.set_defaults(func=cmd_simulate)
+    return parser
+
+
+class Progress:
+    """Progress on stderr: a rewriting line on a terminal, a line per 10 % otherwise."""
+
+    def __init__(self, label: str, enabled: bool = True) -> None:
+        self.label = label
+        self.enabled = enabled
+        self.tty = sys.stderr.isatty()
+        self.next_mark = 0.1
+        self.t0 = time.perf_counter()
+
+    def __call__(self, done: float, total: float) -> None:
+        if not self.enabled:
+            return
+        frac = done / total if total > 0 else 1.0
+        elapsed = time.perf_counter() - self.t0
+        line = f"{self.label}: {done:7.2f}/{total:g} s simulated ({100 * frac:5.1f} %), {elapsed:.1f} s"
+        if self.tty:
+            sys.stderr.write("\r" + line + ("\n" if frac >= 1.0 else ""))
+            sys.stderr.flush()
+        elif frac >= self.next_mark - 1e-9:
+            sys.stderr.write(line + "\n")
+            while self.next_mark <= frac + 1e-9:
+                self.next_mark += 0.1
+
+
+def load_params(args) -> BallbotParams:
+    params = BallbotParams.from_toml(args.params) if args.params else BallbotParams.thesis()
+    if args.damping is not None:
+        params = BallbotParams.from_mapping({**params.to_dict(), "D_v": args.damping})
+    return params
+
+
+def _steady_window_start(args) -> float:
+    if args.reference == "line":
+        return args.period  # after the manoeuvre
+    return args.t_setup if args.reference == "circle" else 0.0
+
+
+def cmd_simulate(args) -> int:
+    try:
+        params = load_params(args)
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
+    default = DEFAULT_GAINS[args.controller]
+    gains = Gains(
+        kp=default.kp if args.kp is None else args.kp,
+        kd=default.kd if args.kd is None else args.kd,
+        kp_yaw=args.kp_yaw,
+        kd_yaw=args.kd_yaw,
+    )
+    if args.reference == "circle" and args.duration < args.t_setup + args.settle + args.period:
+        raise UsageError(
+            f"--duration {args.duration:g} s leaves no whole period of {args.period:g} s after "
+            f"--t-setup {args.t_setup:g} s + --settle {args.settle:g} s for the steady window"
+        )
+    try:
+        model = SpatialModel(params, args.variant)
+        controller = make_controller(args.controller, model, gains, feedforward=args.feedforward)
+        reference = make_reference(
+            args.reference,
+            math.radians(args.amplitude),
+            args.period,
+            args.t_setup,
+            math.radians(args.heading),
+        )
+        options = SimulationOptions(
+            rtol=args.rtol,
+            atol=args.atol,
+            max_step=args.max_step,
+            reset_interval=args.reset_interval,
+            sample_rate=args.sample_rate,
+            fall_tilt_deg=args.fall_tilt,
+        )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} exists and is not a folder")
+
+    label = f"{args.engine} {args.variant}/{args.controller}"
+    sim = StandaloneSimulator(model, controller, reference, options)
+    traj = sim.run(args.duration, progress=Progress(label, not args.quiet))
+    traj.metadata["command"] = ["ballbot", *args.argv]
+    summary = make_summary(traj, args)
+
+    with StagedOutput(args.out) as stage:
+        traj.save(stage / "trajectory.npz")
+        (stage / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        window = summary["steady"]["window"] if summary["steady"] else None
+        for name, make in plots.FIGURES.items():
+            plots.save(make(traj, window), stage / name)
+
+    if traj.status != "ok":
+        print(
+            f"ballbot: error: run ended early ({traj.status}): {traj.metadata['reason']}; "
+            f"the partial record is in {args.out}",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    if not args.quiet:
+        s = summary["steady"]
+        if s:
+            print(
+                f"steady ({s['window']['t_start']:.2f}-{s['window']['t_end']:.2f} s): "
+                f"speed {s['speed_mps']:.4f} m/s, radius {s['radius_m']:.4f} m, "
+                f"yaw rate {s['yaw_rate_radps']:.4g} rad/s, attitude error rms "
+                f"{summary['attitude_error_deg']['rms_steady']:.4g} deg"
+            )
+        print(f"wrote {args.out}/trajectory.npz, summary.json, {', '.join(plots.FIGURES)}")
+    return 0
+
+
+def make_summary(traj, args) -> dict:
+    """``summary.json`` content: status, steady figures with their window, errors, residuals."""
+    steady = None
+    note = ""
+    period = args.period if args.reference == "circle" else None
+    if traj.ok:
+        try:
+            m = steady_metrics(traj, period, _steady_window_start(args), args.settle)
+            steady = {
+                "speed_mps": m.speed_mps,
+                "radius_m": m.radius_m,
+                "radius_fit_m": m.radius_fit_m,
+                "yaw_rate_radps": m.yaw_rate_radps,
+                "window": {**m.window.__dict__},
+                "window_rule": "whole reference periods ending at the last sample, starting no "
+                "earlier than t_setup + settle"
+                if period
+                else "[start + settle, end]",
+            }
+            errors = {
+                "rms_steady": m.attitude_error_rms_deg,
+                "max_steady": m.attitude_error_max_deg,
+            }
+        except ValueError as exc:
+            note = str(exc)
+            errors = {"rms_steady": None, "max_steady": None}
+    else:
+        note = f"run ended early: {traj.metadata.get('reason', '')}"
+        errors = {"rms_steady": None, "max_steady": None}
+    err_all = np.degrees(np.linalg.norm(traj.attitude_error, axis=1))
+    errors["max_overall"] = float(err_all.max()) if len(err_all) else None
+    residuals = {name: float(traj.residual(name).max()) for name in traj.residual_names}
+    meta = traj.metadata
+    return {
+        "status": traj.status,
+        "reason": meta.get("reason", ""),
+        "engine": meta.get("engine"),
+        "variant": meta.get("variant"),
+        "controller": meta.get("controller"),
+        "reference": meta.get("reference"),
+        "parameters": meta.get("parameters"),
+        "duration_s": meta.get("duration"),
+        "t_end_s": meta.get("t_end"),
+        "steady": steady,
+        "steady_note": note,
+        "attitude_error_deg": errors,
+        "max_constraint_residual": max((residuals[n] for n in CONSTRAINT_RESIDUALS), default=0.0),
+        "residuals_max": residuals,
+        "max_torque_Nm": float(np.nanmax(np.abs(traj.tau_b))) if len(traj) else None,
+        "max_ball_speed_mps": float(np.linalg.norm(traj.v_r[:, :2], axis=1).max())
+        if len(traj)
+        else None,
+        "wall_time_s": meta.get("wall_time_s"),
+        "n_function_evaluations": meta.get("n_function_evaluations"),
+        "options": meta.get("options"),
+        "versions": meta.get("versions"),
+        "command": meta.get("command"),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = parser.parse_args(argv)
+    args.argv = argv
+    try:
+        return args.func(args)
+    except UsageError as exc:
+        parser.exit(EXIT_USAGE, f"ballbot: error: {exc}\n")
+    except KeyboardInterrupt:
+        print("ballbot: interrupted; nothing was written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
