@@ -1,6 +1,6 @@
 """The simulation environment of thesis §3.3 for the 3D models.
 
-Adaptive Runge–Kutta 4(5) (``scipy.integrate.solve_ivp``, the counterpart of MATLAB's ode45),
+Adaptive Runge–Kutta 4(5) (``scipy.integrate.RK45``, the counterpart of MATLAB's ode45),
 relative tolerance 1e-5 and maximum step 0.1 s by default; quaternions normalised inside every
 evaluation (in :meth:`SpatialModel.kinematics`); every ``reset_interval`` (1 s) of simulated time
 the state is reset to the closest constraint-satisfying state (:meth:`SpatialModel.project`).
@@ -20,7 +20,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import scipy
-from scipy.integrate import solve_ivp
+from scipy.integrate import DOP853, LSODA, RK23, RK45, Radau
+from scipy.optimize import brentq
 
 from . import state as S
 from .controllers import Measurement
@@ -44,7 +45,7 @@ class SimulationOptions:
         rtol: relative tolerance (thesis: 1e-5).
         atol: absolute tolerance (the thesis does not state it; MATLAB's default is 1e-6).
         max_step: largest integrator step (s) (thesis: 0.1).
-        method: ``solve_ivp`` method, ``"RK45"`` (ode45's Dormand–Prince pair) by default.
+        method: scipy integrator, ``"RK45"`` (ode45's Dormand–Prince pair) by default.
         reset_interval: simulated time between resets to the constraint manifold (s); 0 = never.
         sample_rate: output samples per second (Hz).
         fall_tilt_deg: body tilt from vertical that counts as a fall (deg).
@@ -63,8 +64,13 @@ class SimulationOptions:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"simulation option {name} must be positive, got {v!r}")
+        if self.method not in _METHODS:
+            raise ValueError(f"unknown integrator {self.method!r}; choose one of {', '.join(_METHODS)}")
         if not (math.isfinite(self.reset_interval) and self.reset_interval >= 0):
             raise ValueError(f"reset_interval must be >= 0, got {self.reset_interval}")
+
+
+_METHODS = {"RK45": RK45, "DOP853": DOP853, "RK23": RK23, "Radau": Radau, "LSODA": LSODA}
 
 
 class _Abort(Exception):
@@ -124,17 +130,11 @@ class StandaloneSimulator:
             raise _Abort("non_finite", f"non-finite derivative at t = {t:.4f} s")
         return dx
 
-    def _tilt_event(self):
-        limit = math.cos(math.radians(self.options.fall_tilt_deg))
-
-        def event(t, x):
-            q = x[S.Q_B] / np.linalg.norm(x[S.Q_B])
-            zb_z = 1.0 - 2.0 * (q[1] ** 2 + q[2] ** 2)  # body z · world z
-            return zb_z - limit
-
-        event.terminal = True
-        event.direction = -1.0
-        return event
+    def _tilt_margin(self, x: np.ndarray) -> float:
+        """cos(tilt) − cos(fall tilt): negative once the body has fallen."""
+        q = x[S.Q_B] / np.linalg.norm(x[S.Q_B])
+        zb_z = 1.0 - 2.0 * (q[1] ** 2 + q[2] ** 2)  # body z · world z
+        return zb_z - math.cos(math.radians(self.options.fall_tilt_deg))
 
     def run(
         self,
@@ -150,63 +150,61 @@ class StandaloneSimulator:
         n_samples = math.floor(duration * opt.sample_rate + 1e-9) + 1
         sample_times = np.arange(n_samples) / opt.sample_rate
         states = np.empty((n_samples, S.STATE_SIZE))
-        filled = 0
+        states[0] = x
+        filled = 1  # samples recorded so far (sample_times[:filled])
         status, reason = "ok", ""
         t = 0.0
         segment = opt.reset_interval if opt.reset_interval > 0 else duration
-        event = self._tilt_event()
+        tilt_margin = self._tilt_margin
         wall0 = time.perf_counter()
         n_resets = 0
         max_reset_correction = 0.0
         nfev = 0
-        while t < duration - 1e-12:
+        while t < duration - 1e-12 and status == "ok":
             t_end = min(t + segment, duration)
-            last = t_end >= duration - 1e-12
-            # Samples in [t, t_end) — plus t_end itself on the last segment — then t_end, whose
-            # state is where the next segment starts after the reset.
-            upper = sample_times <= t_end + 1e-12 if last else sample_times < t_end - 1e-12
-            seg_samples = sample_times[(sample_times >= t - 1e-12) & upper]
-            t_eval = (
-                np.append(seg_samples, t_end)
-                if (not len(seg_samples) or seg_samples[-1] < t_end - 1e-12)
-                else seg_samples
-            )
-            try:
-                sol = solve_ivp(
-                    self._rhs,
-                    (t, t_end),
-                    x,
-                    method=opt.method,
-                    t_eval=t_eval,
-                    rtol=opt.rtol,
-                    atol=opt.atol,
-                    max_step=opt.max_step,
-                    events=event,
+            try:  # the constructor evaluates the derivative at t already
+                solver = _METHODS[opt.method](
+                    self._rhs, t, x, t_end, rtol=opt.rtol, atol=opt.atol, max_step=opt.max_step
                 )
             except _Abort as exc:
                 status, reason = exc.status, exc.reason
                 break
-            nfev += sol.nfev
-            k = min(sol.y.shape[1], len(seg_samples))
-            states[filled : filled + k] = sol.y.T[:k]
-            filled += k
-            if sol.status == -1:
-                status = "solver_failure"
-                reason = f"integrator failed at t = {sol.t[-1]:.4f} s: {sol.message}"
+            while solver.status == "running":
+                t_old = solver.t
+                try:
+                    message = solver.step()
+                except _Abort as exc:
+                    status, reason = exc.status, exc.reason
+                    break
+                if solver.status == "failed":
+                    status = "solver_failure"
+                    reason = f"integrator failed at t = {t_old:.4f} s: {message}"
+                    break
+                dense = solver.dense_output()
+                t_new = solver.t
+                if tilt_margin(solver.y) < 0.0:  # fell during this step: locate the crossing
+                    t_new = brentq(lambda s, d=dense: tilt_margin(d(s)), t_old, solver.t, xtol=1e-9)
+                    status = "fell"
+                    reason = (
+                        f"body tilt exceeded {opt.fall_tilt_deg:g} deg at t = {t_new:.3f} s"
+                    )
+                while filled < n_samples and sample_times[filled] <= t_new + 1e-12:
+                    states[filled] = dense(sample_times[filled])
+                    filled += 1
+                if status != "ok":
+                    break
+            nfev += solver.nfev
+            if status != "ok":
                 break
-            if sol.status == 1:
-                t_fall = float(sol.t_events[0][0])
-                status = "fell"
-                reason = f"body tilt exceeded {opt.fall_tilt_deg:g} deg at t = {t_fall:.3f} s"
-                break
-            x_end = sol.y[:, -1]
+            x_end = solver.y
             t = t_end
-            if opt.reset_interval > 0 and not last:
-                x_new = self.model.project(x_end)
-                correction = float(np.max(np.abs(x_new - x_end)))
-                max_reset_correction = max(max_reset_correction, correction)
-                x = x_new
+            if opt.reset_interval > 0 and t < duration - 1e-12:
+                x = self.model.project(x_end)
+                max_reset_correction = max(max_reset_correction, float(np.max(np.abs(x - x_end))))
                 n_resets += 1
+                # a sample exactly at the reset time records the reset state
+                if filled and abs(sample_times[filled - 1] - t) < 1e-12:
+                    states[filled - 1] = x
             else:
                 x = x_end
             if progress is not None:

@@ -1,0 +1,210 @@
+"""Invariants of the 3D free-body model (thesis §3.2): energy, power balance, constraints,
+momentum, inverse dynamics, symmetry."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from ballbot.model import BallbotParams, SpatialModel
+from ballbot.model import quaternion as quat
+from ballbot.model import state as S
+from conftest import VARIANTS, random_state
+from scipy.integrate import solve_ivp
+
+
+def _tau(model, rng, scale=5.0):
+    return rng.normal(size=model.n_inputs) * scale
+
+
+def test_unknown_variant_is_rejected(params):
+    with pytest.raises(ValueError, match="unknown variant 'rigid'"):
+        SpatialModel(params, "rigid")
+
+
+def test_input_shape_is_checked(params):
+    x = SpatialModel(params, "imd").consistent_state()
+    with pytest.raises(ValueError, match="tau_z must be 0"):
+        SpatialModel(params, "imd").derivative(x, [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+        SpatialModel(params, "ball_yaw").derivative(x, [1.0, 2.0])
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_upright_rest_is_an_equilibrium(params, variant):
+    m = SpatialModel(params, variant)
+    x = m.consistent_state()
+    u = m.solve(x, np.zeros(m.n_inputs))
+    g = params.g
+    for a in (u.Pdot_b, u.Pdot_r, u.Ldot_b, u.Ldot_r, u.wdot_b, u.wdot_r):
+        assert np.max(np.abs(a)) < 1e-10
+    assert u.F_r == pytest.approx([0.0, 0.0, (params.m_b + params.m_r) * g], abs=1e-9)
+    assert u.F_b == pytest.approx([0.0, 0.0, params.m_b * g], abs=1e-9)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_energy_is_conserved_without_input_or_damping(params, rng, variant):
+    """DESIGN §3: with τ = 0 and D_v = 0 the constraint forces do no work.
+
+    Relative drift is taken against the initial *kinetic* energy (stricter than against the
+    total, which includes ~400 J of potential energy); 1e-8 over 2 s at rtol = atol = 1e-12.
+    """
+    m = SpatialModel(dataclasses.replace(params, D_v=0.0), variant)
+    x0 = random_state(m, rng)
+    tau = np.zeros(m.n_inputs)
+    sol = solve_ivp(lambda t, x: m.derivative(x, tau), (0.0, 2.0), x0, method="DOP853",
+                    rtol=1e-12, atol=1e-12, t_eval=np.linspace(0.0, 2.0, 41))
+    assert sol.success
+    energy = np.array([m.energy(x) for x in sol.y.T])
+    kinetic0 = m.kinetic_energy(x0)
+    assert kinetic0 > 1.0  # a genuinely moving state
+    assert np.max(np.abs(energy - energy[0])) / kinetic0 <= 1e-8
+    # and the state really moved: energy exchanged between kinetic and potential
+    assert np.ptp([m.kinetic_energy(x) for x in sol.y.T]) > 1e-3
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_power_balance(params, rng, variant):
+    """dE/dt = τ_W · (ω_b − ω_r) − D_v |ω_r,xy|² exactly: constraint forces do no work, the
+    input torque acts between body and ball, the damper on the ball (thesis (3.39), E3)."""
+    m = SpatialModel(dataclasses.replace(params, D_v=1.7), variant)
+    for _ in range(5):
+        x = random_state(m, rng)
+        tau = _tau(m, rng)
+        u = m.solve(x, tau)
+        k = m.kinematics(x)
+        dE = (k.v_b @ u.Pdot_b + k.w_b @ u.Ldot_b + k.v_r @ u.Pdot_r + k.w_r @ u.Ldot_r
+              + params.g * (params.m_b * k.v_b[2] + params.m_r * k.v_r[2]))
+        tau_w = k.R_b @ u.tau_b
+        expected = tau_w @ (k.w_b - k.w_r) - m.damping * (k.w_r[0] ** 2 + k.w_r[1] ** 2)
+        assert dE == pytest.approx(expected, rel=1e-9, abs=1e-9)
+
+
+def test_unconstrained_ignores_damping(params, rng):
+    x = random_state(SpatialModel(params, "unconstrained"), rng)
+    d0 = SpatialModel(dataclasses.replace(params, D_v=0.0), "unconstrained").derivative(x, [1, 2, 3])
+    d1 = SpatialModel(dataclasses.replace(params, D_v=3.0), "unconstrained").derivative(x, [1, 2, 3])
+    assert np.array_equal(d0, d1)
+    d2 = SpatialModel(dataclasses.replace(params, D_v=3.0), "damped").derivative(x, [1, 2, 3])
+    assert not np.allclose(d0, d2)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_solved_accelerations_keep_velocity_constraints(params, rng, variant):
+    """The acceleration-level constraints (3.31), (3.33), (3.41), (3.48) are the time derivatives
+    of the velocity constraints: along ẋ the velocity residuals do not change (central
+    difference, h = 1e-6, error O(h²) ≈ 1e-10 relative to rates of ~10)."""
+    m = SpatialModel(params, variant)
+    x = random_state(m, rng)
+    dx = m.derivative(x, _tau(m, rng))
+
+    def velocity_residual(y):
+        k = m.kinematics(y)
+        return m.velocity_jacobian(k) @ np.concatenate([k.v_b, k.w_b, k.v_r, k.w_r])
+
+    h = 1e-6
+    rate = (velocity_residual(x + h * dx) - velocity_residual(x - h * dx)) / (2 * h)
+    assert np.max(np.abs(rate)) < 1e-7
+    # while an arbitrary direction does change them (the check has teeth)
+    wrong = dx.copy()
+    wrong[S.ANG_B] += 1.0
+    rate_wrong = (velocity_residual(x + h * wrong) - velocity_residual(x - h * wrong)) / (2 * h)
+    assert np.max(np.abs(rate_wrong)) > 1e-2
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_newton_on_the_whole_robot(params, rng, variant):
+    """Internal force F_b cancels: Ṗ_b + Ṗ_r = F_r + (m_b + m_r) g_w (thesis (3.15)+(3.16));
+    the ball's yaw constraint torque is the only vertical torque on the ball from outside."""
+    m = SpatialModel(params, variant)
+    x = random_state(m, rng)
+    u = m.solve(x, _tau(m, rng))
+    gravity = np.array([0.0, 0.0, -(params.m_b + params.m_r) * params.g])
+    assert u.Pdot_b + u.Pdot_r == pytest.approx(u.F_r + gravity, abs=1e-9)
+    if variant in ("unconstrained", "damped"):
+        assert u.tau_rz == 0.0
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_consistent_state_and_projection(params, rng, variant):
+    m = SpatialModel(params, variant)
+    x = random_state(m, rng)
+    assert m.residuals(x).max() < 1e-13
+    assert np.allclose(m.project(x), x, atol=1e-13)  # idempotent on the manifold
+    # a perturbed state is brought back, and the velocity change is the kinetic-energy-closest one
+    noisy = x + rng.normal(size=26) * 1e-3
+    noisy[S.Q_B] = quat.normalize(noisy[S.Q_B])
+    noisy[S.Q_R] = quat.normalize(noisy[S.Q_R])
+    y = m.project(noisy)
+    assert m.residuals(y).max() < 1e-12
+    k = m.kinematics(noisy)
+    ky = m.kinematics(y)
+    dv = np.concatenate([k.v_b - ky.v_b, k.w_b - ky.w_b, k.v_r - ky.v_r, k.w_r - ky.w_r])
+    J = m.velocity_jacobian(ky)
+    mass = np.zeros((12, 12))
+    mass[0:3, 0:3] = params.m_b * np.eye(3)
+    mass[3:6, 3:6] = ky.I_bw
+    mass[6:9, 6:9] = params.m_r * np.eye(3)
+    mass[9:12, 9:12] = params.I_r * np.eye(3)
+    null = np.linalg.svd(J)[2][J.shape[0]:].T  # basis of admissible velocities
+    assert np.max(np.abs(null.T @ mass @ dv)) < 1e-10
+
+
+@pytest.mark.parametrize("variant", ["unconstrained", "ball_yaw", "imd"])
+def test_inverse_dynamics_achieves_imposed_angular_momentum_rate(params, rng, variant):
+    """Thesis (4.2)–(4.5): the solved torque, applied forward, gives the imposed L̇_b."""
+    m = SpatialModel(params, variant)
+    for _ in range(5):
+        x = random_state(m, rng)
+        target = rng.normal(size=m.n_inputs) * 20.0
+        sol = m.inverse_dynamics(x, target)
+        forward = m.solve(x, sol.tau_b)
+        assert forward.Ldot_b[: m.n_inputs] == pytest.approx(target, abs=1e-10 * 20)
+        # the whole solution agrees, not only the imposed rows
+        assert forward.wdot_b == pytest.approx(sol.wdot_b, abs=1e-10)
+        assert forward.F_r == pytest.approx(sol.F_r, abs=1e-8)
+        if variant == "imd":
+            assert sol.tau_b[2] == 0.0
+
+
+def mirror_state(x):
+    """Reflection y → −y: positions and momenta S v, angular quantities (pseudo-vectors)
+    −S ω, quaternions [w, −x, y, −z] (S = diag(1, −1, 1))."""
+    y = x.copy()
+    for sl in (S.P_B, S.MOM_B, S.P_R, S.MOM_R):
+        y[sl] = x[sl] * np.array([1.0, -1.0, 1.0])
+    for sl in (S.ANG_B, S.ANG_R):
+        y[sl] = x[sl] * np.array([-1.0, 1.0, -1.0])
+    for sl in (S.Q_B, S.Q_R):
+        y[sl] = x[sl] * np.array([1.0, -1.0, 1.0, -1.0])
+    return y
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_mirror_symmetry_open_loop(params, rng, variant):
+    """Mirrored initial state and mirrored input (τ_b → −S τ_b) ⇒ mirrored trajectory."""
+    m = SpatialModel(params, variant)
+    x0 = random_state(m, rng)
+    a = rng.normal(size=3) * 3
+
+    def tau(t):
+        full = a * np.sin(3 * t + np.arange(3))
+        return full[: m.n_inputs] if variant != "imd" else np.array([full[0], full[1]])
+
+    def tau_mirror(t):
+        full = np.concatenate([tau(t), np.zeros(3 - m.n_inputs)]) * np.array([-1.0, 1.0, -1.0])
+        return full[: m.n_inputs]
+
+    kw = dict(method="DOP853", rtol=1e-11, atol=1e-12, t_eval=np.linspace(0, 1.5, 16))
+    sol = solve_ivp(lambda t, x: m.derivative(x, tau(t)), (0, 1.5), x0, **kw)
+    sol_m = solve_ivp(lambda t, x: m.derivative(x, tau_mirror(t)), (0, 1.5), mirror_state(x0), **kw)
+    assert sol.success and sol_m.success
+    for xa, xb in zip(sol.y.T, sol_m.y.T, strict=True):
+        assert np.max(np.abs(mirror_state(xa) - xb)) < 1e-8
+
+
+def test_inertia_parameters_enter(params, rng):
+    """Changing I_b changes the dynamics (guards against an unused field)."""
+    m1 = SpatialModel(params, "ball_yaw")
+    m2 = SpatialModel(BallbotParams(I_b=(12.0, 12.48, 0.66)), "ball_yaw")
+    x = random_state(m1, rng)
+    assert not np.allclose(m1.derivative(x, [1, 0, 0]), m2.derivative(x, [1, 0, 0]))
