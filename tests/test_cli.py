@@ -1,0 +1,101 @@
+"""The ``ballbot simulate`` command as a user runs it."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from ballbot.model.trajectory import Trajectory
+from ballbot.validation.cli import main
+
+FAST = ["--t-setup", "1", "--settle", "1", "--period", "2", "--duration", "6", "--quiet"]
+OUTPUTS = {"trajectory.npz", "summary.json", "attitude.png", "attitude_error.png",
+           "ball_path.png", "yaw_rate.png"}
+
+
+def test_simulate_writes_trajectory_summary_and_plots(tmp_path):
+    out = tmp_path / "run"
+    assert main(["simulate", "--variant", "imd", "--controller", "id3d", *FAST, "--out", str(out)]) == 0
+    assert {p.name for p in out.iterdir()} == OUTPUTS
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    assert set(summary["steady"]) >= {"speed_mps", "radius_m", "yaw_rate_radps", "window"}
+    assert summary["steady"]["window"] == {"t_start": 2.0, "t_end": 6.0, "periods": 2}
+    assert set(summary["attitude_error_deg"]) >= {"rms_steady", "max_steady"}
+    assert summary["variant"] == "imd" and summary["controller"]["name"] == "id3d"
+    traj = Trajectory.load(out / "trajectory.npz")
+    assert len(traj) == 601 and traj.metadata["command"][:2] == ["ballbot", "simulate"]
+    for png in OUTPUTS - {"trajectory.npz", "summary.json"}:
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob(".*partial*"))
+
+
+def test_params_file_and_damping_flag(tmp_path):
+    params = tmp_path / "robot.toml"
+    params.write_text("m_b = 40.0\n")
+    out = tmp_path / "run"
+    assert main(["simulate", "--params", str(params), "--damping", "3.68", "--controller", "pd",
+                 *FAST, "--out", str(out)]) == 0
+    meta = json.loads((out / "summary.json").read_text())["parameters"]
+    assert meta["m_b"] == 40.0 and meta["D_v"] == 3.68
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--variant", "rigid"], "invalid choice: 'rigid'"),
+        (["--controller", "lqr"], "invalid choice: 'lqr'"),
+        (["--engine", "bullet"], "invalid choice: 'bullet'"),
+        (["--amplitude", "-3"], "must be >= 0"),
+        (["--duration", "abc"], "must be a number"),
+        (["--period", "0"], "must be > 0"),
+        (["--damping", "nan"], "must be finite"),
+        (["--duration", "5", "--t-setup", "10"], "leaves no whole period"),
+    ],
+)
+def test_bad_flags_exit_2_and_write_nothing(tmp_path, capsys, flags, message):
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--out", str(out), "--quiet", *flags])
+    assert info.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists() and not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [("m_b = -1\n", "m_b must be positive"), ("m_b = \n", "not valid TOML"),
+     ("wheels = 3\n", "unknown parameter")],
+)
+def test_bad_params_file_exits_2(tmp_path, capsys, text, message):
+    params = tmp_path / "bad.toml"
+    params.write_text(text)
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--params", str(params), "--out", str(tmp_path / "run"), *FAST])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_diverging_run_exits_2_with_its_record(tmp_path, capsys):
+    """A controller too weak to hold the body: it falls, the record says so, exit status 2."""
+    out = tmp_path / "run"
+    code = main(["simulate", "--controller", "pd", "--kp", "50", "--kd", "1", *FAST, "--out", str(out)])
+    assert code == 2
+    assert "run ended early (fell)" in capsys.readouterr().err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "fell" and summary["steady"] is None
+    assert Trajectory.load(out / "trajectory.npz").status == "fell"
+
+
+def test_console_script(tmp_path):
+    """The installed ``ballbot`` entry point (the venv's bin folder, as ``make test`` installs it)."""
+    exe = Path(sys.executable).parent / "ballbot"
+    res = subprocess.run([str(exe), "simulate", "--help"], capture_output=True, text=True)
+    assert res.returncode == 0 and "--variant" in res.stdout
+    res = subprocess.run([str(exe), "simulate", "--variant", "x", "--out", str(tmp_path / "o")],
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and "invalid choice" in res.stderr and "Traceback" not in res.stderr
+    assert list(tmp_path.iterdir()) == []
