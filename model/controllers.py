@@ -29,6 +29,7 @@ from .references import ReferenceSample
 from .spatial import SpatialModel
 
 CONTROLLERS = ("pd", "id25", "id3d")
+TILT_RATES = ("world", "swing")
 
 
 @dataclass(frozen=True)
@@ -81,17 +82,29 @@ class _AttitudeController:
 
     name = "base"
 
-    def __init__(self, gains: Gains, actuated_yaw: bool) -> None:
+    def __init__(self, gains: Gains, actuated_yaw: bool, tilt_rate: str = "world") -> None:
+        if tilt_rate not in TILT_RATES:
+            raise ValueError(f"unknown tilt rate {tilt_rate!r}; choose {', '.join(TILT_RATES)}")
         self.gains = gains
         #: whether the plant actuates τ_z (False for the IMD, thesis §3.2.3)
         self.actuated_yaw = actuated_yaw
+        #: "world": ė uses ω_b,xy (DESIGN §4, the thesis's PD); "swing": the exact θ̇
+        self.tilt_rate = tilt_rate
 
     def errors(self, meas: Measurement, ref: ReferenceSample):
-        """(θ, e, ė, ψ): attitude, tilt error, its rate (world, DESIGN §4), yaw."""
+        """(θ, e, ė, ψ): attitude, tilt error, its rate, yaw.
+
+        With ``tilt_rate="world"`` (default, DESIGN §4) the measured tilt rate is ω_b,xy in W,
+        which for a body yawing at ψ̇ about its tilted z axis contains ψ̇ (z_x, z_y) that is not
+        a tilt rate; ``"swing"`` uses the exact θ̇ (:func:`quaternion.swing_rate`).
+        """
         theta, psi = quat.swing_twist(meas.q_b)
         e = ref.theta - theta
-        e_dot = ref.theta_dot - np.asarray(meas.w_b)[:2]
-        return theta, e, e_dot, psi
+        if self.tilt_rate == "world":
+            rate = np.asarray(meas.w_b)[:2]
+        else:
+            rate = quat.swing_rate(meas.q_b, np.asarray(meas.w_b))
+        return theta, e, ref.theta_dot - rate, psi
 
     def yaw_torque(self, meas: Measurement, ref: ReferenceSample, psi: float) -> float:
         if not self.actuated_yaw:
@@ -107,7 +120,12 @@ class _AttitudeController:
         return tau_b
 
     def describe(self) -> dict:
-        return {"name": self.name, "actuated_yaw": self.actuated_yaw, **self.gains.__dict__}
+        return {
+            "name": self.name,
+            "actuated_yaw": self.actuated_yaw,
+            "tilt_rate": self.tilt_rate,
+            **self.gains.__dict__,
+        }
 
 
 class PDController(_AttitudeController):
@@ -135,8 +153,9 @@ class ID25Controller(_AttitudeController):
         actuated_yaw: bool,
         feedforward: bool = False,
         damping: str = "ground",
+        tilt_rate: str = "world",
     ) -> None:
-        super().__init__(gains, actuated_yaw)
+        super().__init__(gains, actuated_yaw, tilt_rate)
         self.model = Decoupled25DModel(params, damping)
         self.feedforward = feedforward
         self._radius = params.r
@@ -161,8 +180,14 @@ class ID3DController(_AttitudeController):
 
     name = "id3d"
 
-    def __init__(self, gains: Gains, model: SpatialModel, feedforward: bool = False) -> None:
-        super().__init__(gains, actuated_yaw=model.n_inputs == 3)
+    def __init__(
+        self,
+        gains: Gains,
+        model: SpatialModel,
+        feedforward: bool = False,
+        tilt_rate: str = "world",
+    ) -> None:
+        super().__init__(gains, model.n_inputs == 3, tilt_rate)
         #: the controller's internal model (normally the plant's parameters and variant)
         self.model = model
         self.feedforward = feedforward
@@ -200,6 +225,7 @@ def make_controller(
     gains: Gains | None = None,
     feedforward: bool = False,
     params: BallbotParams | None = None,
+    tilt_rate: str = "world",
 ):
     """Controller by CLI name for a plant of ``plant_model``'s variant.
 
@@ -213,7 +239,7 @@ def make_controller(
     if name == "pd":
         if feedforward:
             raise ValueError("the pure PD controller has no feed-forward option")
-        return PDController(gains, actuated_yaw)
+        return PDController(gains, actuated_yaw, tilt_rate)
     if name == "id25":
-        return ID25Controller(gains, params, actuated_yaw, feedforward)
-    return ID3DController(gains, SpatialModel(params, plant_model.variant), feedforward)
+        return ID25Controller(gains, params, actuated_yaw, feedforward, tilt_rate=tilt_rate)
+    return ID3DController(gains, SpatialModel(params, plant_model.variant), feedforward, tilt_rate)

@@ -143,6 +143,27 @@ def swing_twist(q: np.ndarray) -> tuple[np.ndarray, float]:
     return np.array([-zb[1] * scale, zb[0] * scale]), float(psi)
 
 
+def swing_rate(q: np.ndarray, w_world: np.ndarray) -> np.ndarray:
+    """Time derivative of the swing angles θ of :func:`swing_twist` for angular velocity ``w``.
+
+    θ = (−z_y, z_x) α / h with z = R(q) e_z, h = ‖(z_x, z_y)‖, α = atan2(h, z_z); ż = w × z.
+    For small tilts θ̇ ≈ (w_x, w_y) only when the body does not yaw: a body spinning about its
+    tilted z axis at rate ψ̇ adds ψ̇ (z_x, z_y) to ω_xy but nothing to θ̇.
+    """
+    w0, x, y, z = q / np.linalg.norm(q)
+    zb = np.array([2 * (x * z + w0 * y), 2 * (y * z - w0 * x), 1 - 2 * (x * x + y * y)])
+    zd = np.cross(w_world, zb)
+    h = float(np.hypot(zb[0], zb[1]))
+    if h < 1e-8:  # α/h → 1 and its derivative → 0
+        return np.array([-zd[1], zd[0]])
+    alpha = float(np.arctan2(h, zb[2]))
+    h_dot = (zb[0] * zd[0] + zb[1] * zd[1]) / h
+    alpha_dot = zb[2] * h_dot - h * zd[2]
+    ratio = alpha / h
+    ratio_dot = (alpha_dot * h - alpha * h_dot) / (h * h)
+    return np.array([-zd[1] * ratio - zb[1] * ratio_dot, zd[0] * ratio + zb[0] * ratio_dot])
+
+
 def from_swing_twist(theta: np.ndarray, psi: float) -> np.ndarray:
     """Inverse of :func:`swing_twist`: ``q = q_swing(theta) ∘ q_twist(psi)``."""
     swing = from_rotation_vector(np.array([theta[0], theta[1], 0.0]))

@@ -65,7 +65,9 @@ class SimulationOptions:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"simulation option {name} must be positive, got {v!r}")
         if self.method not in _METHODS:
-            raise ValueError(f"unknown integrator {self.method!r}; choose one of {', '.join(_METHODS)}")
+            raise ValueError(
+                f"unknown integrator {self.method!r}; choose one of {', '.join(_METHODS)}"
+            )
         if not (math.isfinite(self.reset_interval) and self.reset_interval >= 0):
             raise ValueError(f"reset_interval must be >= 0, got {self.reset_interval}")
 
@@ -185,9 +187,7 @@ class StandaloneSimulator:
                 if tilt_margin(solver.y) < 0.0:  # fell during this step: locate the crossing
                     t_new = brentq(lambda s, d=dense: tilt_margin(d(s)), t_old, solver.t, xtol=1e-9)
                     status = "fell"
-                    reason = (
-                        f"body tilt exceeded {opt.fall_tilt_deg:g} deg at t = {t_new:.3f} s"
-                    )
+                    reason = f"body tilt exceeded {opt.fall_tilt_deg:g} deg at t = {t_new:.3f} s"
                 while filled < n_samples and sample_times[filled] <= t_new + 1e-12:
                     states[filled] = dense(sample_times[filled])
                     filled += 1

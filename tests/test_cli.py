@@ -10,13 +10,22 @@ from ballbot.model.trajectory import Trajectory
 from ballbot.validation.cli import main
 
 FAST = ["--t-setup", "1", "--settle", "1", "--period", "2", "--duration", "6", "--quiet"]
-OUTPUTS = {"trajectory.npz", "summary.json", "attitude.png", "attitude_error.png",
-           "ball_path.png", "yaw_rate.png"}
+OUTPUTS = {
+    "trajectory.npz",
+    "summary.json",
+    "attitude.png",
+    "attitude_error.png",
+    "ball_path.png",
+    "yaw_rate.png",
+}
 
 
 def test_simulate_writes_trajectory_summary_and_plots(tmp_path):
     out = tmp_path / "run"
-    assert main(["simulate", "--variant", "imd", "--controller", "id3d", *FAST, "--out", str(out)]) == 0
+    assert (
+        main(["simulate", "--variant", "imd", "--controller", "id3d", *FAST, "--out", str(out)])
+        == 0
+    )
     assert {p.name for p in out.iterdir()} == OUTPUTS
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok"
@@ -35,8 +44,23 @@ def test_params_file_and_damping_flag(tmp_path):
     params = tmp_path / "robot.toml"
     params.write_text("m_b = 40.0\n")
     out = tmp_path / "run"
-    assert main(["simulate", "--params", str(params), "--damping", "3.68", "--controller", "pd",
-                 *FAST, "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--params",
+                str(params),
+                "--damping",
+                "3.68",
+                "--controller",
+                "pd",
+                *FAST,
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     meta = json.loads((out / "summary.json").read_text())["parameters"]
     assert meta["m_b"] == 40.0 and meta["D_v"] == 3.68
 
@@ -65,8 +89,11 @@ def test_bad_flags_exit_2_and_write_nothing(tmp_path, capsys, flags, message):
 
 @pytest.mark.parametrize(
     ("text", "message"),
-    [("m_b = -1\n", "m_b must be positive"), ("m_b = \n", "not valid TOML"),
-     ("wheels = 3\n", "unknown parameter")],
+    [
+        ("m_b = -1\n", "m_b must be positive"),
+        ("m_b = \n", "not valid TOML"),
+        ("wheels = 3\n", "unknown parameter"),
+    ],
 )
 def test_bad_params_file_exits_2(tmp_path, capsys, text, message):
     params = tmp_path / "bad.toml"
@@ -82,7 +109,9 @@ def test_bad_params_file_exits_2(tmp_path, capsys, text, message):
 def test_diverging_run_exits_2_with_its_record(tmp_path, capsys):
     """A controller too weak to hold the body: it falls, the record says so, exit status 2."""
     out = tmp_path / "run"
-    code = main(["simulate", "--controller", "pd", "--kp", "50", "--kd", "1", *FAST, "--out", str(out)])
+    code = main(
+        ["simulate", "--controller", "pd", "--kp", "50", "--kd", "1", *FAST, "--out", str(out)]
+    )
     assert code == 2
     assert "run ended early (fell)" in capsys.readouterr().err
     summary = json.loads((out / "summary.json").read_text())
@@ -95,7 +124,10 @@ def test_console_script(tmp_path):
     exe = Path(sys.executable).parent / "ballbot"
     res = subprocess.run([str(exe), "simulate", "--help"], capture_output=True, text=True)
     assert res.returncode == 0 and "--variant" in res.stdout
-    res = subprocess.run([str(exe), "simulate", "--variant", "x", "--out", str(tmp_path / "o")],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [str(exe), "simulate", "--variant", "x", "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+    )
     assert res.returncode == 2 and "invalid choice" in res.stderr and "Traceback" not in res.stderr
     assert list(tmp_path.iterdir()) == []

@@ -36,10 +36,14 @@ def circle_run(variant, controller, kp, kd, feedforward=False, duration=30.0):
 def test_pd_error_shrinks_with_gain_but_does_not_vanish():
     """Figs 4.4–4.5 (ball_yaw) and 4.6 (IMD): measured 1.44°, 0.68°, 0.22° (ball_yaw) and
     2.41°, 1.16° (IMD) rms; the error falls roughly as 1/Kp and never reaches zero."""
-    by = [circle_run("ball_yaw", "pd", kp, kd).attitude_error_rms_deg
-          for kp, kd in ((500, 25), (1000, 50), (3000, 60))]
+    by = [
+        circle_run("ball_yaw", "pd", kp, kd).attitude_error_rms_deg
+        for kp, kd in ((500, 25), (1000, 50), (3000, 60))
+    ]
     assert by[0] > by[1] > by[2] > 0.1
-    imd = [circle_run("imd", "pd", kp, kd).attitude_error_rms_deg for kp, kd in ((300, 15), (1000, 50))]
+    imd = [
+        circle_run("imd", "pd", kp, kd).attitude_error_rms_deg for kp, kd in ((300, 15), (1000, 50))
+    ]
     assert imd[0] > imd[1] > 0.5
 
 
@@ -100,8 +104,9 @@ def test_controllers_need_only_measurements(params, name, variant):
     m = SpatialModel(params, variant)
     c = make_controller(name, m)
     q = quat.from_rotation_vector([0.05, -0.02, 0.3])
-    meas = Measurement(1.0, q, np.array([0.1, 0.0, 0.2]), np.array([1.0, 2.0, 0.106]),
-                       np.array([0.5, -0.2, 0.0]))
+    meas = Measurement(
+        1.0, q, np.array([0.1, 0.0, 0.2]), np.array([1.0, 2.0, 0.106]), np.array([0.5, -0.2, 0.0])
+    )
     tau = c.torque(meas, CircleReference(A10, 5.0, 10.0)(1.0))
     assert tau.shape == (3,) and np.all(np.isfinite(tau))
     if variant == "imd":
@@ -113,3 +118,17 @@ def test_make_controller_rejects_unknown_names(params):
         make_controller("lqr", SpatialModel(params, "ball_yaw"))
     with pytest.raises(ValueError, match="gain kp"):
         Gains(-1.0, 1.0)
+
+
+def test_imd_tracking_error_comes_from_the_world_frame_tilt_rate():
+    """The thesis finds the IMD under 3D ID far worse than ball_yaw (Fig 4.11; here 4.7° vs
+    0.19°). The cause measured here: the D term uses ω_b,xy as the tilt rate (DESIGN §4), and
+    the yawing IMD body (ψ̇ ≈ −2.4 rad/s) adds ψ̇ (z_x, z_y) ≈ 0.4 rad/s to it. With the exact
+    swing-angle rate the IMD tracks as well as ball_yaw."""
+    world = circle_run("imd", "id3d", 1000, 200).attitude_error_rms_deg
+    p = BallbotParams.thesis()
+    m = SpatialModel(p, "imd")
+    c = make_controller("id3d", m, Gains(1000, 200), tilt_rate="swing")
+    swing = steady_metrics(simulate(m, c, CircleReference(A10, 5.0, 10.0), 30.0), 5.0, 10.0, 10.0)
+    assert world > 3.0  # measured 4.71°
+    assert swing.attitude_error_rms_deg < 0.3  # measured 0.17°

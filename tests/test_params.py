@@ -7,7 +7,13 @@ from ballbot.model import DEFAULT_DAMPING, BallbotParams, ParameterError
 
 
 def test_thesis_table_3_3(params):
-    assert (params.m_b, params.m_r, params.I_r, params.l, params.r) == (51.66, 2.44, 0.018, 0.69, 0.106)
+    assert (params.m_b, params.m_r, params.I_r, params.l, params.r) == (
+        51.66,
+        2.44,
+        0.018,
+        0.69,
+        0.106,
+    )
     assert params.I_b == (12.59, 12.48, 0.66)
     assert params.g == 9.81
     assert params.D_v == DEFAULT_DAMPING == 0.5  # erratum E6

@@ -21,8 +21,9 @@ def test_planar_energy_is_conserved_without_damping(params):
     term −m_b φ̇ r l cosφ of (2.18) would break this (checked below)."""
     model = PlanarModel(dataclasses.replace(params, D_v=0.0))
     s0 = np.array([0.2, 0.0, 0.5, -3.0])
-    sol = solve_ivp(lambda t, s: model.derivative(s, 0.0), (0, 1.0), s0, **TIGHT,
-                    t_eval=np.linspace(0, 1, 11))
+    sol = solve_ivp(
+        lambda t, s: model.derivative(s, 0.0), (0, 1.0), s0, **TIGHT, t_eval=np.linspace(0, 1, 11)
+    )
     energy = [model.energy(s) for s in sol.y.T]
     kinetic0 = model.energy(s0) - model.energy(np.array([s0[0], 0.0, 0.0, 0.0]))
     assert kinetic0 > 1.0
@@ -35,8 +36,7 @@ def test_planar_energy_is_conserved_without_damping(params):
     def erroneous(t, s):
         phi, _, dphi, dth = s
         D = np.array([[a, a + c * np.cos(phi)], [c * np.cos(phi), b + c * np.cos(phi)]])
-        rhs = [dphi**2 * c * np.sin(phi),
-               p.m_b * p.g * p.l * np.sin(phi) - c * dphi * np.cos(phi)]
+        rhs = [dphi**2 * c * np.sin(phi), p.m_b * p.g * p.l * np.sin(phi) - c * dphi * np.cos(phi)]
         ddth, ddphi = np.linalg.solve(D, rhs)
         return [dphi, dth, ddphi, ddth]
 
@@ -61,7 +61,9 @@ def test_unknown_damping_reading(params):
 def _state_in_plane(model, axis, phi, dphi, alpha_dot):
     """3D consistent state tilted by φ about world axis ``axis`` (0: x, 1: y)."""
     n = np.eye(3)[axis]
-    return model.consistent_state(quat.from_axis_angle(n, phi), dphi * n, alpha_dot * n, (0.3, -0.1))
+    return model.consistent_state(
+        quat.from_axis_angle(n, phi), dphi * n, alpha_dot * n, (0.3, -0.1)
+    )
 
 
 @pytest.mark.parametrize("variant", VARIANTS)

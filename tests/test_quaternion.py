@@ -6,9 +6,11 @@ from ballbot.model import quaternion as quat
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-unit = st.lists(st.floats(-1, 1, allow_nan=False), min_size=4, max_size=4).filter(
-    lambda v: np.linalg.norm(v) > 0.1
-).map(lambda v: np.array(v) / np.linalg.norm(v))
+unit = (
+    st.lists(st.floats(-1, 1, allow_nan=False), min_size=4, max_size=4)
+    .filter(lambda v: np.linalg.norm(v) > 0.1)
+    .map(lambda v: np.array(v) / np.linalg.norm(v))
+)
 vec3 = st.lists(st.floats(-5, 5, allow_nan=False), min_size=3, max_size=3).map(np.array)
 
 
@@ -52,9 +54,7 @@ def test_quaternion_rate_is_world_angular_velocity():
 
 
 @settings(max_examples=100, deadline=None, derandomize=True)
-@given(
-    st.floats(-1.2, 1.2), st.floats(-1.2, 1.2), st.floats(-3.1, 3.1)
-)
+@given(st.floats(-1.2, 1.2), st.floats(-1.2, 1.2), st.floats(-3.1, 3.1))
 def test_swing_twist_round_trip(tx, ty, psi):
     if np.hypot(tx, ty) > 1.4:
         return
@@ -83,3 +83,21 @@ def test_swing_twist_is_sign_independent():
     t2, p2 = quat.swing_twist(-q)
     assert np.allclose(t1, t2, atol=1e-14)
     assert np.isclose(np.cos(p1), np.cos(p2)) and np.isclose(np.sin(p1), np.sin(p2))
+
+
+@pytest.mark.parametrize("tilt", [0.0, 1e-9, 0.2, 1.0])
+def test_swing_rate_matches_finite_difference(tilt):
+    rng = np.random.default_rng(7)
+    q = quat.from_swing_twist(np.array([tilt * 0.6, -tilt * 0.8]), 0.7)
+    w = rng.normal(size=3)
+    h = 1e-6
+    plus = quat.swing_twist(quat.product(quat.from_rotation_vector(w * h), q))[0]
+    minus = quat.swing_twist(quat.product(quat.from_rotation_vector(-w * h), q))[0]
+    assert np.allclose(quat.swing_rate(q, w), (plus - minus) / (2 * h), atol=1e-8)
+
+
+def test_swing_rate_ignores_spin_about_the_body_axis():
+    q = quat.from_swing_twist(np.array([0.1, 0.2]), 0.3)
+    spin = 2.5 * quat.to_matrix(q)[:, 2]  # pure yaw about the tilted body z
+    assert np.allclose(quat.swing_rate(q, spin), 0.0, atol=1e-14)
+    assert np.linalg.norm(spin[:2]) > 0.5  # while ω_xy is far from zero

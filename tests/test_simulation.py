@@ -133,8 +133,9 @@ def test_model_failure_is_recorded(params):
         def derivative(self, x, tau_b):
             raise ModelError("singular constraint system (test)")
 
-    sim = StandaloneSimulator(Failing(params, "ball_yaw"), PDController(Gains(1, 1), True),
-                              UprightReference())
+    sim = StandaloneSimulator(
+        Failing(params, "ball_yaw"), PDController(Gains(1, 1), True), UprightReference()
+    )
     traj = sim.run(1.0, m.consistent_state())
     assert traj.status == "solver_failure"
     assert "singular" in traj.metadata["reason"]

@@ -51,8 +51,15 @@ def test_energy_is_conserved_without_input_or_damping(params, rng, variant):
     m = SpatialModel(dataclasses.replace(params, D_v=0.0), variant)
     x0 = random_state(m, rng)
     tau = np.zeros(m.n_inputs)
-    sol = solve_ivp(lambda t, x: m.derivative(x, tau), (0.0, 2.0), x0, method="DOP853",
-                    rtol=1e-12, atol=1e-12, t_eval=np.linspace(0.0, 2.0, 41))
+    sol = solve_ivp(
+        lambda t, x: m.derivative(x, tau),
+        (0.0, 2.0),
+        x0,
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+        t_eval=np.linspace(0.0, 2.0, 41),
+    )
     assert sol.success
     energy = np.array([m.energy(x) for x in sol.y.T])
     kinetic0 = m.kinetic_energy(x0)
@@ -72,8 +79,13 @@ def test_power_balance(params, rng, variant):
         tau = _tau(m, rng)
         u = m.solve(x, tau)
         k = m.kinematics(x)
-        dE = (k.v_b @ u.Pdot_b + k.w_b @ u.Ldot_b + k.v_r @ u.Pdot_r + k.w_r @ u.Ldot_r
-              + params.g * (params.m_b * k.v_b[2] + params.m_r * k.v_r[2]))
+        dE = (
+            k.v_b @ u.Pdot_b
+            + k.w_b @ u.Ldot_b
+            + k.v_r @ u.Pdot_r
+            + k.w_r @ u.Ldot_r
+            + params.g * (params.m_b * k.v_b[2] + params.m_r * k.v_r[2])
+        )
         tau_w = k.R_b @ u.tau_b
         expected = tau_w @ (k.w_b - k.w_r) - m.damping * (k.w_r[0] ** 2 + k.w_r[1] ** 2)
         assert dE == pytest.approx(expected, rel=1e-9, abs=1e-9)
@@ -81,8 +93,12 @@ def test_power_balance(params, rng, variant):
 
 def test_unconstrained_ignores_damping(params, rng):
     x = random_state(SpatialModel(params, "unconstrained"), rng)
-    d0 = SpatialModel(dataclasses.replace(params, D_v=0.0), "unconstrained").derivative(x, [1, 2, 3])
-    d1 = SpatialModel(dataclasses.replace(params, D_v=3.0), "unconstrained").derivative(x, [1, 2, 3])
+    d0 = SpatialModel(dataclasses.replace(params, D_v=0.0), "unconstrained").derivative(
+        x, [1, 2, 3]
+    )
+    d1 = SpatialModel(dataclasses.replace(params, D_v=3.0), "unconstrained").derivative(
+        x, [1, 2, 3]
+    )
     assert np.array_equal(d0, d1)
     d2 = SpatialModel(dataclasses.replace(params, D_v=3.0), "damped").derivative(x, [1, 2, 3])
     assert not np.allclose(d0, d2)
@@ -145,7 +161,7 @@ def test_consistent_state_and_projection(params, rng, variant):
     mass[3:6, 3:6] = ky.I_bw
     mass[6:9, 6:9] = params.m_r * np.eye(3)
     mass[9:12, 9:12] = params.I_r * np.eye(3)
-    null = np.linalg.svd(J)[2][J.shape[0]:].T  # basis of admissible velocities
+    null = np.linalg.svd(J)[2][J.shape[0] :].T  # basis of admissible velocities
     assert np.max(np.abs(null.T @ mass @ dv)) < 1e-10
 
 

@@ -18,7 +18,13 @@ from pathlib import Path
 import numpy as np
 from ballbot.model import VARIANTS, BallbotParams, ParameterError, SpatialModel
 from ballbot.model.analysis import steady_metrics
-from ballbot.model.controllers import CONTROLLERS, DEFAULT_GAINS, Gains, make_controller
+from ballbot.model.controllers import (
+    CONTROLLERS,
+    DEFAULT_GAINS,
+    TILT_RATES,
+    Gains,
+    make_controller,
+)
 from ballbot.model.references import REFERENCES, make_reference
 from ballbot.model.simulation import PACKAGE_VERSION, SimulationOptions, StandaloneSimulator
 from ballbot.model.spatial import RESIDUAL_NAMES
@@ -163,6 +169,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="add reference acceleration feed-forward (id25, id3d; off in the thesis)",
     )
     sim.add_argument(
+        "--tilt-rate",
+        choices=TILT_RATES,
+        default="world",
+        help="tilt rate in the D term: world = ω_b,xy (thesis/DESIGN §4, default), "
+        "swing = exact rate of the swing angles (differs when the body yaws, e.g. the IMD)",
+    )
+    sim.add_argument(
         "--damping",
         type=non_negative,
         default=None,
@@ -276,7 +289,9 @@ def cmd_simulate(args) -> int:
         )
     try:
         model = SpatialModel(params, args.variant)
-        controller = make_controller(args.controller, model, gains, feedforward=args.feedforward)
+        controller = make_controller(
+            args.controller, model, gains, feedforward=args.feedforward, tilt_rate=args.tilt_rate
+        )
         reference = make_reference(
             args.reference,
             math.radians(args.amplitude),
