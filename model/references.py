@@ -23,6 +23,13 @@ class ReferenceSample:
     psi: float = 0.0
 
 
+def _check_shape(amplitude: float, period: float) -> None:
+    if not np.isfinite(amplitude) or amplitude < 0:
+        raise ValueError(f"amplitude must be finite and >= 0, got {amplitude}")
+    if not np.isfinite(period) or period <= 0:
+        raise ValueError(f"period must be positive, got {period}")
+
+
 @dataclass(frozen=True)
 class CircleReference:
     """Circular attitude profile with spiral-out, thesis (4.6)–(4.7) and §4.3.
@@ -41,10 +48,7 @@ class CircleReference:
     name: str = "circle"
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.amplitude) or self.amplitude < 0:
-            raise ValueError(f"amplitude must be finite and >= 0, got {self.amplitude}")
-        if not np.isfinite(self.period) or self.period <= 0:
-            raise ValueError(f"period must be positive, got {self.period}")
+        _check_shape(self.amplitude, self.period)
         if not np.isfinite(self.t_setup) or self.t_setup < 0:
             raise ValueError(f"t_setup must be >= 0, got {self.t_setup}")
 
@@ -82,10 +86,7 @@ class LineReference:
     name: str = "line"
 
     def __post_init__(self) -> None:
-        if not np.isfinite(self.amplitude) or self.amplitude < 0:
-            raise ValueError(f"amplitude must be finite and >= 0, got {self.amplitude}")
-        if not np.isfinite(self.period) or self.period <= 0:
-            raise ValueError(f"period must be positive, got {self.period}")
+        _check_shape(self.amplitude, self.period)
 
     @property
     def axis(self) -> np.ndarray:
