@@ -1,1 +1,38 @@
-"""ballbot.mjcf"""
+"""ballbot.mjcf — the MJCF twin: XML files (Menagerie-style), builder, state mapping, MuJoCo plant.
+
+>>> import mujoco
+>>> from ballbot.mjcf import xml_path, build_model
+>>> model = mujoco.MjModel.from_xml_path(str(xml_path("ball_yaw")))   # as shipped
+>>> model = build_model(my_params, "imd", timestep=5e-4)              # any BallbotParams
+"""
+
+from .builder import (
+    IMD_FORMS,
+    INTEGRATORS,
+    TwinError,
+    build_model,
+    build_spec,
+    export,
+    static_penetration,
+    xml_path,
+)
+from .mapping import Layout, StateMap
+from .names import MJCF_VARIANTS
+from .plant import QUALITY_NAMES, MuJoCoOptions, MuJoCoSimulator
+
+__all__ = [
+    "IMD_FORMS",
+    "INTEGRATORS",
+    "MJCF_VARIANTS",
+    "QUALITY_NAMES",
+    "Layout",
+    "MuJoCoOptions",
+    "MuJoCoSimulator",
+    "StateMap",
+    "TwinError",
+    "build_model",
+    "build_spec",
+    "export",
+    "static_penetration",
+    "xml_path",
+]

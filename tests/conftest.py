@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 

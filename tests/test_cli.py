@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
+
 from ballbot.model.trajectory import Trajectory
 from ballbot.validation.cli import main
 

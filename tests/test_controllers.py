@@ -7,6 +7,7 @@ import functools
 
 import numpy as np
 import pytest
+
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 from ballbot.model.analysis import steady_metrics

@@ -3,6 +3,7 @@
 import dataclasses
 
 import pytest
+
 from ballbot.model import DEFAULT_DAMPING, BallbotParams, ParameterError
 
 

@@ -4,14 +4,15 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import VARIANTS
+from scipy.integrate import solve_ivp
+
 from ballbot.model import SpatialModel
 from ballbot.model import quaternion as quat
 from ballbot.model.controllers import Gains, PDController
 from ballbot.model.planar import Decoupled25DModel, PlanarModel
 from ballbot.model.references import LineReference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
-from conftest import VARIANTS
-from scipy.integrate import solve_ivp
 
 TIGHT = dict(method="DOP853", rtol=1e-11, atol=1e-13)
 

@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
-from ballbot.model import quaternion as quat
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from ballbot.model import quaternion as quat
 
 unit = (
     st.lists(st.floats(-1, 1, allow_nan=False), min_size=4, max_size=4)

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from ballbot.model import ModelError, SpatialModel
 from ballbot.model import quaternion as quat
 from ballbot.model.controllers import Gains, ID3DController, PDController

@@ -5,11 +5,12 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import VARIANTS, random_state
+from scipy.integrate import solve_ivp
+
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 from ballbot.model import state as S
-from conftest import VARIANTS, random_state
-from scipy.integrate import solve_ivp
 
 
 def _tau(model, rng, scale=5.0):

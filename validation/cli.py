@@ -16,6 +16,15 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from ballbot.mjcf import (
+    IMD_FORMS,
+    INTEGRATORS,
+    MJCF_VARIANTS,
+    MuJoCoOptions,
+    MuJoCoSimulator,
+    export,
+)
 from ballbot.model import VARIANTS, BallbotParams, ParameterError, SpatialModel
 from ballbot.model.analysis import steady_metrics
 from ballbot.model.controllers import (
@@ -33,7 +42,9 @@ from . import plots
 from .staging import StagedOutput
 
 EXIT_USAGE = 2
-ENGINES = ("standalone",)
+ENGINES = ("standalone", "mujoco")
+STANDALONE_ONLY = ("rtol", "atol", "max_step", "reset_interval")
+MUJOCO_ONLY = ("timestep", "integrator", "imd")
 
 # Constraint residuals proper (thesis constraints 1–4); the quaternion norm is bookkeeping.
 CONSTRAINT_RESIDUALS = tuple(n for n in RESIDUAL_NAMES if n != "quaternion_norm")
@@ -196,21 +207,25 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="time after t_setup before the steady window starts (default 10)",
     )
-    sim.add_argument("--rtol", type=positive, default=1e-5, help="integrator rtol (default 1e-5)")
-    sim.add_argument("--atol", type=positive, default=1e-8, help="integrator atol (default 1e-8)")
+    sim.add_argument(
+        "--rtol", type=positive, default=None, help="integrator rtol (standalone; default 1e-5)"
+    )
+    sim.add_argument(
+        "--atol", type=positive, default=None, help="integrator atol (standalone; default 1e-8)"
+    )
     sim.add_argument(
         "--max-step",
         type=positive,
-        default=0.1,
+        default=None,
         metavar="S",
-        help="largest integrator step (default 0.1 s)",
+        help="largest integrator step (standalone; default 0.1 s)",
     )
     sim.add_argument(
         "--reset-interval",
         type=non_negative,
-        default=1.0,
+        default=None,
         metavar="S",
-        help="reset to the constraint manifold every S seconds (default 1; 0 = never)",
+        help="reset to the constraint manifold every S seconds (standalone; default 1; 0 = never)",
     )
     sim.add_argument(
         "--sample-rate",
@@ -227,8 +242,53 @@ def build_parser() -> argparse.ArgumentParser:
         help="tilt that ends the run as a fall (default 60)",
     )
     sim.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    sim.add_argument(
+        "--timestep",
+        type=positive,
+        default=None,
+        metavar="S",
+        help="MuJoCo time step (engine mujoco; default: the XML file's, 0.001)",
+    )
+    sim.add_argument(
+        "--integrator",
+        choices=tuple(INTEGRATORS),
+        default=None,
+        help="MuJoCo integrator (engine mujoco; default: the XML file's, RK4 for ball_yaw, "
+        "implicitfast for imd)",
+    )
+    sim.add_argument(
+        "--imd",
+        choices=IMD_FORMS,
+        default=None,
+        help="MuJoCo form of the IMD constraint (engine mujoco, variant imd): damper (the XML "
+        "file's, default) or frictionloss (a hard dof constraint set from Python)",
+    )
     sim.add_argument("--quiet", action="store_true", help="no progress output")
     sim.set_defaults(func=cmd_simulate)
+
+    exp = sub.add_parser(
+        "mjcf",
+        help="export the MJCF twin for a parameter set (standalone XML for other projects)",
+        description="Write DIR/ballbot.xml (or ballbot_imd.xml), the robot edited to the given "
+        "parameters, and its scene file with floor and light.",
+    )
+    exp.add_argument("--variant", choices=MJCF_VARIANTS, default="ball_yaw")
+    exp.add_argument(
+        "--params",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="parameter file (default: thesis Table 3.3)",
+    )
+    exp.add_argument(
+        "--damping",
+        type=non_negative,
+        default=None,
+        metavar="D_v",
+        help="ball-ground viscous damping D_v, N m s/rad",
+    )
+    exp.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    exp.set_defaults(func=cmd_mjcf)
     return parser
 
 
@@ -270,7 +330,49 @@ def _steady_window_start(args) -> float:
     return args.t_setup if args.reference == "circle" else 0.0
 
 
+def _engine_flags(args) -> None:
+    """Reject flags of the other engine instead of silently ignoring them."""
+    other = MUJOCO_ONLY if args.engine == "standalone" else STANDALONE_ONLY
+    given = [name for name in other if getattr(args, name) is not None]
+    if given:
+        flags = ", ".join("--" + name.replace("_", "-") for name in given)
+        raise UsageError(f"{flags} do(es) not apply to --engine {args.engine}")
+    if args.engine == "mujoco" and args.variant not in MJCF_VARIANTS:
+        raise UsageError(
+            f"--engine mujoco models the variants {', '.join(MJCF_VARIANTS)}, not {args.variant} "
+            "(a contact holds the ball's yaw; the unconstrained/damped variants leave it free)"
+        )
+    if args.imd is not None and args.variant != "imd":
+        raise UsageError("--imd applies to --variant imd only")
+
+
+def make_simulator(args, params, model, controller, reference):
+    """The chosen engine's simulator; raises UsageError for invalid engine options."""
+    try:
+        if args.engine == "standalone":
+            options = SimulationOptions(
+                rtol=1e-5 if args.rtol is None else args.rtol,
+                atol=1e-8 if args.atol is None else args.atol,
+                max_step=0.1 if args.max_step is None else args.max_step,
+                reset_interval=1.0 if args.reset_interval is None else args.reset_interval,
+                sample_rate=args.sample_rate,
+                fall_tilt_deg=args.fall_tilt,
+            )
+            return StandaloneSimulator(model, controller, reference, options)
+        options = MuJoCoOptions(
+            timestep=args.timestep,
+            integrator=args.integrator,
+            imd=args.imd or "damper",
+            sample_rate=args.sample_rate,
+            fall_tilt_deg=args.fall_tilt,
+        )
+        return MuJoCoSimulator(params, args.variant, controller, reference, options)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
 def cmd_simulate(args) -> int:
+    _engine_flags(args)
     try:
         params = load_params(args)
     except ParameterError as exc:
@@ -299,21 +401,13 @@ def cmd_simulate(args) -> int:
             args.t_setup,
             math.radians(args.heading),
         )
-        options = SimulationOptions(
-            rtol=args.rtol,
-            atol=args.atol,
-            max_step=args.max_step,
-            reset_interval=args.reset_interval,
-            sample_rate=args.sample_rate,
-            fall_tilt_deg=args.fall_tilt,
-        )
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} exists and is not a folder")
 
     label = f"{args.engine} {args.variant}/{args.controller}"
-    sim = StandaloneSimulator(model, controller, reference, options)
+    sim = make_simulator(args, params, model, controller, reference)
     traj = sim.run(args.duration, progress=Progress(label, not args.quiet))
     traj.metadata["command"] = ["ballbot", *args.argv]
     summary = make_summary(traj, args)
@@ -342,6 +436,20 @@ def cmd_simulate(args) -> int:
                 f"{summary['attitude_error_deg']['rms_steady']:.4g} deg"
             )
         print(f"wrote {args.out}/trajectory.npz, summary.json, {', '.join(plots.FIGURES)}")
+    return 0
+
+
+def cmd_mjcf(args) -> int:
+    try:
+        params = load_params(args)
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} exists and is not a folder")
+    with StagedOutput(args.out) as stage:
+        written = export(params, args.variant, stage)
+    for path in written:
+        print(f"wrote {args.out / path.name}")
     return 0
 
 
@@ -391,7 +499,9 @@ def make_summary(traj, args) -> dict:
         "steady": steady,
         "steady_note": note,
         "attitude_error_deg": errors,
-        "max_constraint_residual": max((residuals[n] for n in CONSTRAINT_RESIDUALS), default=0.0),
+        "max_constraint_residual": max(
+            (residuals[n] for n in CONSTRAINT_RESIDUALS if n in residuals), default=None
+        ),
         "residuals_max": residuals,
         "max_torque_Nm": float(np.nanmax(np.abs(traj.tau_b))) if len(traj) else None,
         "max_ball_speed_mps": float(np.linalg.norm(traj.v_r[:, :2], axis=1).max())

@@ -1,0 +1,235 @@
+"""MuJoCo state (qpos, qvel) ↔ thesis state vector (3.13) — the only module with raw indices.
+
+Thesis layout: ``x = [p_b, P_b, q_b, L_b, p_r, P_r, q_r, L_r]`` (W; DESIGN §2).
+MuJoCo's, for the tree world → ball → robot (all indices resolved from the joint names):
+
+* slide joints ``ball_x/y/z``: qpos = ball-centre displacement from the ball body's ``pos``,
+  qvel = v_r;
+* ball joint ``ball_rot``: qpos = q_r (W ← R), qvel = ω_r expressed in R;
+* ball joint ``robot_rot``: qpos = q_r* ∘ q_b (relative), qvel = (ω_b − ω_r) expressed in B —
+  its z entry is the IMD constraint (3.45).
+
+Ground height: the thesis ball sits at z = r; a soft MuJoCo contact at rest sits δ deeper
+(the static penetration, :func:`ballbot.mjcf.builder.static_penetration`). The map shifts both
+bodies vertically by δ (thesis z = MuJoCo z + δ) in both directions, so round trips are exact
+and the thesis's upright rest state maps onto MuJoCo's contact equilibrium.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ballbot.model import quaternion as quat
+from ballbot.model import state as S
+
+from . import names as N
+from .builder import static_penetration
+
+
+def _id(model, kind, name: str) -> int:
+    i = mujoco.mj_name2id(model, kind, name)
+    if i < 0:
+        raise ValueError(f"model has no {kind.name[6:].lower()} named {name!r}")
+    return i
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Addresses and inertial constants of a compiled ballbot model, resolved by name."""
+
+    slide_qpos: np.ndarray  # (3,)
+    slide_dof: np.ndarray  # (3,)
+    slide_axis: np.ndarray  # (3, 3), rows: joint axes in W
+    ball_qpos: int  # ball_rot: 4 qpos entries from here
+    ball_dof: int  # ball_rot: 3 dofs from here
+    robot_qpos: int
+    robot_dof: int
+    ball_origin: np.ndarray  # ball centre in W at qpos = 0
+    lever_b: np.ndarray  # ball centre → robot COM, in B (0, 0, l)
+    m_b: float
+    I_b: np.ndarray  # (3, 3) about the robot COM, in B
+    m_r: float
+    I_r: np.ndarray  # (3, 3) about the ball centre, in R
+    ball_body: int
+    robot_body: int
+    ball_geom: int
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel) -> Layout:
+        J = mujoco.mjtObj.mjOBJ_JOINT
+        slides = [_id(model, J, n) for n in N.SLIDE_JOINTS]
+        jb, jr = _id(model, J, N.BALL_JOINT), _id(model, J, N.ROBOT_JOINT)
+        for j, kind in zip([*slides, jb, jr], ["SLIDE"] * 3 + ["BALL"] * 2, strict=True):
+            if model.jnt_type[j] != getattr(mujoco.mjtJoint, f"mjJNT_{kind}"):
+                raise ValueError(f"joint {mujoco.mj_id2name(model, J, j)!r} must be {kind.lower()}")
+        ball = _id(model, mujoco.mjtObj.mjOBJ_BODY, N.BALL_BODY)
+        robot = _id(model, mujoco.mjtObj.mjOBJ_BODY, N.ROBOT_BODY)
+        if model.body_parentid[ball] != 0 or model.body_parentid[robot] != ball:
+            raise ValueError("expected the tree world -> ball -> robot")
+        if np.any(model.body_quat[ball] != [1, 0, 0, 0]) or np.any(
+            model.body_quat[robot] != [1, 0, 0, 0]
+        ):
+            raise ValueError("ball and robot bodies must not be rotated at qpos0")
+        anchor = model.jnt_pos[jr]  # robot_rot anchor in the robot frame
+        if np.max(np.abs(model.body_pos[robot] + anchor)) > 1e-12:
+            raise ValueError("robot_rot must be located at the ball centre")
+        if np.max(np.abs(model.body_ipos[ball])) > 0 or np.max(np.abs(model.body_ipos[robot])) > 0:
+            raise ValueError("ball and robot bodies must have their origin at their COM")
+
+        def inertia(body):
+            R = quat.to_matrix(model.body_iquat[body])
+            return R @ np.diag(model.body_inertia[body]) @ R.T
+
+        return cls(
+            slide_qpos=np.array([model.jnt_qposadr[j] for j in slides]),
+            slide_dof=np.array([model.jnt_dofadr[j] for j in slides]),
+            slide_axis=np.array([model.jnt_axis[j] for j in slides]),
+            ball_qpos=int(model.jnt_qposadr[jb]),
+            ball_dof=int(model.jnt_dofadr[jb]),
+            robot_qpos=int(model.jnt_qposadr[jr]),
+            robot_dof=int(model.jnt_dofadr[jr]),
+            ball_origin=model.body_pos[ball].copy(),
+            lever_b=-anchor.copy(),
+            m_b=float(model.body_mass[robot]),
+            I_b=inertia(robot),
+            m_r=float(model.body_mass[ball]),
+            I_r=inertia(ball),
+            ball_body=ball,
+            robot_body=robot,
+            ball_geom=_id(model, mujoco.mjtObj.mjOBJ_GEOM, N.BALL_GEOM),
+        )
+
+
+@dataclass(frozen=True)
+class Velocities:
+    """World-frame kinematics of a MuJoCo state (what the thesis map needs)."""
+
+    q_b: np.ndarray
+    q_r: np.ndarray
+    w_b: np.ndarray
+    w_r: np.ndarray
+    v_r: np.ndarray
+    relative_rate_b: np.ndarray  # (ω_b − ω_r) in B: robot_rot's qvel
+
+
+class StateMap:
+    """Both directions of the state mapping for one compiled model."""
+
+    def __init__(self, model: mujoco.MjModel, z_shift: float | None = None) -> None:
+        self.model = model
+        self.layout = Layout.of(model)
+        #: thesis z − MuJoCo z (m); default: the static penetration δ of this model
+        self.z_shift = static_penetration(model) if z_shift is None else float(z_shift)
+        A = mujoco.mjtObj.mjOBJ_ACTUATOR
+        self._motors = [mujoco.mj_name2id(model, A, name) for name in N.MOTORS]
+
+    # -- MuJoCo → thesis ----------------------------------------------------------------------
+
+    def velocities(self, qpos: np.ndarray, qvel: np.ndarray) -> Velocities:
+        L = self.layout
+        q_r = quat.normalize(np.asarray(qpos[L.ball_qpos : L.ball_qpos + 4], dtype=float))
+        q_rel = quat.normalize(np.asarray(qpos[L.robot_qpos : L.robot_qpos + 4], dtype=float))
+        q_b = quat.product(q_r, q_rel)
+        w_r = quat.to_matrix(q_r) @ qvel[L.ball_dof : L.ball_dof + 3]
+        rel = np.array(qvel[L.robot_dof : L.robot_dof + 3], dtype=float)
+        w_b = w_r + quat.to_matrix(q_b) @ rel
+        v_r = L.slide_axis.T @ qvel[L.slide_dof]
+        return Velocities(q_b, q_r, w_b, w_r, v_r, rel)
+
+    def ball_position(self, qpos: np.ndarray) -> np.ndarray:
+        """Ball centre in thesis coordinates (z shifted by δ)."""
+        L = self.layout
+        p = L.ball_origin + L.slide_axis.T @ qpos[L.slide_qpos]
+        return p + np.array([0.0, 0.0, self.z_shift])
+
+    def to_thesis(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        """Thesis state (26,) of a MuJoCo state."""
+        L = self.layout
+        k = self.velocities(qpos, qvel)
+        p_r = self.ball_position(qpos)
+        R_b, R_r = quat.to_matrix(k.q_b), quat.to_matrix(k.q_r)
+        d_b = R_b @ L.lever_b
+        v_b = k.v_r + np.cross(k.w_b, d_b)
+        return S.join(
+            p_r + d_b,
+            L.m_b * v_b,
+            k.q_b,
+            R_b @ L.I_b @ R_b.T @ k.w_b,
+            p_r,
+            L.m_r * k.v_r,
+            k.q_r,
+            R_r @ L.I_r @ R_r.T @ k.w_r,
+        )
+
+    # -- thesis → MuJoCo ----------------------------------------------------------------------
+
+    def from_thesis(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(qpos, qvel) of a thesis state. The body's position and momentum are implied by the
+        joint in MuJoCo; a state that violates constraint 1 loses that violation."""
+        L = self.layout
+        x = S.check_state(x)
+        qpos = np.array(self.model.qpos0, dtype=float)
+        qvel = np.zeros(self.model.nv)
+        p_r = x[S.P_R] - np.array([0.0, 0.0, self.z_shift])
+        qpos[L.slide_qpos] = L.slide_axis @ (p_r - L.ball_origin)
+        qvel[L.slide_dof] = L.slide_axis @ (x[S.MOM_R] / L.m_r)
+        q_b, q_r = quat.normalize(x[S.Q_B]), quat.normalize(x[S.Q_R])
+        R_b, R_r = quat.to_matrix(q_b), quat.to_matrix(q_r)
+        w_b = np.linalg.solve(R_b @ L.I_b @ R_b.T, x[S.ANG_B])
+        w_r = np.linalg.solve(R_r @ L.I_r @ R_r.T, x[S.ANG_R])
+        qpos[L.ball_qpos : L.ball_qpos + 4] = q_r
+        qpos[L.robot_qpos : L.robot_qpos + 4] = quat.product(quat.conjugate(q_r), q_b)
+        qvel[L.ball_dof : L.ball_dof + 3] = R_r.T @ w_r
+        qvel[L.robot_dof : L.robot_dof + 3] = R_b.T @ (w_b - w_r)
+        return qpos, qvel
+
+    def set_state(self, data: mujoco.MjData, x: np.ndarray) -> None:
+        """Write a thesis state into ``data`` (qpos, qvel; call ``mj_forward`` after)."""
+        data.qpos[:], data.qvel[:] = self.from_thesis(x)
+
+    # -- accelerations, contact, actuators ------------------------------------------------------
+
+    def accelerations(self, data: mujoco.MjData) -> dict[str, np.ndarray]:
+        """World-frame ω̇_b, ω̇_r and ball acceleration a_r from ``data.qacc`` (after mj_forward).
+
+        ω_r = R_r ν_r ⇒ ω̇_r = R_r ν̇_r (the ω × ω term vanishes); ω_b = ω_r + R_b ν_rel ⇒
+        ω̇_b = ω̇_r + R_b ν̇_rel + ω_b × (R_b ν_rel).
+        """
+        L = self.layout
+        k = self.velocities(data.qpos, data.qvel)
+        R_b, R_r = quat.to_matrix(k.q_b), quat.to_matrix(k.q_r)
+        wdot_r = R_r @ data.qacc[L.ball_dof : L.ball_dof + 3]
+        rel_w = R_b @ k.relative_rate_b
+        wdot_b = wdot_r + R_b @ data.qacc[L.robot_dof : L.robot_dof + 3] + np.cross(k.w_b, rel_w)
+        a_r = L.slide_axis.T @ data.qacc[L.slide_dof]
+        return {"wdot_b": wdot_b, "wdot_r": wdot_r, "a_r": a_r}
+
+    def ball_contact(self, data: mujoco.MjData):
+        """(force on the ball from the ground in W (3,), torque on it in W (3,), contact or None)."""
+        gid = self.layout.ball_geom
+        for i in range(data.ncon):
+            c = data.contact[i]
+            if c.efc_address < 0 or gid not in (c.geom1, c.geom2):
+                continue
+            f6 = np.zeros(6)
+            mujoco.mj_contactForce(self.model, data, i, f6)
+            frame = c.frame.reshape(3, 3)  # rows: normal (geom1 → geom2), tangents, in W
+            # mj_contactForce gives the force geom1 exerts on geom2, in the contact frame
+            sign = 1.0 if c.geom2 == gid else -1.0
+            return sign * (frame.T @ f6[:3]), sign * (frame.T @ f6[3:]), c
+        return np.zeros(3), np.zeros(3), None
+
+    def ctrl(self, tau_b: np.ndarray) -> np.ndarray:
+        """``data.ctrl`` for the body-frame torque ``tau_b`` (3,), by actuator name."""
+        u = np.zeros(self.model.nu)
+        for i, a in enumerate(self._motors):
+            if a >= 0:
+                u[a] = tau_b[i]
+            elif tau_b[i] != 0.0:
+                raise ValueError(
+                    f"{N.MOTORS[i]} is not actuated in this model (IMD: tau_z must be 0)"
+                )
+        return u

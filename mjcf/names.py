@@ -1,0 +1,26 @@
+"""Names of the elements of the ballbot MJCF files — the only place the XML's names are spelled.
+
+tests/test_mjcf.py checks that the XML files define exactly these names.
+"""
+
+BALL_BODY = "ball"
+ROBOT_BODY = "robot"
+SLIDE_JOINTS = ("ball_x", "ball_y", "ball_z")
+BALL_JOINT = "ball_rot"  # the ball's rotation (ball joint; damping = D_v)
+ROBOT_JOINT = "robot_rot"  # the robot's rotation relative to the ball, at the ball centre
+BALL_GEOM = "ball"  # collision sphere
+BALL_VISUAL = "ball_visual"
+BODY_VISUAL = "body_visual"
+STRUT_VISUAL = "strut_visual"
+HEADING_VISUAL = "heading_visual"
+FLOOR_GEOM = "floor"
+MOTORS = ("tau_x", "tau_y", "tau_z")  # body-frame torques on ROBOT_JOINT
+IMD_DAMPER = "imd_damper"  # IMD: stiff damper on ROBOT_JOINT's z axis (constraint 4)
+HOME_KEY = "home"
+
+# variant -> (robot file, scene file)
+FILES = {
+    "ball_yaw": ("ballbot.xml", "scene.xml"),
+    "imd": ("ballbot_imd.xml", "scene_imd.xml"),
+}
+MJCF_VARIANTS = tuple(FILES)

@@ -1,0 +1,459 @@
+"""The MJCF twin: files, parameters, state mapping, instantaneous dynamics, passive fall, plant.
+
+Tolerances come from MuJoCo's soft constraints. A constraint row with impedance d (solimp's
+d_min = 0.9999 here) is solved with regulariser R = (1 − d)/d · A, so the constrained
+accelerations and constraint forces differ from the hard-constraint (thesis) values by a relative
+O(1 − d) = 1e-4; the tests allow 2 (1 − d_min) = 2e-4 for those."""
+
+import xml.etree.ElementTree as ET
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from ballbot.mjcf import (
+    MuJoCoOptions,
+    MuJoCoSimulator,
+    StateMap,
+    TwinError,
+    build_model,
+    xml_path,
+)
+from ballbot.mjcf import names as N
+from ballbot.model import BallbotParams, SpatialModel
+from ballbot.model import quaternion as quat
+from ballbot.model.controllers import Gains, make_controller
+from ballbot.model.references import CircleReference
+from ballbot.model.simulation import simulate
+
+D_MIN = 0.9999
+SOFT = 2 * (1 - D_MIN)  # relative tolerance from the contact softness (module docstring)
+FORMS = [("ball_yaw", "damper"), ("imd", "damper"), ("imd", "frictionloss")]
+
+
+def random_params(rng) -> BallbotParams:
+    while True:
+        I = rng.uniform(0.3, 15.0, size=3)
+        try:
+            return BallbotParams(
+                m_b=rng.uniform(10, 80),
+                I_b=tuple(I),
+                m_r=rng.uniform(0.5, 5),
+                I_r=rng.uniform(0.005, 0.05),
+                l=rng.uniform(0.3, 1.0),
+                r=rng.uniform(0.05, 0.2),
+                D_v=rng.uniform(0, 4),
+            )
+        except ValueError:  # triangle inequality
+            continue
+
+
+def consistent_states(variant, rng, n, params=None):
+    m = SpatialModel(params or BallbotParams.thesis(), variant)
+    out = []
+    for _ in range(n):
+        q_b = quat.from_rotation_vector(np.r_[rng.normal(size=2) * 0.15, rng.normal()])
+        x = m.consistent_state(
+            q_b,
+            rng.normal(size=3) * 0.5,
+            np.r_[rng.normal(size=2) * 8, 0.0],
+            rng.normal(size=2),
+            quat.from_rotation_vector(rng.normal(size=3)),
+        )
+        out.append(x)
+    return m, out
+
+
+# -- files ---------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
+def test_shipped_scene_runs_under_random_controls_without_warnings(variant):
+    """Menagerie's model test: compile the file as shipped, run 1 s of pseudo-random controls.
+
+    The actuators are unlimited (the thesis states no limits); the controls are drawn within
+    ±5 N m, a torque the controllers use, and held for 10 ms each."""
+    model = mujoco.MjModel.from_xml_path(str(xml_path(variant)))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(N.HOME_KEY).id)
+    rng = np.random.default_rng(0)
+    for i in range(int(1.0 / model.opt.timestep)):
+        if i % 10 == 0:
+            data.ctrl[:] = rng.uniform(-5, 5, size=model.nu)
+        mujoco.mj_step(model, data)
+    assert all(data.warning[w].number == 0 for w in range(int(mujoco.mjtWarning.mjNWARNING)))
+    assert np.all(np.isfinite(data.qpos)) and data.ncon >= 1
+
+
+@pytest.mark.parametrize(("variant", "imd"), FORMS)
+def test_built_models_run_without_warnings(variant, imd):
+    model = build_model(random_params(np.random.default_rng(3)), variant, imd=imd)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    rng = np.random.default_rng(1)
+    for _ in range(500):
+        data.ctrl[:] = rng.uniform(-2, 2, size=model.nu)
+        mujoco.mj_step(model, data)
+    assert all(data.warning[w].number == 0 for w in range(int(mujoco.mjtWarning.mjNWARNING)))
+
+
+@pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
+def test_names_module_matches_the_xml(variant):
+    robot = ET.parse(xml_path(variant, scene=False)).getroot()
+    scene = ET.parse(xml_path(variant, scene=True)).getroot()
+    named = {
+        tag: {e.get("name") for e in robot.iter(tag) if e.get("name")}
+        for tag in ("body", "joint", "geom", "key")
+    }  # defaults carry no names
+    assert named["body"] == {N.BALL_BODY, N.ROBOT_BODY}
+    assert named["joint"] == {*N.SLIDE_JOINTS, N.BALL_JOINT, N.ROBOT_JOINT}
+    assert named["geom"] == {
+        N.BALL_GEOM,
+        N.BALL_VISUAL,
+        N.BODY_VISUAL,
+        N.STRUT_VISUAL,
+        N.HEADING_VISUAL,
+    }
+    assert named["key"] == {N.HOME_KEY}
+    actuators = [e.get("name") for e in robot.find("actuator")]
+    expected = list(N.MOTORS) if variant == "ball_yaw" else [*N.MOTORS[:2], N.IMD_DAMPER]
+    assert actuators == expected
+    assert {e.get("name") for e in scene.iter("geom")} == {N.FLOOR_GEOM}
+    # every element of the robot file is named (Menagerie convention)
+    for section, tags in (
+        ("worldbody", ("body", "joint", "geom", "site")),
+        ("actuator", ("motor", "general")),
+        ("asset", ("texture", "material")),
+    ):
+        for tag in tags:
+            assert all(e.get("name") for e in robot.find(section).iter(tag)), tag
+
+
+def test_bad_requests_are_refused():
+    with pytest.raises(TwinError, match="not 'damped'"):
+        build_model(None, "damped")
+    with pytest.raises(TwinError, match="unknown integrator"):
+        build_model(None, "ball_yaw", integrator="Verlet")
+    with pytest.raises(TwinError, match="imd variant only"):
+        build_model(None, "ball_yaw", imd="frictionloss")
+
+
+@pytest.mark.parametrize("seed", [None, 11, 12])
+@pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
+def test_inertial_parameters_equal_the_params(variant, seed):
+    p = BallbotParams.thesis() if seed is None else random_params(np.random.default_rng(seed))
+    model = build_model(p, variant)
+    ball = model.body(N.BALL_BODY)
+    robot = model.body(N.ROBOT_BODY)
+    assert ball.mass[0] == pytest.approx(p.m_r, rel=1e-12)
+    assert robot.mass[0] == pytest.approx(p.m_b, rel=1e-12)
+    assert ball.inertia == pytest.approx([p.I_r] * 3, rel=1e-12)
+    assert sorted(robot.inertia) == pytest.approx(sorted(p.I_b), rel=1e-12)
+    assert robot.inertia == pytest.approx(list(p.I_b), rel=1e-12)  # principal axes = B's axes
+    assert np.allclose(robot.iquat, [1, 0, 0, 0]) and np.allclose(robot.ipos, 0)
+    assert robot.pos == pytest.approx([0, 0, p.l], rel=1e-12)  # COM offset l above the ball
+    assert model.joint(N.ROBOT_JOINT).pos == pytest.approx([0, 0, -p.l], rel=1e-12)
+    assert model.geom(N.BALL_GEOM).size[0] == pytest.approx(p.r, rel=1e-12)
+    assert model.dof_damping[model.joint(N.BALL_JOINT).dofadr[0]] == pytest.approx(p.D_v)
+    assert model.opt.gravity == pytest.approx([0, 0, -p.g])
+    # home keyframe: upright, at rest, ball at the static penetration (in contact)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    assert data.ncon == 1 and data.nefc > 0
+    assert np.max(np.abs(data.qacc)) < 1e-6
+
+
+# -- state mapping -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
+def test_state_mapping_round_trip(variant):
+    rng = np.random.default_rng(5)
+    model = build_model(None, variant)
+    smap = StateMap(model)
+    data = mujoco.MjData(model)
+    _, states = consistent_states(variant, rng, 50)
+    for x in states:
+        qpos, qvel = smap.from_thesis(x)
+        y = smap.to_thesis(qpos, qvel)
+        scale = np.maximum(1.0, np.abs(x))  # momenta are ~100: compare relative there
+        assert np.max(np.abs(y - x) / scale) <= 1e-12
+        # and against MuJoCo's own kinematics
+        data.qpos[:], data.qvel[:] = qpos, qvel
+        mujoco.mj_forward(model, data)
+        robot = model.body(N.ROBOT_BODY).id
+        assert np.allclose(data.xipos[robot] + [0, 0, smap.z_shift], x[0:3], atol=1e-12)
+        assert quat.angle_between(data.xquat[robot], x[6:10]) < 1e-7
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, robot, vel, 0)
+        assert np.allclose(
+            vel[:3], SpatialModel(BallbotParams.thesis(), variant).kinematics(x).w_b, atol=1e-12
+        )
+
+
+def test_motor_applies_plus_body_minus_ball_torque():
+    """DESIGN §2: ctrl u on robot_rot is +R_b u on the robot and −R_b u on the ball."""
+    model = build_model(None, "ball_yaw")
+    data = mujoco.MjData(model)
+    smap = StateMap(model)
+    _, (x,) = consistent_states("ball_yaw", np.random.default_rng(2), 1)
+    smap.set_state(data, x)
+    u = np.array([3.0, -1.5, 0.7])
+    data.ctrl[:] = smap.ctrl(u)
+    mujoco.mj_forward(model, data)
+    tau_w = quat.to_matrix(x[6:10]) @ u
+    expected = np.zeros(model.nv)
+    for body, sign in ((N.ROBOT_BODY, 1.0), (N.BALL_BODY, -1.0)):
+        b = model.body(body).id
+        mujoco.mj_applyFT(model, data, np.zeros(3), sign * tau_w, data.xipos[b], b, expected)
+    assert np.allclose(data.qfrc_actuator, expected, atol=1e-12)
+
+
+# -- dynamics ------------------------------------------------------------------------------------
+
+
+def _rel(a, b):
+    return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-12))
+
+
+def softness(model, data) -> float:
+    """κ = ‖A⁻¹ diag(R)‖₂ at the current constraint set: A = J M⁻¹ Jᵀ, R = ``efc_R``.
+
+    MuJoCo's constraint forces are f = −(A + R)⁻¹ a₀ where the hard ones are f* = −A⁻¹ a₀, so
+    f − f* ≈ −A⁻¹ R f*: κ bounds the relative force error, and the same fraction of the
+    acceleration the constraint forces produce, M⁻¹ Jᵀ f, is what the accelerations may miss."""
+    J = data.efc_J.reshape(data.nefc, model.nv)
+    MinvJT = np.zeros((model.nv, data.nefc))
+    for i in range(data.nefc):
+        out = np.zeros((1, model.nv))
+        mujoco.mj_solveM(model, data, out, J[i : i + 1])
+        MinvJT[:, i] = out[0]
+    return float(np.linalg.norm(np.linalg.solve(J @ MinvJT, np.diag(data.efc_R)), 2))
+
+
+@pytest.mark.parametrize(("variant", "imd"), [("ball_yaw", "damper"), ("imd", "frictionloss")])
+def test_instantaneous_dynamics_agree(variant, imd):
+    """mj_forward at random consistent states and torques vs the standalone solve (3.44)/(3.52).
+
+    Tolerance 2κ (see :func:`softness`): κ ≈ 2e-4 for ball_yaw (≈ 1 − d_min: the contact rows
+    are well conditioned), ≈ 8e-3 for the IMD, whose relative-yaw row acts on the small ball yaw
+    inertia (diag A ≈ 1/I_r). Accelerations are compared against κ times the part of them
+    the constraint forces produce (``qacc − qacc_smooth``).
+
+    The IMD damper is a penalty that acts only once the relative yaw rate is non-zero, so at a
+    consistent state it has no instantaneous equivalent; the frictionloss form is a constraint
+    row like the contact's and is compared here."""
+    rng = np.random.default_rng(8)
+    model = build_model(None, variant, imd=imd)
+    smap = StateMap(model)
+    data = mujoco.MjData(model)
+    m, states = consistent_states(variant, rng, 20)
+    for x in states:
+        tau = rng.normal(size=3) * 20.0
+        if variant == "imd":
+            tau[2] = 0.0
+        smap.set_state(data, x)
+        data.ctrl[:] = smap.ctrl(tau)
+        mujoco.mj_forward(model, data)
+        kappa = softness(model, data)
+        assert kappa < (2e-3 if variant == "ball_yaw" else 2e-2)
+        acc = smap.accelerations(data)
+        qacc = data.qacc.copy()
+        data.qacc[:] = data.qacc_smooth
+        free = smap.accelerations(data)  # same bias terms, no constraint forces
+        data.qacc[:] = qacc
+        force, torque, _ = smap.ball_contact(data)
+        u = m.solve(x, tau)
+        expected = {"wdot_b": u.wdot_b, "wdot_r": u.wdot_r, "a_r": u.Pdot_r / m.params.m_r}
+        for name, value in expected.items():
+            constrained = np.linalg.norm(acc[name] - free[name])
+            assert np.linalg.norm(acc[name] - value) <= 2 * kappa * constrained + 1e-9, name
+        # F_r ↔ contact force; tau_rz ↔ the torsional friction torque about world z
+        assert np.linalg.norm(force - u.F_r) <= 2 * kappa * np.linalg.norm(u.F_r)
+        assert abs(torque[2] - u.tau_rz) <= 2 * kappa * max(abs(u.tau_rz), np.linalg.norm(torque))
+
+
+def _passive_fall(variant, imd="damper", integrator=None, timestep=None, duration=0.5):
+    """MuJoCo vs standalone from a 5° tilt at rest (plus a small yaw rate), τ = 0."""
+    p = BallbotParams.thesis()
+    m = SpatialModel(p, variant)
+    x0 = m.consistent_state(quat.from_axis_angle([1.0, 0.6, 0.0], np.radians(5.0)), (0, 0, 0.5))
+    model = build_model(p, variant, timestep, integrator, imd)
+    smap = StateMap(model)
+    data = mujoco.MjData(model)
+    smap.set_state(data, x0)
+    n = round(duration / model.opt.timestep)
+    tilt = []
+    for _ in range(n):
+        mujoco.mj_step(model, data)
+        tilt.append(quat.swing_twist(smap.velocities(data.qpos, data.qvel).q_b)[0])
+    ts = model.opt.timestep * np.arange(1, n + 1)
+    sol = solve_ivp(
+        lambda t, x: m.derivative(x, np.zeros(m.n_inputs)),
+        (0, duration),
+        x0,
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-12,
+        t_eval=ts,
+    )
+    ref = np.array([quat.swing_twist(q)[0] for q in sol.y[6:10].T])
+    change = np.max(np.linalg.norm(ref - ref[0], axis=1))
+    return float(np.max(np.linalg.norm(np.array(tilt) - ref, axis=1))), change
+
+
+@pytest.mark.parametrize(("variant", "imd"), [("ball_yaw", "damper"), ("imd", "frictionloss")])
+def test_passive_fall_agrees_with_rk4(variant, imd):
+    """The body falls from 5° to ~24° in 0.5 s. With RK4 at 1 ms the integration error is
+    negligible and what remains is the contact softness: ≤ 2 (1 − d_min) of the tilt change
+    (measured ~1e-8 rad against 0.33 rad)."""
+    err, change = _passive_fall(variant, imd, integrator="RK4")
+    assert change > np.radians(15)
+    assert err <= SOFT * change
+
+
+def test_passive_fall_imd_damper_is_first_order_in_the_timestep():
+    """The shipped IMD file (damper, implicitfast) is first order: its error halves with the
+    time step (measured 7e-4 rad at 1 ms, 0.2 % of the 0.33 rad tilt change)."""
+    e1, change = _passive_fall("imd", "damper")
+    e2, _ = _passive_fall("imd", "damper", timestep=5e-4)
+    assert e1 < 0.005 * change
+    assert 1.6 < e1 / e2 < 2.4
+
+
+@pytest.fixture(scope="module")
+def closed_loop_pair():
+    """Fig 4.3 reference (A = 10°, T = 5 s), shortened: t_setup 5 s, 15 s, 3D ID, both engines."""
+    p = BallbotParams.thesis()
+    ref = CircleReference(np.radians(10.0), 5.0, 5.0)
+    out = {}
+    for variant, imd in (("ball_yaw", "damper"), ("imd", "frictionloss")):
+
+        def make(v=variant):
+            return make_controller("id3d", SpatialModel(p, v), Gains(1000, 200, 100, 50))
+
+        mj = MuJoCoSimulator(p, variant, make(), ref, MuJoCoOptions(integrator="RK4", imd=imd)).run(
+            15.0
+        )
+        sa = simulate(SpatialModel(p, variant), make(), ref, 15.0)
+        out[variant] = (mj, sa)
+    return out
+
+
+@pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
+def test_plant_returns_a_trajectory_matching_the_standalone_run(closed_loop_pair, variant):
+    mj, sa = closed_loop_pair[variant]
+    assert mj.ok and sa.ok
+    assert mj.metadata["engine"] == "mujoco" and mj.metadata["options"]["integrator"] == "RK4"
+    assert len(mj) == len(sa) == 1501
+    assert np.allclose(mj.times, sa.times, rtol=0, atol=1e-12)
+    # same closed loop: attitude within 1e-3 rad over 15 s (measured ~1e-5), yaw rate alike
+    assert np.max(np.abs(mj.attitude - sa.attitude)) < 1e-3
+    assert np.max(np.abs(mj.yaw_rate - sa.yaw_rate)) < 1e-2
+    speed = [np.linalg.norm(t.v_r[t.times >= 10, :2], axis=1).mean() for t in (mj, sa)]
+    assert speed[0] == pytest.approx(speed[1], rel=1e-3)
+    # constraint quality of the MuJoCo run (constraints 2, 3, 4 and the contact)
+    assert mj.residual("slip_speed").max() < 1e-6
+    assert mj.residual("ball_yaw_rate").max() < 1e-4
+    assert mj.residual("imd_rate").max() < (1e-5 if variant == "imd" else 1e-300)
+    assert 0 < mj.residual("penetration").max() < 1e-6
+    assert np.mean(mj.contact_force[:, 2]) == pytest.approx((51.66 + 2.44) * 9.81, rel=1e-2)
+
+
+def test_plant_records_a_fall(tmp_path):
+    p = BallbotParams.thesis()
+    m = SpatialModel(p, "imd")
+    weak = make_controller("pd", m, Gains(50.0, 1.0))
+    traj = MuJoCoSimulator(p, "imd", weak, CircleReference(np.radians(10), 2.0, 1.0)).run(10.0)
+    assert traj.status == "fell" and "tilt exceeded" in traj.metadata["reason"]
+    traj.save(tmp_path / "fell.npz")
+
+
+def test_damper_imd_quality_as_documented():
+    """The shipped IMD form (damper, implicitfast, kv = 1e4): violation ≈ τ_bz / kv."""
+    p = BallbotParams.thesis()
+    c = make_controller("pd", SpatialModel(p, "imd"), Gains(1000.0, 50.0))
+    traj = MuJoCoSimulator(p, "imd", c, CircleReference(np.radians(10), 5.0, 5.0)).run(10.0)
+    assert traj.ok
+    assert traj.residual("imd_rate").max() < 1e-3  # measured 3e-4 rad/s
+    assert traj.residual("ball_yaw_rate").max() < 1e-2  # measured 2.5e-3 rad/s
+    assert traj.residual("slip_speed").max() < 1e-3
+
+
+def test_cli_mujoco_engine_and_export(tmp_path):
+    from ballbot.validation.cli import main
+
+    out = tmp_path / "run"
+    assert (
+        main(
+            [
+                "simulate",
+                "--engine",
+                "mujoco",
+                "--variant",
+                "ball_yaw",
+                "--controller",
+                "pd",
+                "--t-setup",
+                "1",
+                "--settle",
+                "1",
+                "--period",
+                "2",
+                "--duration",
+                "4",
+                "--integrator",
+                "implicitfast",
+                "--timestep",
+                "0.002",
+                "--quiet",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["engine"] == "mujoco" and summary["options"]["timestep"] == 0.002
+    assert set(summary["residuals_max"]) == {
+        "slip_speed",
+        "ball_yaw_rate",
+        "imd_rate",
+        "penetration",
+    }
+    params = tmp_path / "p.toml"
+    params.write_text("m_b = 40.0\nl = 0.5\n")
+    assert (
+        main(["mjcf", "--variant", "imd", "--params", str(params), "--out", str(tmp_path / "x")])
+        == 0
+    )
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "x" / "scene_imd.xml"))
+    assert model.body(N.ROBOT_BODY).mass[0] == 40.0
+    assert model.body(N.ROBOT_BODY).pos[2] == pytest.approx(0.5)
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    assert data.nefc > 0 and np.max(np.abs(data.qacc)) < 1e-6  # exported home is in equilibrium
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--engine", "mujoco", "--variant", "damped"], "models the variants ball_yaw, imd"),
+        (["--engine", "mujoco", "--rtol", "1e-6"], "--rtol do(es) not apply"),
+        (["--timestep", "0.001"], "--timestep do(es) not apply to --engine standalone"),
+        (["--engine", "mujoco", "--imd", "frictionloss"], "--imd applies to --variant imd"),
+        (["--engine", "mujoco", "--integrator", "leapfrog"], "invalid choice"),
+    ],
+)
+def test_cli_engine_flag_errors(tmp_path, capsys, flags, message):
+    from ballbot.validation.cli import main
+
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--out", str(tmp_path / "o"), "--quiet", *flags])
+    assert info.value.code == 2 and message in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
