@@ -22,12 +22,12 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-# Until the validation harness exists (issue 4) the report is the thesis's Fig 4.3 scenario,
-# simulated standalone, with its trajectory, summary and plots.
+# Until the validation harness exists the report is the thesis's Fig 4.3 scenario, simulated
+# standalone, with its trajectory, summary, plots and Rerun recording.
 report: $(STAMP)
 	$(BIN)/ballbot simulate --engine standalone --variant ball_yaw --controller id3d \
 		--reference circle --amplitude 10 --period 5 --t-setup 10 --duration 60 \
-		--kp 1000 --kd 200 --kp-yaw 100 --kd-yaw 50 --out $(REPORT_DIR)
+		--kp 1000 --kd 200 --kp-yaw 100 --kd-yaw 50 --out $(REPORT_DIR) --rrd $(REPORT_DIR)/fig4_3.rrd
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache

@@ -189,6 +189,45 @@ def _place_home(spec: mujoco.MjSpec, model: mujoco.MjModel) -> float:
     return delta
 
 
+_GEOM_TYPES = {
+    int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+    int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+    int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+    int(mujoco.mjtGeom.mjGEOM_BOX): "box",
+    int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
+}
+
+
+def visual_geoms(model: mujoco.MjModel) -> list[dict]:
+    """The visual geoms (group 2) of the ball and robot bodies as plain data, for viewers.
+
+    Each entry: body ("ball"/"robot"), type, size (MJCF), pos and quat in the body frame, rgba
+    (the material's where the geom has one)."""
+    out = []
+    bodies = {
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, N.BALL_BODY): "ball",
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, N.ROBOT_BODY): "robot",
+    }
+    for g in range(model.ngeom):
+        body = bodies.get(int(model.geom_bodyid[g]))
+        kind = _GEOM_TYPES.get(int(model.geom_type[g]))
+        if body is None or kind is None or model.geom_group[g] != 2:
+            continue
+        mat = model.geom_matid[g]
+        rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[g]
+        out.append(
+            {
+                "body": body,
+                "type": kind,
+                "size": [float(v) for v in model.geom_size[g]],
+                "pos": [float(v) for v in model.geom_pos[g]],
+                "quat": [float(v) for v in model.geom_quat[g]],
+                "rgba": [float(v) for v in rgba],
+            }
+        )
+    return out
+
+
 def export(params: BallbotParams, variant: str, out: str | Path) -> list[Path]:
     """Write ``ballbot[_imd].xml`` (robot, edited to ``params``) and its ``scene`` file to ``out``.
 

@@ -32,7 +32,7 @@ from ballbot.model.controllers import Measurement
 from ballbot.model.simulation import _describe_reference, versions
 from ballbot.model.trajectory import Trajectory, attitude_series
 
-from .builder import INTEGRATORS, build_model
+from .builder import INTEGRATORS, build_model, visual_geoms
 from .mapping import StateMap
 
 INTEGRATOR_NAMES = {int(v): k for k, v in INTEGRATORS.items()}
@@ -101,13 +101,28 @@ class MuJoCoSimulator:
         imd = abs(float(k.relative_rate_b[2])) if self.variant == "imd" else 0.0
         return np.array([slip, abs(float(k.w_r[2])), imd, depth]), force
 
+    def static_metadata(self) -> dict:
+        """What is known before the run: engine, variant, parameters, the model's visual geoms."""
+        return {
+            "engine": self.engine,
+            "variant": self.variant,
+            "controller": self.controller.describe(),
+            "reference": _describe_reference(self.reference),
+            "parameters": self.params.to_dict(),
+            "geometry": visual_geoms(self.model),
+        }
+
     def run(
         self,
         duration: float,
         x0: np.ndarray | None = None,
         progress: Callable[[float, float], None] | None = None,
+        on_samples: Callable[[Trajectory], None] | None = None,
     ) -> Trajectory:
-        """Simulate from ``x0`` (thesis state; default: the ``home`` keyframe) for ``duration`` s."""
+        """Simulate from ``x0`` (thesis state; default: the ``home`` keyframe) for ``duration`` s.
+
+        ``progress`` and ``on_samples`` as for the standalone simulator (every simulated second).
+        """
         if not (math.isfinite(duration) and duration > 0):
             raise ValueError(f"duration must be positive, got {duration}")
         m, d, opt = self.model, self.data, self.options
@@ -131,6 +146,22 @@ class MuJoCoSimulator:
         step_time = control_time = 0.0
         wall0 = time.perf_counter()
         report_every = max(1, round(1.0 / dt))
+        static = self.static_metadata()
+        parts: list[Trajectory] = []
+        recorded = 0
+
+        def flush() -> None:
+            nonlocal recorded
+            if filled > recorded:
+                sl = slice(recorded, filled)
+                part = self._part(
+                    times[sl], states[sl], taus[sl], refs[sl], quality[sl], forces[sl], static
+                )
+                parts.append(part)
+                recorded = filled
+                if on_samples is not None:
+                    on_samples(part)
+
         for i in range(n_steps + 1):
             t = i * dt
             c0 = time.perf_counter()
@@ -164,21 +195,14 @@ class MuJoCoSimulator:
                 status = "non_finite"
                 reason = f"MuJoCo warning {', '.join(warned)} by t = {d.time:.4f} s"
                 break
-            if progress is not None and (i + 1) % report_every == 0:
-                progress((i + 1) * dt, duration)
+            if (i + 1) % report_every == 0:
+                flush()
+                if progress is not None:
+                    progress((i + 1) * dt, duration)
+        flush()
         wall = time.perf_counter() - wall0
-        states, times = states[:filled], times[:filled]
-        energy = np.array([self.thesis.energy(x) for x in states])
-        q_b = states[:, S.Q_B]
-        w_b = np.array([self.thesis.kinematics(x).w_b for x in states])
-        w_r = np.array([self.thesis.kinematics(x).w_r for x in states])
-        theta, psi, psi_dot = attitude_series(q_b, w_b)
         meta = {
-            "engine": self.engine,
-            "variant": self.variant,
-            "controller": self.controller.describe(),
-            "reference": _describe_reference(self.reference),
-            "parameters": self.params.to_dict(),
+            **static,
             "options": {
                 **asdict(opt),
                 "timestep": dt,
@@ -195,6 +219,14 @@ class MuJoCoSimulator:
             "z_shift_m": self.map.z_shift,
             "versions": {**versions(), "mujoco": mujoco.__version__},
         }
+        return Trajectory.concatenate(parts, meta)
+
+    def _part(self, times, states, taus, refs, quality, forces, metadata) -> Trajectory:
+        kin = [self.thesis.kinematics(x) for x in states]
+        w_b = np.array([k.w_b for k in kin]).reshape(-1, 3)
+        w_r = np.array([k.w_r for k in kin]).reshape(-1, 3)
+        q_b = states[:, S.Q_B]
+        theta, psi, psi_dot = attitude_series(q_b, w_b)
         return Trajectory(
             times=times,
             q_b=q_b,
@@ -204,14 +236,14 @@ class MuJoCoSimulator:
             v_r=states[:, S.MOM_R] / self.params.m_r,
             q_r=states[:, S.Q_R],
             w_r=w_r,
-            tau_b=taus[:filled],
-            contact_force=forces[:filled],
-            reference=refs[:filled],
+            tau_b=taus,
+            contact_force=forces,
+            reference=refs,
             attitude=theta,
             yaw=psi,
             yaw_rate=psi_dot,
-            residuals=quality[:filled],
-            energy=energy,
+            residuals=quality,
+            energy=np.array([self.thesis.energy(x) for x in states]),
             residual_names=QUALITY_NAMES,
-            metadata=meta,
+            metadata=dict(metadata),
         )

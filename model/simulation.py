@@ -138,13 +138,28 @@ class StandaloneSimulator:
         zb_z = 1.0 - 2.0 * (q[1] ** 2 + q[2] ** 2)  # body z · world z
         return zb_z - math.cos(math.radians(self.options.fall_tilt_deg))
 
+    def static_metadata(self) -> dict:
+        """What is known of the run before it starts (engine, variant, parameters, …)."""
+        return {
+            "engine": self.engine,
+            "variant": self.model.variant,
+            "controller": self.controller.describe(),
+            "reference": _describe_reference(self.reference),
+            "parameters": self.model.params.to_dict(),
+        }
+
     def run(
         self,
         duration: float,
         x0: np.ndarray | None = None,
         progress: Callable[[float, float], None] | None = None,
+        on_samples: Callable[[Trajectory], None] | None = None,
     ) -> Trajectory:
-        """Simulate from ``x0`` (default: upright at rest at the origin) for ``duration`` s."""
+        """Simulate from ``x0`` (default: upright at rest at the origin) for ``duration`` s.
+
+        ``progress(t, duration)`` is called after every reset interval; ``on_samples(part)``
+        receives each newly recorded part of the trajectory as it is produced (live viewers).
+        """
         if not (math.isfinite(duration) and duration > 0):
             raise ValueError(f"duration must be positive, got {duration}")
         opt = self.options
@@ -162,6 +177,19 @@ class StandaloneSimulator:
         n_resets = 0
         max_reset_correction = 0.0
         nfev = 0
+        parts: list[Trajectory] = []
+        recorded = 0  # samples already turned into trajectory parts
+        static = self.static_metadata()
+
+        def flush() -> None:
+            nonlocal recorded
+            if filled > recorded:
+                part = self.record(sample_times[recorded:filled], states[recorded:filled], static)
+                parts.append(part)
+                recorded = filled
+                if on_samples is not None:
+                    on_samples(part)
+
         while t < duration - 1e-12 and status == "ok":
             t_end = min(t + segment, duration)
             try:  # the constructor evaluates the derivative at t already
@@ -207,15 +235,13 @@ class StandaloneSimulator:
                     states[filled - 1] = x
             else:
                 x = x_end
+            flush()
             if progress is not None:
                 progress(t, duration)
+        flush()  # what an early end left
         wall = time.perf_counter() - wall0
         meta = {
-            "engine": self.engine,
-            "variant": self.model.variant,
-            "controller": self.controller.describe(),
-            "reference": _describe_reference(self.reference),
-            "parameters": self.model.params.to_dict(),
+            **static,
             "options": asdict(opt),
             "duration": float(duration),
             "status": status,
@@ -227,7 +253,7 @@ class StandaloneSimulator:
             "max_reset_correction": max_reset_correction,
             "versions": versions(),
         }
-        return self.record(sample_times[:filled], states[:filled], meta)
+        return Trajectory.concatenate(parts, meta)
 
     def record(self, times: np.ndarray, states: np.ndarray, metadata: dict) -> Trajectory:
         """Build the :class:`Trajectory` of sampled states (controller re-evaluated per sample)."""
@@ -280,7 +306,7 @@ class StandaloneSimulator:
             residuals=residuals,
             energy=energy,
             residual_names=RESIDUAL_NAMES,
-            metadata=metadata,
+            metadata=dict(metadata),
         )
 
 

@@ -32,14 +32,13 @@ metadata         dict       variant, controller, reference, parameters, versions
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
 from . import quaternion as quat
+from .fileio import atomic_target
 
 ARRAY_FIELDS = (
     "times",
@@ -156,22 +155,12 @@ class Trajectory:
     def save(self, path: str | Path) -> Path:
         """Write a ``.npz`` atomically (temporary file in the same folder, then rename)."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {name: getattr(self, name) for name in ARRAY_FIELDS}
         arrays["residual_names"] = np.array(self.residual_names, dtype=str)
         meta = {"format_version": FORMAT_VERSION, **self.metadata}
         arrays["metadata_json"] = np.array(json.dumps(meta, default=_json_default))
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(fh, **arrays)
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual file mode
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_target(path) as tmp, open(tmp, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
         return path
 
     @classmethod
@@ -195,6 +184,20 @@ class Trajectory:
                 raise
             raise ValueError(f"{path}: not a ballbot trajectory file ({exc})") from None
         return cls(**arrays, residual_names=names, metadata=meta)
+
+    @classmethod
+    def concatenate(cls, parts: list[Trajectory], metadata: dict | None = None) -> Trajectory:
+        """One trajectory from consecutive parts (e.g. the chunks a live run streamed)."""
+        if not parts:
+            raise ValueError("nothing to concatenate")
+        names = parts[0].residual_names
+        if any(p.residual_names != names for p in parts):
+            raise ValueError("parts have different residual columns")
+        kw = {name: np.concatenate([getattr(p, name) for p in parts]) for name in ARRAY_FIELDS}
+        # ψ is unwrapped per part: re-unwrap across the joins
+        kw["yaw"] = np.unwrap(kw["yaw"])
+        meta = dict(parts[-1].metadata if metadata is None else metadata)
+        return cls(**kw, residual_names=names, metadata=meta)
 
     def slice(self, start: int, stop: int | None = None) -> Trajectory:
         """Samples [start, stop) as a new trajectory (same metadata)."""

@@ -11,11 +11,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from rerun.chunk import RrdReader
 
 from ballbot.mjcf import (
     IMD_FORMS,
@@ -37,6 +39,9 @@ from ballbot.model.controllers import (
 from ballbot.model.references import REFERENCES, make_reference
 from ballbot.model.simulation import PACKAGE_VERSION, SimulationOptions, StandaloneSimulator
 from ballbot.model.spatial import RESIDUAL_NAMES
+from ballbot.model.trajectory import Trajectory
+from ballbot.viz import save_rrd
+from ballbot.viz.stream import LiveSession, rerun_cli
 
 from . import plots
 from .staging import StagedOutput
@@ -263,6 +268,32 @@ def build_parser() -> argparse.ArgumentParser:
         help="MuJoCo form of the IMD constraint (engine mujoco, variant imd): damper (the XML "
         "file's, default) or frictionloss (a hard dof constraint set from Python)",
     )
+    sim.add_argument(
+        "--rrd",
+        type=Path,
+        default=None,
+        metavar="FILE.rrd",
+        help="save the run as a Rerun recording (3D scene, plots, blueprint)",
+    )
+    live = sim.add_mutually_exclusive_group()
+    live.add_argument(
+        "--spawn",
+        action="store_true",
+        help="stream the run live to a local Rerun viewer while it simulates",
+    )
+    live.add_argument(
+        "--connect",
+        default=None,
+        metavar="URL",
+        help="stream the run live to a running viewer/server "
+        "(e.g. rerun+http://127.0.0.1:9876/proxy)",
+    )
+    live.add_argument(
+        "--serve",
+        action="store_true",
+        help="serve the run (gRPC + web viewer on 127.0.0.1) for a browser; keeps "
+        "serving after the run until Ctrl-C",
+    )
     sim.add_argument("--quiet", action="store_true", help="no progress output")
     sim.set_defaults(func=cmd_simulate)
 
@@ -289,6 +320,26 @@ def build_parser() -> argparse.ArgumentParser:
     )
     exp.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     exp.set_defaults(func=cmd_mjcf)
+
+    view = sub.add_parser("view", help="open a saved .rrd in the Rerun viewer")
+    view.add_argument("file", type=Path, metavar="FILE.rrd")
+    view.set_defaults(func=cmd_view)
+
+    rrd = sub.add_parser(
+        "rrd",
+        help="write saved trajectories (.npz) to one Rerun recording, side by side",
+        description="One run, or several overlaid on a shared sim-time timeline (e.g. the "
+        "standalone and MuJoCo runs of one scenario), with a default blueprint.",
+    )
+    rrd.add_argument("trajectories", type=Path, nargs="+", metavar="TRAJECTORY.npz")
+    rrd.add_argument("--out", type=Path, required=True, metavar="FILE.rrd")
+    rrd.add_argument(
+        "--ghost",
+        default=None,
+        metavar="LABEL",
+        help="draw this run translucent (labels: the runs' engines, e.g. standalone)",
+    )
+    rrd.set_defaults(func=cmd_rrd)
     return parser
 
 
@@ -406,9 +457,20 @@ def cmd_simulate(args) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} exists and is not a folder")
 
+    if args.rrd is not None and args.rrd.is_dir():
+        raise UsageError(f"--rrd {args.rrd} is a folder; give a file name such as run.rrd")
     label = f"{args.engine} {args.variant}/{args.controller}"
     sim = make_simulator(args, params, model, controller, reference)
-    traj = sim.run(args.duration, progress=Progress(label, not args.quiet))
+    session = LiveSession(
+        args.rrd, args.spawn, args.connect, args.serve, prefix=args.engine, recording_name=label
+    )
+    with session:
+        traj = sim.run(
+            args.duration,
+            progress=Progress(label, not args.quiet),
+            on_samples=session.on_samples if session.active else None,
+        )
+        session.finish(traj)
     traj.metadata["command"] = ["ballbot", *args.argv]
     summary = make_summary(traj, args)
 
@@ -450,6 +512,44 @@ def cmd_mjcf(args) -> int:
         written = export(params, args.variant, stage)
     for path in written:
         print(f"wrote {args.out / path.name}")
+    return 0
+
+
+def cmd_view(args) -> int:
+    _check_rrd(args.file)
+    return subprocess.call([*rerun_cli(), str(args.file)])
+
+
+def _check_rrd(path: Path) -> None:
+    if not path.is_file():
+        raise UsageError(f"{path}: no such file")
+    try:
+        reader = RrdReader(path)
+        ok = bool(reader.recordings())
+    except Exception as exc:  # the reader's errors are plain exceptions
+        raise UsageError(f"{path}: not a Rerun recording ({exc})") from None
+    if not ok:
+        raise UsageError(f"{path}: contains no recording")
+
+
+def cmd_rrd(args) -> int:
+    runs = {}
+    for path in args.trajectories:
+        try:
+            traj = Trajectory.load(path)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
+        label = traj.metadata.get("engine", "run")
+        base, k = label, 2
+        while label in runs:
+            label, k = f"{base}{k}", k + 1
+        runs[label] = traj
+    if args.ghost is not None and args.ghost not in runs:
+        raise UsageError(f"--ghost {args.ghost}: not one of the runs ({', '.join(runs)})")
+    if args.out.is_dir():
+        raise UsageError(f"--out {args.out} is a folder; give a file name such as runs.rrd")
+    save_rrd(runs, args.out, ghost=args.ghost)
+    print(f"wrote {args.out} ({', '.join(runs)})")
     return 0
 
 

@@ -1,0 +1,379 @@
+"""Log trajectories to Rerun (rerun-sdk 0.41), columnar, with a default blueprint (DESIGN §7).
+
+Everything temporal goes through ``RecordingStream.send_columns`` on one ``sim_time`` duration
+timeline (integer nanoseconds: ``TimeColumn(duration=float seconds)`` truncates, e.g. 0.29 s →
+289 999 999 ns). Quaternions are converted to Rerun's ``xyzw`` here and nowhere else.
+
+Entity layout under a run's ``prefix``::
+
+    /{prefix}/world                 RIGHT_HAND_Z_UP (static)
+    /{prefix}/world/ground          floor grid (static; not for ghosts)
+    /{prefix}/world/ball            Transform3D(p_r, q_r) per sample
+    /{prefix}/world/ball/shape_*    the ball's visual shapes, great-circle markers (static)
+    /{prefix}/world/body            Transform3D(p_b, q_b) per sample, body axes (static)
+    /{prefix}/world/body/shape_*    the body's visual shapes (static)
+    /{prefix}/world/body/torque     input torque τ_b as an arrow in B
+    /{prefix}/world/contact_force   ground reaction on the ball at the contact point
+    /{prefix}/world/reference       reference tilt: body z as the reference asks, from the ball
+    /{prefix}/world/trail           the last 5 s of the ball's path
+    /{prefix}/world/path            the whole path (static, written when the run is complete)
+    /{prefix}/plots/<name>          time series (see PLOTS)
+    /{prefix}/metadata              the trajectory's metadata as JSON (static)
+"""
+
+from __future__ import annotations
+
+import json
+from collections import deque
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from ballbot.model import quaternion as quat
+from ballbot.model.fileio import atomic_target
+from ballbot.model.trajectory import Trajectory
+
+from .geometry import Shape, geometry_of, great_circles
+
+TIMELINE = "sim_time"
+APPLICATION_ID = "ballbot_workbench"
+TRAIL_WINDOW = 5.0  # s of path shown behind the ball
+TRAIL_RATE = 20.0  # trail rows per second
+FORCE_SCALE = 1.0 / 1000.0  # m of arrow per N (the 530 N weight → 0.53 m)
+TORQUE_SCALE = 1.0 / 20.0  # m of arrow per N m
+GHOST_ALPHA = 0.3
+
+
+def _deg(a):
+    return np.degrees(a)
+
+
+# name -> (title, series labels (None: the trajectory's residual names), values (N, k))
+PLOTS = {
+    "attitude": (
+        "attitude θ vs reference (deg)",
+        ["θ_x", "θ_y", "θ_x ref", "θ_y ref"],
+        lambda t: np.column_stack([_deg(t.attitude), _deg(t.reference)]),
+    ),
+    "attitude_error": (
+        "attitude error θ_ref − θ (deg)",
+        ["e_x", "e_y", "|e|"],
+        lambda t: np.column_stack(
+            [_deg(t.attitude_error), _deg(np.linalg.norm(t.attitude_error, axis=1))]
+        ),
+    ),
+    "yaw": ("yaw ψ (rad)", ["ψ"], lambda t: t.yaw[:, None]),
+    "yaw_rate": ("yaw rate ψ̇ (rad/s)", ["ψ̇"], lambda t: t.yaw_rate[:, None]),
+    "torque": ("input torque τ_b (N m)", ["τ_x", "τ_y", "τ_z"], lambda t: t.tau_b),
+    "ball_speed": (
+        "ball speed (m/s)",
+        ["|v|", "v_x", "v_y"],
+        lambda t: np.column_stack([np.linalg.norm(t.v_r[:, :2], axis=1), t.v_r[:, :2]]),
+    ),
+    "contact_force": ("ground reaction F_r (N)", ["F_x", "F_y", "F_z"], lambda t: t.contact_force),
+    "residuals": ("constraint residuals / quality", None, lambda t: t.residuals),
+    "energy": ("total energy (J)", ["E"], lambda t: t.energy[:, None]),
+}
+
+
+def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
+    """Scalar-first (DESIGN §2) → Rerun's scalar-last."""
+    return np.asarray(q)[..., [1, 2, 3, 0]]
+
+
+def time_column(times: np.ndarray) -> rr.TimeColumn:
+    ns = np.round(np.asarray(times, dtype=np.float64) * 1e9).astype(np.int64)
+    return rr.TimeColumn(TIMELINE, duration=ns.astype("timedelta64[ns]"))
+
+
+def _color(rgba, ghost: bool) -> list[int]:
+    c = np.clip(np.asarray(rgba, dtype=float), 0.0, 1.0)
+    if ghost:
+        c = np.array([*(0.5 * c[:3] + 0.25), GHOST_ALPHA])
+    return [round(255 * v) for v in c]
+
+
+def _log_shape(rec, path: str, shape: Shape, ghost: bool) -> None:
+    color = [_color(shape.rgba, ghost)]
+    q = [wxyz_to_xyzw(np.array(shape.quat))]
+    centre = np.array(shape.pos)
+    if shape.type in ("sphere", "ellipsoid"):
+        half = [shape.size[0]] * 3 if shape.type == "sphere" else list(shape.size)
+        arch = rr.Ellipsoids3D(
+            half_sizes=[half], centers=[centre], quaternions=q, colors=color, fill_mode="Solid"
+        )
+    elif shape.type == "box":
+        arch = rr.Boxes3D(
+            half_sizes=[list(shape.size)],
+            centers=[centre],
+            quaternions=q,
+            colors=color,
+            fill_mode="Solid",
+        )
+    elif shape.type == "cylinder":
+        arch = rr.Cylinders3D(
+            lengths=[2 * shape.size[1]],
+            radii=[shape.size[0]],
+            centers=[centre],
+            quaternions=q,
+            colors=color,
+            fill_mode="Solid",
+        )
+    else:  # capsule: Rerun's runs from its translation along +z for `length`
+        R = quat.to_matrix(np.array(shape.quat))
+        start = centre - R @ np.array([0.0, 0.0, shape.size[1]])
+        arch = rr.Capsules3D(
+            lengths=[2 * shape.size[1]],
+            radii=[shape.size[0]],
+            translations=[start],
+            quaternions=q,
+            colors=color,
+        )
+    rec.log(path, arch, static=True)
+
+
+class RunLogger:
+    """Logs one run under ``prefix``: the static scene once, then trajectory parts as they come.
+
+    Use :meth:`append` with consecutive parts (a live plant's chunks) or once with a whole
+    trajectory; :meth:`finish` adds what needs the complete run (the whole path).
+    """
+
+    def __init__(
+        self,
+        rec: rr.RecordingStream,
+        prefix: str = "ballbot",
+        label: str | None = None,
+        ghost: bool = False,
+    ) -> None:
+        self.rec = rec
+        self.prefix = prefix.strip("/")
+        self.label = label
+        self.ghost = ghost
+        self._static_done = False
+        self._trail: deque = deque()
+        self._next_trail_time = -np.inf
+        self._radius = 0.106
+        self._lever = 0.69
+
+    def _path(self, *parts: str) -> str:
+        return "/".join([self.prefix, *parts])
+
+    def _names(self, names: list[str]) -> list[str]:
+        return [f"{self.label}: {n}" for n in names] if self.label else list(names)
+
+    def log_static(self, metadata: dict, residual_names: tuple[str, ...]) -> None:
+        rec, w = self.rec, self._path("world")
+        params = metadata.get("parameters", {})
+        self._radius = float(params.get("r", self._radius))
+        self._lever = float(params.get("l", self._lever))
+        rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log(w, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        if not self.ghost:
+            ext = 4.0
+            ticks = np.arange(-ext, ext + 1e-9, 0.5)
+            grid = [np.array([[x, -ext, 0.0], [x, ext, 0.0]]) for x in ticks]
+            grid += [np.array([[-ext, y, 0.0], [ext, y, 0.0]]) for y in ticks]
+            rec.log(
+                f"{w}/ground",
+                rr.LineStrips3D(grid, colors=[[90, 90, 90]], radii=0.002),
+                static=True,
+            )
+        counts = {"ball": 0, "robot": 0}
+        for shape in geometry_of(metadata):
+            entity = "ball" if shape.body == "ball" else "body"
+            _log_shape(rec, f"{w}/{entity}/shape_{counts[shape.body]}", shape, self.ghost)
+            counts[shape.body] += 1
+        markers = [[230, 40, 40], [40, 200, 40], [40, 40, 230]]
+        rec.log(
+            f"{w}/ball/markers",
+            rr.LineStrips3D(
+                great_circles(1.02 * self._radius),
+                colors=[_color(np.array(c) / 255, self.ghost) for c in markers],
+                radii=0.004,
+            ),
+            static=True,
+        )
+        rec.log(f"{w}/body/axes", rr.TransformAxes3D(0.35), static=True)
+        arrows = (
+            ("body/torque", [200, 0, 200]),
+            ("contact_force", [250, 180, 0]),
+            ("reference", [30, 180, 30]),
+        )
+        for entity, c in arrows:
+            rec.log(
+                f"{w}/{entity}",
+                rr.Arrows3D.from_fields(
+                    colors=[_color(np.array(c) / 255, self.ghost)], radii=0.008
+                ),
+                static=True,
+            )
+        rec.log(
+            f"{w}/trail",
+            rr.LineStrips3D.from_fields(
+                colors=[_color([0.4, 0.4, 0.9, 1.0], self.ghost)], radii=0.004
+            ),
+            static=True,
+        )
+        for name, (_title, labels, _fn) in PLOTS.items():
+            labels = list(residual_names) if labels is None else labels
+            rec.log(
+                self._path("plots", name), rr.SeriesLines(names=self._names(labels)), static=True
+            )
+        rec.log(
+            self._path("metadata"),
+            rr.TextDocument(json.dumps(metadata, indent=1, default=str)),
+            static=True,
+        )
+        self._static_done = True
+
+    def append(self, traj: Trajectory) -> None:
+        """Log the samples of ``traj`` (consecutive to what was appended before)."""
+        if not self._static_done:
+            self.log_static(traj.metadata, traj.residual_names)
+        n = len(traj)
+        if n == 0:
+            return
+        rec, w, tc = self.rec, self._path("world"), time_column(traj.times)
+        rec.send_columns(
+            f"{w}/ball",
+            indexes=[tc],
+            columns=rr.Transform3D.columns(translation=traj.p_r, quaternion=wxyz_to_xyzw(traj.q_r)),
+        )
+        rec.send_columns(
+            f"{w}/body",
+            indexes=[tc],
+            columns=rr.Transform3D.columns(translation=traj.p_b, quaternion=wxyz_to_xyzw(traj.q_b)),
+        )
+        rec.send_columns(
+            f"{w}/body/torque",
+            indexes=[tc],
+            columns=rr.Arrows3D.columns(
+                origins=np.zeros((n, 3)), vectors=np.nan_to_num(traj.tau_b) * TORQUE_SCALE
+            ),
+        )
+        contact = traj.p_r - np.array([0.0, 0.0, self._radius])
+        rec.send_columns(
+            f"{w}/contact_force",
+            indexes=[tc],
+            columns=rr.Arrows3D.columns(
+                origins=contact, vectors=np.nan_to_num(traj.contact_force) * FORCE_SCALE
+            ),
+        )
+        z_ref = np.array(
+            [quat.to_matrix(quat.from_swing_twist(th, 0.0))[:, 2] for th in traj.reference]
+        )
+        rec.send_columns(
+            f"{w}/reference",
+            indexes=[tc],
+            columns=rr.Arrows3D.columns(origins=traj.p_r, vectors=self._lever * z_ref),
+        )
+        self._append_trail(traj.times, contact)
+        for name, (_title, _labels, fn) in PLOTS.items():
+            values = np.asarray(fn(traj), dtype=np.float64).reshape(n, -1)
+            rec.send_columns(
+                self._path("plots", name),
+                indexes=[tc],
+                columns=rr.Scalars.columns(scalars=values.ravel()).partition(
+                    np.full(n, values.shape[1])
+                ),
+            )
+
+    def _append_trail(self, times: np.ndarray, points: np.ndarray) -> None:
+        ground = points.copy()
+        ground[:, 2] = 0.0
+        rows_t, strips = [], []
+        for t, p in zip(times, ground, strict=True):
+            self._trail.append((t, p))
+            while self._trail and self._trail[0][0] < t - TRAIL_WINDOW:
+                self._trail.popleft()
+            if t >= self._next_trail_time - 1e-12:
+                pts = np.array(
+                    [*[q for _, q in self._trail][:: max(1, len(self._trail) // 200)], p]
+                )
+                strips.append(pts if len(pts) > 1 else np.vstack([pts, pts]))
+                rows_t.append(t)
+                self._next_trail_time = t + 1.0 / TRAIL_RATE
+        if strips:
+            self.rec.send_columns(
+                self._path("world", "trail"),
+                indexes=[time_column(np.array(rows_t))],
+                columns=rr.LineStrips3D.columns(strips=strips),
+            )
+
+    def finish(self, traj: Trajectory) -> None:
+        """What needs the whole run: the full ball path (static)."""
+        path = traj.p_r.copy()
+        path[:, 2] = 0.0
+        if len(path) > 1:
+            self.rec.log(
+                self._path("world", "path"),
+                rr.LineStrips3D(
+                    [path], colors=[_color([0.5, 0.5, 0.8, 1.0], self.ghost)], radii=0.002
+                ),
+                static=True,
+            )
+
+
+def log_trajectory(
+    traj: Trajectory,
+    rec: rr.RecordingStream,
+    prefix: str = "ballbot",
+    label: str | None = None,
+    ghost: bool = False,
+) -> None:
+    """Log a whole trajectory to ``rec`` under ``prefix`` (Python API for other projects)."""
+    logger = RunLogger(rec, prefix, label, ghost)
+    logger.append(traj)
+    logger.finish(traj)
+
+
+def default_blueprint(prefixes: list[str] | tuple[str, ...] = ("ballbot",)) -> rrb.Blueprint:
+    """3D view of every run next to a grid of time-series views, each overlaying all runs."""
+    prefixes = [p.strip("/") for p in prefixes]
+    world = rrb.Spatial3DView(
+        name="3D scene", origin="/", contents=[f"/{p}/world/**" for p in prefixes]
+    )
+    plots = [
+        rrb.TimeSeriesView(
+            name=title, origin="/", contents=[f"/{p}/plots/{name}" for p in prefixes]
+        )
+        for name, (title, _labels, _fn) in PLOTS.items()
+    ]
+    return rrb.Blueprint(
+        rrb.Horizontal(world, rrb.Grid(*plots), column_shares=[2, 3]),
+        collapse_panels=True,
+    )
+
+
+def save_rrd(
+    runs: Trajectory | dict[str, Trajectory],
+    path: str | Path,
+    ghost: str | None = None,
+    recording_name: str | None = None,
+) -> Path:
+    """Write one run, or several side by side (``{label: trajectory}``), to an ``.rrd``.
+
+    Several runs share the sim-time timeline; the one named by ``ghost`` is drawn translucent.
+    The file is written to a temporary name and renamed when complete (the footer is written
+    when the recording stream closes).
+    """
+    if isinstance(runs, Trajectory):
+        runs = {"ballbot": runs}
+    if ghost is not None and ghost not in runs:
+        raise ValueError(f"ghost {ghost!r} is not one of the runs {list(runs)}")
+    path = Path(path)
+    with atomic_target(path) as tmp:
+        rec = rr.RecordingStream(APPLICATION_ID)
+        rec.save(str(tmp), default_blueprint=default_blueprint(list(runs)))
+        with rec:
+            if recording_name:
+                rec.send_recording_name(recording_name)
+            several = len(runs) > 1
+            for label, traj in runs.items():
+                log_trajectory(
+                    traj, rec, prefix=label, label=label if several else None, ghost=label == ghost
+                )
+    return path

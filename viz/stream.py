@@ -1,0 +1,153 @@
+"""Where a live run's recording goes: a file, a spawned viewer, a running viewer, or a local server.
+
+``LiveSession`` opens one ``RecordingStream`` with every requested sink at once (so ``--rrd``
+combines with any live target) and a :class:`~ballbot.viz.log.RunLogger`; the simulators hand
+it each new part of the trajectory as they produce it (``on_samples``), so viewers see the run
+while it simulates. Servers bind 127.0.0.1 only (``rr.serve_grpc`` and ``rr.serve_web_viewer``
+bind 0.0.0.0 in rerun-sdk 0.41, so ``--serve`` runs the bundled ``rerun`` CLI with ``--bind``).
+"""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import rerun as rr
+
+from ballbot.model.fileio import atomic_target
+from ballbot.model.trajectory import Trajectory
+
+from .log import APPLICATION_ID, RunLogger, default_blueprint
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def rerun_cli() -> list[str]:
+    """The rerun CLI that ships with rerun-sdk (beside this Python, else ``python -m rerun``)."""
+    exe = Path(sys.executable).parent / "rerun"
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "rerun"]
+
+
+def _wait_for_port(port: int, timeout: float = 20.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.1)
+    raise RuntimeError(f"the rerun server did not start listening on 127.0.0.1:{port}")
+
+
+class LiveSession:
+    """Context manager around one recording of one run.
+
+    Args:
+        rrd: write the recording to this file (temporary name, renamed when complete).
+        spawn: start a local viewer and stream to it.
+        connect: stream to a running viewer or server at this gRPC URL
+            (e.g. ``rerun+http://127.0.0.1:9876/proxy``).
+        serve: host a gRPC server and a web viewer on 127.0.0.1; after the run it keeps serving
+            until interrupted (Ctrl-C).
+    """
+
+    def __init__(
+        self,
+        rrd: Path | None = None,
+        spawn: bool = False,
+        connect: str | None = None,
+        serve: bool = False,
+        prefix: str = "ballbot",
+        recording_name: str | None = None,
+    ):
+        self.rrd = Path(rrd) if rrd else None
+        self.spawn, self.connect, self.serve = spawn, connect, serve
+        self.prefix = prefix
+        self.recording_name = recording_name
+        self.rec: rr.RecordingStream | None = None
+        self.logger: RunLogger | None = None
+        self._tmp: Path | None = None
+        self._file = None
+        self._server: subprocess.Popen | None = None
+        self.web_url: str | None = None
+
+    @property
+    def active(self) -> bool:
+        return bool(self.rrd or self.spawn or self.connect or self.serve)
+
+    def __enter__(self) -> LiveSession:
+        if not self.active:
+            return self
+        sinks = []
+        if self.rrd:
+            self._file = atomic_target(self.rrd)
+            self._tmp = self._file.__enter__()
+            sinks.append(rr.FileSink(str(self._tmp)))
+        if self.spawn:
+            port = free_port()
+            rr.spawn(port=port, connect=False)
+            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy"))
+        if self.connect:
+            sinks.append(rr.GrpcSink(self.connect))
+        if self.serve:
+            grpc_port, web_port = free_port(), free_port()
+            self._server = subprocess.Popen(
+                [
+                    *rerun_cli(),
+                    "--serve-web",
+                    "--bind",
+                    "127.0.0.1",
+                    "--port",
+                    str(grpc_port),
+                    "--web-viewer-port",
+                    str(web_port),
+                ],
+                stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,
+            )
+            _wait_for_port(grpc_port)
+            url = f"rerun+http://127.0.0.1:{grpc_port}/proxy"
+            sinks.append(rr.GrpcSink(url))
+            self.web_url = f"http://127.0.0.1:{web_port}/?url={url}"
+            print(f"serving the run at {self.web_url}", file=sys.stderr)
+        self.rec = rr.RecordingStream(APPLICATION_ID)
+        self.rec.set_sinks(*sinks, default_blueprint=default_blueprint([self.prefix]))
+        if self.recording_name:
+            self.rec.send_recording_name(self.recording_name)
+        self.logger = RunLogger(self.rec, self.prefix)
+        return self
+
+    def on_samples(self, part: Trajectory) -> None:
+        """Stream one newly simulated part of the run."""
+        if self.logger is not None:
+            self.logger.append(part)
+
+    def finish(self, traj: Trajectory) -> None:
+        if self.logger is not None:
+            self.logger.finish(traj)
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if self.rec is None:
+            return False
+        try:
+            self.rec.flush()
+            self.rec.disconnect()  # closes file sinks (footer written) and connections
+        finally:
+            if self._tmp is not None:  # renamed into place on success, removed otherwise
+                self._file.__exit__(exc_type, exc, tb)
+            if self._server is not None:
+                if exc_type is None:
+                    print(f"serving at {self.web_url}; press Ctrl-C to stop", file=sys.stderr)
+                    try:
+                        self._server.wait()
+                    except KeyboardInterrupt:
+                        pass
+                self._server.terminate()
+                self._server.wait(timeout=10)
+        return False
