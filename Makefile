@@ -22,12 +22,11 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
-# Until the validation harness exists the report is the thesis's Fig 4.3 scenario, simulated
-# standalone, with its trajectory, summary, plots and Rerun recording.
+# The main job: staged standalone-vs-MuJoCo checks and the thesis's experiments at the default
+# resolution -> out/report/{report.html, report.md, metrics.json, figures/, fig4_3.rrd}.
+# Exit status 1 when a check fails. Scenario results are cached in out/report/cache.
 report: $(STAMP)
-	$(BIN)/ballbot simulate --engine standalone --variant ball_yaw --controller id3d \
-		--reference circle --amplitude 10 --period 5 --t-setup 10 --duration 60 \
-		--kp 1000 --kd 200 --kp-yaw 100 --kd-yaw 50 --out $(REPORT_DIR) --rrd $(REPORT_DIR)/fig4_3.rrd
+	$(BIN)/ballbot validate --out $(REPORT_DIR)
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache

@@ -321,6 +321,38 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     exp.set_defaults(func=cmd_mjcf)
 
+    val = sub.add_parser(
+        "validate",
+        help="cross-check standalone vs MuJoCo, reproduce the thesis's experiments, write reports",
+        description="Staged checks (state mapping, instantaneous dynamics, open-loop horizons, "
+        "closed-loop scenarios, convergence) and the thesis's experiments; writes DIR/report.html, "
+        "report.md, metrics.json, figures/ and fig4_3.rrd. Exit status 1 when a check fails.",
+    )
+    level = val.add_mutually_exclusive_group()
+    level.add_argument("--quick", action="store_true", help="short runs, a 2x2 grid (under 3 min)")
+    level.add_argument(
+        "--full",
+        action="store_true",
+        help="the thesis grids at 1 deg x 1 s on both engines (about an hour)",
+    )
+    val.add_argument(
+        "--engine",
+        choices=("both", *ENGINES),
+        default="both",
+        help="engines for the scenarios (default both; the cross-checks need mujoco)",
+    )
+    val.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    val.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="scenario result cache (default DIR/cache; an interrupted run resumes)",
+    )
+    val.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    val.add_argument("--quiet", action="store_true", help="no progress bar")
+    val.set_defaults(func=cmd_validate)
+
     view = sub.add_parser("view", help="open a saved .rrd in the Rerun viewer")
     view.add_argument("file", type=Path, metavar="FILE.rrd")
     view.set_defaults(func=cmd_view)
@@ -513,6 +545,27 @@ def cmd_mjcf(args) -> int:
     for path in written:
         print(f"wrote {args.out / path.name}")
     return 0
+
+
+def cmd_validate(args) -> int:
+    from .validate import validate
+
+    if args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out} exists and is not a folder")
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    level = "quick" if args.quick else ("full" if args.full else "default")
+    engines = ("standalone", "mujoco") if args.engine == "both" else (args.engine,)
+    m = validate(
+        args.out, level, engines, args.jobs, args.cache, ["ballbot", *args.argv], quiet=args.quiet
+    )
+    s = m["summary"]
+    print(
+        f"{'all checks passed' if s['passed'] else 'FAILED: ' + ', '.join(s['checks_failed'])}; "
+        f"{s['checks']} checks, {s['scenarios']} scenarios ({len(s['scenarios_failed'])} ended early); "
+        f"wrote {args.out}/report.html, report.md, metrics.json"
+    )
+    return 0 if s["passed"] else 1
 
 
 def cmd_view(args) -> int:

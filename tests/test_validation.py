@@ -1,0 +1,167 @@
+"""The validation harness: it has teeth, its reports are complete, its sweeps are robust."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from ballbot.validation import report
+from ballbot.validation.checks import Twin, run_checks
+from ballbot.validation.cli import main
+from ballbot.validation.scenarios import Scenario, run_all
+
+RELEVANT = ("mapping_", "instant_ball_yaw_wdot_b", "instant_ball_yaw_F_r", "horizon_")
+
+
+def _by_id(checks):
+    return {c["id"]: c for c in checks}
+
+
+def test_correct_twin_passes_every_check():
+    checks = run_checks(Twin(), quick=True)
+    failed = [c["id"] for c in checks if not c["passed"]]
+    assert not failed, failed
+    assert {c["stage"] for c in checks} == {1, 2, 3, 5}
+
+
+def test_two_percent_heavier_body_fails_the_relevant_checks():
+    checks = _by_id(run_checks(Twin(params={"m_b": 51.66 * 1.02}), quick=True))
+    for cid in (
+        "mapping_ball_yaw",
+        "mapping_imd",
+        "instant_ball_yaw_wdot_b",
+        "instant_ball_yaw_a_r",
+        "instant_ball_yaw_F_r",
+        "horizon_ball_yaw_damper",
+        "horizon_imd_frictionloss",
+        "horizon_imd_damper",
+    ):
+        assert not checks[cid]["passed"], cid
+
+
+def test_flipped_torque_sign_fails_the_dynamics_checks():
+    checks = _by_id(run_checks(Twin(torque_sign=-1.0), quick=True))
+    # the mapping and the passive convergence study do not involve the torque: they still pass
+    assert checks["mapping_ball_yaw"]["passed"] and checks["convergence_ball_yaw"]["passed"]
+    for cid, c in checks.items():
+        if cid.startswith(("instant_", "horizon_")):
+            assert not c["passed"], cid
+
+
+def test_sweep_records_failures_and_resumes_from_its_cache(tmp_path):
+    ok = Scenario(
+        "ok",
+        controller="pd",
+        kp=1000,
+        kd=50,
+        duration=6.0,
+        t_setup=1.0,
+        settle=1.0,
+        period=2.0,
+        sample_rate=20.0,
+    )
+    falls = ok.with_(name="falls", kp=50.0, kd=1.0)
+    broken = ok.with_(name="broken", params={"m_b": -1.0})
+    results = run_all([ok, falls, broken], tmp_path, jobs=2, quiet=True)
+    assert results["ok"]["status"] == "ok" and results["ok"]["steady"]["speed_mps"] > 0
+    assert results["falls"]["status"] == "fell" and "tilt exceeded" in results["falls"]["reason"]
+    assert (
+        results["broken"]["status"] == "error"
+        and "m_b must be positive" in results["broken"]["reason"]
+    )
+    # cached by scenario: a resumed sweep reads the stored result instead of simulating
+    cached = tmp_path / f"{ok.key()}.json"
+    data = json.loads(cached.read_text())
+    data["marker"] = "from cache"
+    cached.write_text(json.dumps(data))
+    again = run_all([ok], tmp_path, jobs=1, quiet=True)
+    assert again["ok"]["marker"] == "from cache"
+    # the key ignores the name, follows everything that changes the result
+    assert ok.with_(name="other").key() == ok.key() and ok.with_(kp=1001).key() != ok.key()
+
+
+def test_schema_rejects_malformed_metrics():
+    assert report.validate_against_schema({"schema_version": 1})  # missing everything
+    good_check = {
+        "id": "x",
+        "stage": 1,
+        "name": "n",
+        "measured": 1.0,
+        "tolerance": 2.0,
+        "passed": True,
+        "reason": "r",
+        "details": {},
+    }
+    sch = report.schema()["properties"]["checks"]
+    assert report.validate_against_schema([good_check], sch) == []
+    assert report.validate_against_schema([{**good_check, "stage": 7}], sch)
+    assert report.validate_against_schema([{**good_check, "passed": "yes"}], sch)
+
+
+def test_validate_quick_writes_complete_reports(tmp_path):
+    """``ballbot validate --quick``: every check passes, metrics.json matches its schema,
+    report.html embeds every figure, the headline .rrd holds both engines."""
+    out = tmp_path / "report"
+    assert main(["validate", "--quick", "--quiet", "--out", str(out)]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert report.validate_against_schema(m) == []
+    assert m["summary"]["passed"] and {c["stage"] for c in m["checks"]} == {1, 2, 3, 4, 5}
+    for c in m["checks"]:
+        assert c["reason"] and c["tolerance"] > 0
+    assert m["provenance"]["level"] == "quick" and m["provenance"]["command"][:2] == [
+        "ballbot",
+        "validate",
+    ]
+    verdicts = {c["claim"]: c["verdict"] for c in m["claims"]}
+    assert len(verdicts) >= 8 and set(verdicts.values()) <= {
+        "confirmed",
+        "partly confirmed",
+        "contradicted",
+        "not reproducible",
+    }
+    figures = sorted(p.name for p in (out / "figures").glob("*.png"))
+    assert len(figures) >= 9
+    page = (out / "report.html").read_text()
+    embedded = re.findall(r"<figure id='([^']+)'><img [^>]*src='data:image/png;base64,", page)
+    assert sorted(embedded) == figures
+    assert "src='figures/" not in page  # self-contained
+    md = (out / "report.md").read_text()
+    assert all(f"figures/{f}" in md for f in figures)
+    reader = RrdReader(out / "fig4_3.rrd")
+    entities = {c.entity_path for c in reader.stream()}
+    assert {"/standalone/world/body", "/mujoco/world/body"} <= entities
+    # steady speed at the thesis's point, both engines, next to the thesis's numbers
+    rows = {r["case"]: r for r in m["steady_speed"]["rows"]}
+    assert np.isclose(
+        rows["speed/Dv0.5/standalone"]["speed_simulated_mps"],
+        rows["speed/Dv0.5/mujoco"]["speed_simulated_mps"],
+        rtol=1e-3,
+    )
+
+
+def test_validate_exit_status_and_bad_input(tmp_path, capsys, monkeypatch):
+    import ballbot.validation.validate as V
+
+    def failing(*args, **kw):
+        return {
+            "summary": {
+                "passed": False,
+                "checks_failed": ["instant_ball_yaw_F_r"],
+                "checks": 1,
+                "scenarios": 0,
+                "scenarios_failed": [],
+            }
+        }
+
+    monkeypatch.setattr(V, "validate", failing)
+    assert main(["validate", "--quick", "--out", str(tmp_path / "o")]) == 1
+    assert "FAILED: instant_ball_yaw_F_r" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as info:
+        main(["validate", "--jobs", "0", "--out", str(tmp_path / "o")])
+    assert info.value.code == 2
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(SystemExit) as info:
+        main(["validate", "--out", str(tmp_path / "file")])
+    assert info.value.code == 2 and "not a folder" in capsys.readouterr().err

@@ -1,0 +1,156 @@
+"""``ballbot validate``: the staged checks, the thesis experiments, the reports."""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import os
+import platform
+import subprocess
+import time
+from pathlib import Path
+
+import mujoco
+import rerun as rr
+
+from ballbot.model import BallbotParams
+from ballbot.model.simulation import versions
+from ballbot.viz import save_rrd
+
+from . import experiments as E
+from . import report
+from .checks import Twin, run_checks
+from .scenarios import load_trajectory, run_all
+from .staging import StagedOutput
+
+
+def git_revision() -> str:
+    try:
+        root = Path(__file__).resolve().parent.parent
+        out = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+        dirty = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain"],
+            capture_output=True,
+            text=True,
+            timeout=5,
+        ).stdout.strip()
+        return (
+            out.stdout.strip() + ("+dirty" if dirty else "") if out.returncode == 0 else "unknown"
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def validate(
+    out: Path,
+    level: str = "default",
+    engines=("standalone", "mujoco"),
+    jobs=None,
+    cache: Path | None = None,
+    command=(),
+    twin: Twin | None = None,
+    quiet: bool = False,
+) -> dict:
+    """Run everything and write the reports into ``out``; returns the metrics."""
+    t0 = time.perf_counter()
+    started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
+    engines = tuple(engines)
+    cache = cache or (out / "cache")
+    twin = twin or Twin()
+    checks = run_checks(twin, quick=level == "quick") if "mujoco" in engines else []
+    p = E.plan(level, engines)
+    scen = E.scenarios(p)
+    results = run_all(scen, cache, jobs=jobs, label=f"validate ({level})", quiet=quiet)
+    fig33 = E.fig3_3(engines)
+    checks += E.closed_loop_checks(results)
+    speed = E.steady_speed(results)
+    by_name = {s.name: s for s in scen}
+    headline = {}
+    for variant in ("ball_yaw",):
+        headline[variant] = {
+            e: load_trajectory(by_name[f"fig4_3/{variant}/{e}"], cache)
+            for e in engines
+            if by_name[f"fig4_3/{variant}/{e}"].keep_trajectory
+        }
+    fig43_sa = results.get("fig4_3/ball_yaw/standalone", {})
+    residuals = {
+        "max_constraint_residual": max(
+            (v for k, v in fig43_sa.get("residuals_max", {}).items() if k != "quaternion_norm"),
+            default=None,
+        )
+    }
+    claims_table = E.claims(results, checks, fig33, speed, residuals)
+    grids = {}
+    for variant in p.grid:
+        for engine in p.sweep_engines:
+            entry = {}
+            for key in ("yaw_rate_radps", "radius_m", "speed_mps"):
+                amps, periods, grid = E.sweep_grid(results, variant, engine, key)
+                entry.update(amplitudes_deg=amps, periods_s=periods)
+                entry[key] = grid
+            grids[f"{variant}/{engine}"] = entry
+    provenance = {
+        "versions": {**versions(), "mujoco": mujoco.__version__, "rerun-sdk": rr.__version__},
+        "git_revision": git_revision(),
+        "parameters": BallbotParams.thesis().to_dict(),
+        "command": list(command),
+        "level": level,
+        "engines": list(engines),
+        "started": started,
+        "wall_time_s": 0.0,
+        "machine": {
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+            "jobs": jobs or os.cpu_count(),
+        },
+        "grid": {
+            v: {"amplitudes_deg": list(a), "periods_s": list(t)} for v, (a, t) in p.grid.items()
+        },
+        "twin": {"params": twin.params, "torque_sign": twin.torque_sign},
+    }
+    with StagedOutput(out) as stage:
+        fig_dir = stage / "figures"
+        fig_dir.mkdir()
+        figs = report.figures(
+            fig_dir, results, fig33, checks, headline_all(results, by_name, cache, engines), speed
+        )
+        if len(headline["ball_yaw"]) == 2:
+            save_rrd(
+                {
+                    "standalone": headline["ball_yaw"]["standalone"],
+                    "mujoco": headline["ball_yaw"]["mujoco"],
+                },
+                stage / "fig4_3.rrd",
+                ghost="standalone",
+                recording_name="Fig 4.3, ball_yaw: standalone vs MuJoCo",
+            )
+        elif headline["ball_yaw"]:
+            save_rrd(next(iter(headline["ball_yaw"].values())), stage / "fig4_3.rrd")
+        provenance["wall_time_s"] = time.perf_counter() - t0
+        m = report.metrics(provenance, checks, results, claims_table, speed, fig33, grids)
+        problems = report.validate_against_schema(m)
+        if problems:  # a bug of ours, never the user's: fail loudly
+            raise RuntimeError("metrics.json does not match its schema: " + "; ".join(problems[:5]))
+        (stage / "metrics.json").write_text(json.dumps(m, indent=1) + "\n")
+        (stage / "report.md").write_text(report.markdown(m, figs))
+        (stage / "report.html").write_text(report.html_report(m, figs, fig_dir))
+    return m
+
+
+def headline_all(results, by_name, cache, engines) -> dict:
+    """Fig 4.3 trajectories that were kept, by variant and engine."""
+    out = {}
+    for name, s in by_name.items():
+        if (
+            name.startswith("fig4_3/")
+            and s.keep_trajectory
+            and results[name].get("status") in ("ok", "fell")
+        ):
+            _, variant, engine = name.split("/")
+            out.setdefault(variant, {})[engine] = load_trajectory(s, cache)
+    return out
