@@ -96,7 +96,7 @@ def figures(
             xlabel="time (s)",
             ylabel="|θ_ref − θ| (deg)",
             title=f"pure PD, {variant}, A = 10°, T = 5 s",
-            ylim=(1e-3, 30),
+            ylim=(1e-4, 30),
         )
         ax.legend(fontsize=7, ncol=3, title="Kp/Kd")
         add(
@@ -122,7 +122,7 @@ def figures(
             xlabel="time (s)",
             ylabel="|θ_ref − θ| (deg)",
             title=f"inverse dynamics, {variant}, T = 5 s",
-            ylim=(1e-3, 30),
+            ylim=(1e-4, 30),
         )
         ax.legend(fontsize=7, ncol=2)
         add(
