@@ -29,7 +29,7 @@ import numpy as np
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import state as S
 from ballbot.model.controllers import Measurement
-from ballbot.model.simulation import _describe_reference, versions
+from ballbot.model.simulation import run_metadata, versions
 from ballbot.model.trajectory import Trajectory, attitude_series
 
 from .builder import INTEGRATORS, build_model, visual_geoms
@@ -103,14 +103,8 @@ class MuJoCoSimulator:
 
     def static_metadata(self) -> dict:
         """What is known before the run: engine, variant, parameters, the model's visual geoms."""
-        return {
-            "engine": self.engine,
-            "variant": self.variant,
-            "controller": self.controller.describe(),
-            "reference": _describe_reference(self.reference),
-            "parameters": self.params.to_dict(),
-            "geometry": visual_geoms(self.model),
-        }
+        meta = run_metadata(self.engine, self.variant, self.controller, self.reference, self.params)
+        return {**meta, "geometry": visual_geoms(self.model)}
 
     def run(
         self,

@@ -140,13 +140,9 @@ class StandaloneSimulator:
 
     def static_metadata(self) -> dict:
         """What is known of the run before it starts (engine, variant, parameters, …)."""
-        return {
-            "engine": self.engine,
-            "variant": self.model.variant,
-            "controller": self.controller.describe(),
-            "reference": _describe_reference(self.reference),
-            "parameters": self.model.params.to_dict(),
-        }
+        return run_metadata(
+            self.engine, self.model.variant, self.controller, self.reference, self.model.params
+        )
 
     def run(
         self,
@@ -308,6 +304,17 @@ class StandaloneSimulator:
             residual_names=RESIDUAL_NAMES,
             metadata=dict(metadata),
         )
+
+
+def run_metadata(engine: str, variant: str, controller, reference, params) -> dict:
+    """The metadata every engine records before a run starts."""
+    return {
+        "engine": engine,
+        "variant": variant,
+        "controller": controller.describe(),
+        "reference": _describe_reference(reference),
+        "parameters": params.to_dict(),
+    }
 
 
 def _describe_reference(reference) -> dict:

@@ -26,6 +26,7 @@ from ballbot.model import quaternion as quat
 from ballbot.model.controllers import Gains, make_controller
 from ballbot.model.references import CircleReference
 from ballbot.model.simulation import simulate
+from ballbot.validation.checks import random_states
 
 D_MIN = 0.9999
 SOFT = 2 * (1 - D_MIN)  # relative tolerance from the contact softness (module docstring)
@@ -49,20 +50,10 @@ def random_params(rng) -> BallbotParams:
             continue
 
 
-def consistent_states(variant, rng, n, params=None):
-    m = SpatialModel(params or BallbotParams.thesis(), variant)
-    out = []
-    for _ in range(n):
-        q_b = quat.from_rotation_vector(np.r_[rng.normal(size=2) * 0.15, rng.normal()])
-        x = m.consistent_state(
-            q_b,
-            rng.normal(size=3) * 0.5,
-            np.r_[rng.normal(size=2) * 8, 0.0],
-            rng.normal(size=2),
-            quat.from_rotation_vector(rng.normal(size=3)),
-        )
-        out.append(x)
-    return m, out
+def consistent_states(variant, rng, n):
+    """Random consistent states (the harness's own generator: tilt ≤ ~0.15 rad, fast ball)."""
+    m, cases = random_states(variant, rng, n)
+    return m, [x for x, _ in cases]
 
 
 # -- files ---------------------------------------------------------------------------------------
