@@ -13,18 +13,21 @@ from .builder import (
     build_model,
     build_spec,
     export,
+    static_equilibrium,
     static_penetration,
     xml_path,
 )
-from .mapping import Layout, StateMap
-from .names import MJCF_VARIANTS
+from .mapping import FreeBodyMap, Layout, StateMap, state_map
+from .names import FORMS, MJCF_VARIANTS
 from .plant import QUALITY_NAMES, MuJoCoOptions, MuJoCoSimulator
 
 __all__ = [
+    "FORMS",
     "IMD_FORMS",
     "INTEGRATORS",
     "MJCF_VARIANTS",
     "QUALITY_NAMES",
+    "FreeBodyMap",
     "Layout",
     "MuJoCoOptions",
     "MuJoCoSimulator",
@@ -33,6 +36,8 @@ __all__ = [
     "build_model",
     "build_spec",
     "export",
+    "state_map",
+    "static_equilibrium",
     "static_penetration",
     "xml_path",
 ]

@@ -41,21 +41,26 @@ class TwinError(ValueError):
     """The MuJoCo twin cannot be built as asked (unknown variant, integrator, …)."""
 
 
-def xml_path(variant: str = "ball_yaw", scene: bool = True) -> Path:
-    """Path of a shipped XML file (``scene*.xml`` with floor and light, or the robot alone)."""
-    if variant not in N.FILES:
+def xml_path(variant: str = "ball_yaw", scene: bool = True, form: str = "tree") -> Path:
+    """Path of a shipped XML file (``scene*.xml`` with floor and light, or the robot alone).
+
+    ``form``: ``tree`` (the default; ball joint at the ball centre) or ``freebody`` (two free
+    bodies joined by an equality constraint, the thesis's own formulation)."""
+    if variant not in N.MJCF_VARIANTS:
         raise TwinError(
             f"the MuJoCo twin has variants {', '.join(N.MJCF_VARIANTS)}, not {variant!r} "
             "(unconstrained/damped leave the ball's yaw free, which a contact cannot)"
         )
-    robot, scene_file = N.FILES[variant]
+    if form not in N.FORMS:
+        raise TwinError(f"unknown form {form!r}; choose one of {', '.join(N.FORMS)}")
+    robot, scene_file = N.FILES[(variant, form)]
     return Path(str(importlib.resources.files("ballbot.mjcf") / (scene_file if scene else robot)))
 
 
-def _check(params, variant, integrator, imd):
+def _check(params, variant, integrator, imd, form="tree"):
     if params is not None and not isinstance(params, BallbotParams):
         raise TypeError("params must be a BallbotParams")
-    xml_path(variant)  # validates the variant
+    xml_path(variant, form=form)  # validates the variant and form
     if integrator is not None and integrator not in INTEGRATORS:
         raise TwinError(
             f"unknown integrator {integrator!r}; choose one of {', '.join(INTEGRATORS)}"
@@ -70,10 +75,11 @@ def build_spec(
     scene: bool = True,
     timestep: float | None = None,
     integrator: str | None = None,
+    form: str = "tree",
 ) -> mujoco.MjSpec:
     """The shipped model as an ``MjSpec``, edited to ``params`` (None: Table 3.3 as shipped)."""
-    _check(params, variant, integrator, "damper")
-    spec = mujoco.MjSpec.from_file(str(xml_path(variant, scene)))
+    _check(params, variant, integrator, "damper", form)
+    spec = mujoco.MjSpec.from_file(str(xml_path(variant, scene, form)))
     if timestep is not None:
         if not (np.isfinite(timestep) and timestep > 0):
             raise TwinError(f"timestep must be positive, got {timestep}")
@@ -81,22 +87,31 @@ def build_spec(
     if integrator is not None:
         spec.option.integrator = INTEGRATORS[integrator]
     if params is not None:
-        _apply_params(spec, params)
+        _apply_params(spec, params, form)
     return spec
 
 
-def _apply_params(spec: mujoco.MjSpec, p: BallbotParams) -> None:
+def _apply_params(spec: mujoco.MjSpec, p: BallbotParams, form: str = "tree") -> None:
     ball, robot = spec.body(N.BALL_BODY), spec.body(N.ROBOT_BODY)
     ball.pos = [0.0, 0.0, p.r]
     ball.mass = p.m_r
     ball.inertia = [p.I_r, p.I_r, p.I_r]
     ball.ipos = [0.0, 0.0, 0.0]
-    robot.pos = [0.0, 0.0, p.l]
     robot.mass = p.m_b
     robot.inertia = list(p.I_b)
     robot.ipos = [0.0, 0.0, 0.0]
-    spec.joint(N.ROBOT_JOINT).pos = [0.0, 0.0, -p.l]
-    spec.joint(N.BALL_JOINT).damping = [p.D_v, 0.0, 0.0]  # MjSpec: damping is a 3-vector
+    if form == "tree":
+        robot.pos = [0.0, 0.0, p.l]
+        spec.joint(N.ROBOT_JOINT).pos = [0.0, 0.0, -p.l]
+        spec.joint(N.BALL_JOINT).damping = [p.D_v, 0.0, 0.0]  # MjSpec: damping is a 3-vector
+    else:
+        robot.pos = [0.0, 0.0, p.r + p.l]
+        spec.site(N.JOINT_SITE).pos = [0.0, 0.0, -p.l]
+        eq = spec.equality(N.JOINT_EQUALITY)
+        eq.data = [0.0, 0.0, -p.l, *list(eq.data)[3:]]
+        for name in N.BALL_DAMPERS:
+            damper = spec.actuator(name)
+            damper.biasprm = [0.0, 0.0, -p.D_v, *list(damper.biasprm)[3:]]
     for name in (N.BALL_GEOM, N.BALL_VISUAL):
         spec.geom(name).size = [p.r, 0.0, 0.0]
     # visuals follow the geometry: the strut spans the ball top to the body cylinder's bottom
@@ -109,41 +124,85 @@ def _apply_params(spec: mujoco.MjSpec, p: BallbotParams) -> None:
     spec.option.gravity = [0.0, 0.0, -p.g]
 
 
-def static_penetration(model: mujoco.MjModel, tol: float = 1e-15) -> float:
-    """Depth δ (m) at which the upright robot at rest is in vertical equilibrium on the floor.
+def form_of(model: mujoco.MjModel) -> str:
+    """``tree`` or ``freebody``, from the joints the model has."""
+    return (
+        "freebody"
+        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, N.BALL_FREE) >= 0
+        else "tree"
+    )
 
-    Bisection on the ball's z slide so that its acceleration vanishes at rest (``mj_forward``,
-    so it includes the contact softness of solref/solimp and the time step's solref clamp).
-    """
-    data = mujoco.MjData(model)
-    jz = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, N.SLIDE_JOINTS[2])
-    iz, dz = model.jnt_qposadr[jz], model.jnt_dofadr[jz]
-    ball = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, N.BALL_BODY)
-    radius = model.geom_size[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, N.BALL_GEOM), 0]
-    touch = model.body_pos[ball][2] - radius  # slide value where the sphere touches z = 0
 
-    def acceleration(depth: float) -> float:
-        mujoco.mj_resetData(model, data)
-        data.qpos[iz] = touch - depth
-        mujoco.mj_forward(model, data)
-        return float(data.qacc[dz])
+def _vertical_dofs(model: mujoco.MjModel):
+    """qpos/dof addresses of the ball's height (and, free-body form, the robot's)."""
+    J = mujoco.mjtObj.mjOBJ_JOINT
+    if form_of(model) == "tree":
+        jz = mujoco.mj_name2id(model, J, N.SLIDE_JOINTS[2])
+        return (model.jnt_qposadr[jz], model.jnt_dofadr[jz]), None
+    jb, jr = mujoco.mj_name2id(model, J, N.BALL_FREE), mujoco.mj_name2id(model, J, N.ROBOT_FREE)
+    return (
+        (model.jnt_qposadr[jb] + 2, model.jnt_dofadr[jb] + 2),
+        (model.jnt_qposadr[jr] + 2, model.jnt_dofadr[jr] + 2),
+    )
 
-    lo, hi = 0.0, 1e-2
-    if acceleration(hi) <= 0.0:
+
+def _bisect(f, lo=0.0, hi=1e-2, tol=1e-15) -> float:
+    """Root of an increasing f on [lo, hi]."""
+    if f(hi) <= 0.0:
         raise TwinError("no contact equilibrium within 1 cm of penetration (is there a floor?)")
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        if acceleration(mid) > 0.0:
+        if f(mid) > 0.0:
             hi = mid
         else:
             lo = mid
     return 0.5 * (lo + hi)
 
 
+def static_equilibrium(model: mujoco.MjModel) -> tuple[float, float]:
+    """(δ, s): the ball's static penetration (m) and, in the free-body form, how far the soft
+    joint lets the robot sag below the ball centre + l (m; 0 for the tree form).
+
+    Bisection on the heights so that the vertical accelerations vanish at rest, upright
+    (``mj_forward``: the contact's and the joint's softness, and the time step's solref clamp).
+    """
+    data = mujoco.MjData(model)
+    (ib, db), robot = _vertical_dofs(model)
+    q0 = np.array(model.qpos0)
+
+    def qacc(depth, sag):
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = q0
+        data.qpos[ib] -= depth
+        if robot is not None:
+            data.qpos[robot[0]] -= depth + sag
+        mujoco.mj_forward(model, data)
+        return data.qacc
+
+    if robot is None:
+        return _bisect(lambda d: qacc(d, 0.0)[db]), 0.0
+
+    def sag_for(depth):
+        return _bisect(lambda sg: qacc(depth, sg)[robot[1]], lo=-1e-2, tol=1e-14)
+
+    delta = _bisect(lambda d: qacc(d, sag_for(d))[db], tol=1e-14)
+    return delta, sag_for(delta)
+
+
+def static_penetration(model: mujoco.MjModel) -> float:
+    """The ball's static penetration δ (m); see :func:`static_equilibrium`."""
+    return static_equilibrium(model)[0]
+
+
 def set_imd_form(model: mujoco.MjModel, imd: str, frictionloss: float = DEFAULT_IMD_FRICTIONLOSS):
-    """Switch a compiled IMD model to the ``frictionloss`` form (see the module docstring)."""
+    """Switch a compiled IMD model (tree form) to the ``frictionloss`` form (module docstring)."""
     if imd == "damper":
         return
+    if form_of(model) != "tree":
+        raise TwinError(
+            "the frictionloss IMD acts on the tree form's relative-yaw dof; the "
+            "free-body form has no such dof (use the damper)"
+        )
     j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, N.ROBOT_JOINT)
     dof_z = model.jnt_dofadr[j] + 2
     geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, N.BALL_GEOM)
@@ -161,15 +220,18 @@ def build_model(
     integrator: str | None = None,
     imd: str = "damper",
     scene: bool = True,
+    form: str = "tree",
 ) -> mujoco.MjModel:
-    """Compiled model (scene with floor by default) for ``params`` and ``variant``.
+    """Compiled model (scene with floor by default) for ``params``, ``variant`` and ``form``.
 
     The ``home`` keyframe is re-placed at this model's static penetration.
     """
-    _check(params, variant, integrator, imd)
+    _check(params, variant, integrator, imd, form)
     if imd != "damper" and variant != "imd":
         raise TwinError("--imd applies to the imd variant only")
-    spec = build_spec(params, variant, scene, timestep, integrator)
+    if imd != "damper" and form != "tree":
+        raise TwinError("the frictionloss IMD exists for the tree form only")
+    spec = build_spec(params, variant, scene, timestep, integrator, form)
     model = spec.compile()
     if scene:
         _place_home(spec, model)
@@ -180,12 +242,13 @@ def build_model(
 
 
 def _place_home(spec: mujoco.MjSpec, model: mujoco.MjModel) -> float:
-    delta = static_penetration(model)
-    key = spec.key(N.HOME_KEY)
+    delta, sag = static_equilibrium(model)
     qpos = np.array(model.qpos0)
-    jz = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, N.SLIDE_JOINTS[2])
-    qpos[model.jnt_qposadr[jz]] = -delta
-    key.qpos = qpos
+    (ib, _), robot = _vertical_dofs(model)
+    qpos[ib] -= delta
+    if robot is not None:
+        qpos[robot[0]] -= delta + sag
+    spec.key(N.HOME_KEY).qpos = qpos
     return delta
 
 
@@ -228,15 +291,17 @@ def visual_geoms(model: mujoco.MjModel) -> list[dict]:
     return out
 
 
-def export(params: BallbotParams, variant: str, out: str | Path) -> list[Path]:
-    """Write ``ballbot[_imd].xml`` (robot, edited to ``params``) and its ``scene`` file to ``out``.
+def export(params: BallbotParams, variant: str, out: str | Path, form: str = "tree") -> list[Path]:
+    """Write ``ballbot[_freebody][_imd].xml`` (robot, edited to ``params``) and its ``scene``
+    file to ``out``.
 
     The robot file is the spec's own XML output, so it loads anywhere with
     ``mujoco.MjModel.from_xml_path``; the scene file is copied and includes it.
     """
-    robot_name, scene_name = N.FILES[variant] if variant in N.FILES else (None, None)
-    scene_spec = build_spec(params, variant, scene=True)
-    robot_spec = build_spec(params, variant, scene=False)
+    xml_path(variant, form=form)
+    robot_name, scene_name = N.FILES[(variant, form)]
+    scene_spec = build_spec(params, variant, scene=True, form=form)
+    robot_spec = build_spec(params, variant, scene=False, form=form)
     delta_model = scene_spec.compile()
     _place_home(robot_spec, delta_model)  # keyframe for this parameter set
     out = Path(out)
@@ -244,7 +309,7 @@ def export(params: BallbotParams, variant: str, out: str | Path) -> list[Path]:
     robot_path = out / robot_name
     robot_path.write_text(_header(params, variant) + robot_spec.to_xml())
     scene_path = out / scene_name
-    shutil.copyfile(xml_path(variant, scene=True), scene_path)
+    shutil.copyfile(xml_path(variant, scene=True, form=form), scene_path)
     return [robot_path, scene_path]
 
 

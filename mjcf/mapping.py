@@ -26,7 +26,7 @@ from ballbot.model import quaternion as quat
 from ballbot.model import state as S
 
 from . import names as N
-from .builder import static_penetration
+from .builder import form_of, static_equilibrium
 
 
 def _id(model, kind, name: str) -> int:
@@ -115,16 +115,64 @@ class Velocities:
     relative_rate_b: np.ndarray  # (ω_b − ω_r) in B: robot_rot's qvel
 
 
-class StateMap:
-    """Both directions of the state mapping for one compiled model."""
+def state_map(model: mujoco.MjModel):
+    """The state map for a compiled ballbot model of either form."""
+    return FreeBodyMap(model) if form_of(model) == "freebody" else StateMap(model)
 
-    def __init__(self, model: mujoco.MjModel, z_shift: float | None = None) -> None:
+
+class _Common:
+    """What both forms share: contact force, actuators, writing a state."""
+
+    def _init_common(self, model) -> None:
         self.model = model
-        self.layout = Layout.of(model)
-        #: thesis z − MuJoCo z (m); default: the static penetration δ of this model
-        self.z_shift = static_penetration(model) if z_shift is None else float(z_shift)
         A = mujoco.mjtObj.mjOBJ_ACTUATOR
         self._motors = [mujoco.mj_name2id(model, A, name) for name in N.MOTORS]
+        self.ball_body = _id(model, mujoco.mjtObj.mjOBJ_BODY, N.BALL_BODY)
+        self.robot_body = _id(model, mujoco.mjtObj.mjOBJ_BODY, N.ROBOT_BODY)
+        self.ball_geom = _id(model, mujoco.mjtObj.mjOBJ_GEOM, N.BALL_GEOM)
+
+    def set_state(self, data: mujoco.MjData, x: np.ndarray) -> None:
+        """Write a thesis state into ``data`` (qpos, qvel; call ``mj_forward`` after)."""
+        data.qpos[:], data.qvel[:] = self.from_thesis(x)
+
+    def ball_contact(self, data: mujoco.MjData):
+        """(force on the ball from the ground in W (3,), torque on it in W (3,), contact or None)."""
+        gid = self.ball_geom
+        for i in range(data.ncon):
+            c = data.contact[i]
+            if c.efc_address < 0 or gid not in (c.geom1, c.geom2):
+                continue
+            f6 = np.zeros(6)
+            mujoco.mj_contactForce(self.model, data, i, f6)
+            frame = c.frame.reshape(3, 3)  # rows: normal (geom1 → geom2), tangents, in W
+            # mj_contactForce gives the force geom1 exerts on geom2, in the contact frame
+            sign = 1.0 if c.geom2 == gid else -1.0
+            return sign * (frame.T @ f6[:3]), sign * (frame.T @ f6[3:]), c
+        return np.zeros(3), np.zeros(3), None
+
+    def ctrl(self, tau_b: np.ndarray) -> np.ndarray:
+        """``data.ctrl`` for the body-frame torque ``tau_b`` (3,), by actuator name."""
+        u = np.zeros(self.model.nu)
+        for i, a in enumerate(self._motors):
+            if a >= 0:
+                u[a] = tau_b[i]
+            elif tau_b[i] != 0.0:
+                raise ValueError(
+                    f"{N.MOTORS[i]} is not actuated in this model (IMD: tau_z must be 0)"
+                )
+        return u
+
+
+class StateMap(_Common):
+    """Both directions of the state mapping for one compiled model (tree form)."""
+
+    form = "tree"
+
+    def __init__(self, model: mujoco.MjModel, z_shift: float | None = None) -> None:
+        self._init_common(model)
+        self.layout = Layout.of(model)
+        #: thesis z − MuJoCo z (m); default: the static penetration δ of this model
+        self.z_shift = static_equilibrium(model)[0] if z_shift is None else float(z_shift)
 
     # -- MuJoCo → thesis ----------------------------------------------------------------------
 
@@ -186,10 +234,6 @@ class StateMap:
         qvel[L.robot_dof : L.robot_dof + 3] = R_b.T @ (w_b - w_r)
         return qpos, qvel
 
-    def set_state(self, data: mujoco.MjData, x: np.ndarray) -> None:
-        """Write a thesis state into ``data`` (qpos, qvel; call ``mj_forward`` after)."""
-        data.qpos[:], data.qvel[:] = self.from_thesis(x)
-
     # -- accelerations, contact, actuators ------------------------------------------------------
 
     def accelerations(self, data: mujoco.MjData) -> dict[str, np.ndarray]:
@@ -207,29 +251,113 @@ class StateMap:
         a_r = L.slide_axis.T @ data.qacc[L.slide_dof]
         return {"wdot_b": wdot_b, "wdot_r": wdot_r, "a_r": a_r}
 
-    def ball_contact(self, data: mujoco.MjData):
-        """(force on the ball from the ground in W (3,), torque on it in W (3,), contact or None)."""
-        gid = self.layout.ball_geom
-        for i in range(data.ncon):
-            c = data.contact[i]
-            if c.efc_address < 0 or gid not in (c.geom1, c.geom2):
-                continue
-            f6 = np.zeros(6)
-            mujoco.mj_contactForce(self.model, data, i, f6)
-            frame = c.frame.reshape(3, 3)  # rows: normal (geom1 → geom2), tangents, in W
-            # mj_contactForce gives the force geom1 exerts on geom2, in the contact frame
-            sign = 1.0 if c.geom2 == gid else -1.0
-            return sign * (frame.T @ f6[:3]), sign * (frame.T @ f6[3:]), c
-        return np.zeros(3), np.zeros(3), None
 
-    def ctrl(self, tau_b: np.ndarray) -> np.ndarray:
-        """``data.ctrl`` for the body-frame torque ``tau_b`` (3,), by actuator name."""
-        u = np.zeros(self.model.nu)
-        for i, a in enumerate(self._motors):
-            if a >= 0:
-                u[a] = tau_b[i]
-            elif tau_b[i] != 0.0:
-                raise ValueError(
-                    f"{N.MOTORS[i]} is not actuated in this model (IMD: tau_z must be 0)"
-                )
-        return u
+class FreeBodyMap(_Common):
+    """The state mapping of the free-body form: two free joints, as the thesis state itself.
+
+    Free joints: qpos = (body origin in W, orientation), qvel = (linear velocity in W,
+    angular velocity in the body frame). Both bodies are shifted vertically: the ball by its
+    static penetration δ, the robot by δ + s (s: the soft joint's static sag), so the thesis's
+    upright rest state maps onto MuJoCo's equilibrium.
+    """
+
+    form = "freebody"
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self._init_common(model)
+        J = mujoco.mjtObj.mjOBJ_JOINT
+        jb, jr = _id(model, J, N.BALL_FREE), _id(model, J, N.ROBOT_FREE)
+        for j in (jb, jr):
+            if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_FREE:
+                raise ValueError(f"joint {mujoco.mj_id2name(model, J, j)!r} must be free")
+        self.ball_qpos, self.ball_dof = int(model.jnt_qposadr[jb]), int(model.jnt_dofadr[jb])
+        self.robot_qpos, self.robot_dof = int(model.jnt_qposadr[jr]), int(model.jnt_dofadr[jr])
+        self.m_b = float(model.body_mass[self.robot_body])
+        self.m_r = float(model.body_mass[self.ball_body])
+        R = quat.to_matrix(model.body_iquat[self.robot_body])
+        self.I_b = R @ np.diag(model.body_inertia[self.robot_body]) @ R.T
+        R = quat.to_matrix(model.body_iquat[self.ball_body])
+        self.I_r = R @ np.diag(model.body_inertia[self.ball_body]) @ R.T
+        site = _id(model, mujoco.mjtObj.mjOBJ_SITE, N.JOINT_SITE)
+        self.lever_b = -model.site_pos[site].copy()  # ball centre → robot COM, in B
+        delta, sag = static_equilibrium(model)
+        self.z_shift = delta  # ball
+        self.z_shift_robot = delta + sag
+
+    def velocities(self, qpos: np.ndarray, qvel: np.ndarray) -> Velocities:
+        q_r = quat.normalize(np.asarray(qpos[self.ball_qpos + 3 : self.ball_qpos + 7], dtype=float))
+        q_b = quat.normalize(
+            np.asarray(qpos[self.robot_qpos + 3 : self.robot_qpos + 7], dtype=float)
+        )
+        w_r = quat.to_matrix(q_r) @ qvel[self.ball_dof + 3 : self.ball_dof + 6]
+        R_b = quat.to_matrix(q_b)
+        w_b = R_b @ qvel[self.robot_dof + 3 : self.robot_dof + 6]
+        v_r = np.array(qvel[self.ball_dof : self.ball_dof + 3], dtype=float)
+        return Velocities(q_b, q_r, w_b, w_r, v_r, R_b.T @ (w_b - w_r))
+
+    def ball_position(self, qpos: np.ndarray) -> np.ndarray:
+        return np.array(qpos[self.ball_qpos : self.ball_qpos + 3]) + np.array(
+            [0.0, 0.0, self.z_shift]
+        )
+
+    def robot_position(self, qpos: np.ndarray) -> np.ndarray:
+        return np.array(qpos[self.robot_qpos : self.robot_qpos + 3]) + np.array(
+            [0.0, 0.0, self.z_shift_robot]
+        )
+
+    def joint_gap(self, qpos: np.ndarray) -> float:
+        """|robot's joint point − ball centre| (m), the violation of constraint 1 (3.21)."""
+        q_b = quat.normalize(
+            np.asarray(qpos[self.robot_qpos + 3 : self.robot_qpos + 7], dtype=float)
+        )
+        joint = (
+            np.array(qpos[self.robot_qpos : self.robot_qpos + 3])
+            - quat.to_matrix(q_b) @ self.lever_b
+        )
+        return float(np.linalg.norm(joint - qpos[self.ball_qpos : self.ball_qpos + 3]))
+
+    def to_thesis(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        k = self.velocities(qpos, qvel)
+        R_b, R_r = quat.to_matrix(k.q_b), quat.to_matrix(k.q_r)
+        v_b = np.array(qvel[self.robot_dof : self.robot_dof + 3], dtype=float)
+        return S.join(
+            self.robot_position(qpos),
+            self.m_b * v_b,
+            k.q_b,
+            R_b @ self.I_b @ R_b.T @ k.w_b,
+            self.ball_position(qpos),
+            self.m_r * k.v_r,
+            k.q_r,
+            R_r @ self.I_r @ R_r.T @ k.w_r,
+        )
+
+    def from_thesis(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = S.check_state(x)
+        qpos = np.array(self.model.qpos0, dtype=float)
+        qvel = np.zeros(self.model.nv)
+        q_b, q_r = quat.normalize(x[S.Q_B]), quat.normalize(x[S.Q_R])
+        R_b, R_r = quat.to_matrix(q_b), quat.to_matrix(q_r)
+        qpos[self.ball_qpos : self.ball_qpos + 3] = x[S.P_R] - np.array([0.0, 0.0, self.z_shift])
+        qpos[self.ball_qpos + 3 : self.ball_qpos + 7] = q_r
+        qpos[self.robot_qpos : self.robot_qpos + 3] = x[S.P_B] - np.array(
+            [0.0, 0.0, self.z_shift_robot]
+        )
+        qpos[self.robot_qpos + 3 : self.robot_qpos + 7] = q_b
+        qvel[self.ball_dof : self.ball_dof + 3] = x[S.MOM_R] / self.m_r
+        qvel[self.ball_dof + 3 : self.ball_dof + 6] = R_r.T @ np.linalg.solve(
+            R_r @ self.I_r @ R_r.T, x[S.ANG_R]
+        )
+        qvel[self.robot_dof : self.robot_dof + 3] = x[S.MOM_B] / self.m_b
+        qvel[self.robot_dof + 3 : self.robot_dof + 6] = R_b.T @ np.linalg.solve(
+            R_b @ self.I_b @ R_b.T, x[S.ANG_B]
+        )
+        return qpos, qvel
+
+    def accelerations(self, data: mujoco.MjData) -> dict[str, np.ndarray]:
+        """World-frame ω̇_b, ω̇_r, a_r from ``data.qacc`` (free joints: ω̇ = R ν̇)."""
+        k = self.velocities(data.qpos, data.qvel)
+        return {
+            "wdot_b": quat.to_matrix(k.q_b) @ data.qacc[self.robot_dof + 3 : self.robot_dof + 6],
+            "wdot_r": quat.to_matrix(k.q_r) @ data.qacc[self.ball_dof + 3 : self.ball_dof + 6],
+            "a_r": np.array(data.qacc[self.ball_dof : self.ball_dof + 3]),
+        }

@@ -18,9 +18,20 @@ MOTORS = ("tau_x", "tau_y", "tau_z")  # body-frame torques on ROBOT_JOINT
 IMD_DAMPER = "imd_damper"  # IMD: stiff damper on ROBOT_JOINT's z axis (constraint 4)
 HOME_KEY = "home"
 
-# variant -> (robot file, scene file)
+# free-body form (two free bodies + an equality connect; mjcf/ballbot_freebody*.xml)
+BALL_FREE = "ball_free"
+ROBOT_FREE = "robot_free"
+BALL_SITE = "ball_centre"
+JOINT_SITE = "joint"  # on the robot at the ball centre: the torques' reference frame
+JOINT_EQUALITY = "joint"  # constraint 1 (3.21) as <connect>
+BALL_DAMPERS = ("ball_damping_x", "ball_damping_y", "ball_damping_z")
+
+# (variant, form) -> (robot file, scene file)
 FILES = {
-    "ball_yaw": ("ballbot.xml", "scene.xml"),
-    "imd": ("ballbot_imd.xml", "scene_imd.xml"),
+    ("ball_yaw", "tree"): ("ballbot.xml", "scene.xml"),
+    ("imd", "tree"): ("ballbot_imd.xml", "scene_imd.xml"),
+    ("ball_yaw", "freebody"): ("ballbot_freebody.xml", "scene_freebody.xml"),
+    ("imd", "freebody"): ("ballbot_freebody_imd.xml", "scene_freebody_imd.xml"),
 }
-MJCF_VARIANTS = tuple(FILES)
+MJCF_VARIANTS = ("ball_yaw", "imd")
+FORMS = ("tree", "freebody")

@@ -10,7 +10,9 @@ recorded as the trajectory's residual columns:
   constraint 2 (rolling);
 * ``ball_yaw_rate``: |ω_r,z| (rad/s), constraint 3;
 * ``imd_rate``: |(ω_b − ω_r) · z_b| (rad/s), constraint 4 (0 for ball_yaw);
-* ``penetration``: depth of the ball in the floor (m).
+* ``penetration``: depth of the ball in the floor (m);
+* ``joint_gap`` (free-body form): distance of the robot's joint point from the ball centre (m),
+  constraint 1.
 
 and ``contact_force`` is the ground reaction on the ball (N). A run that falls, turns
 non-finite or draws a MuJoCo warning ends with the reason recorded, as the standalone one does.
@@ -33,7 +35,7 @@ from ballbot.model.simulation import run_metadata, versions
 from ballbot.model.trajectory import Trajectory, attitude_series
 
 from .builder import INTEGRATORS, build_model, visual_geoms
-from .mapping import StateMap
+from .mapping import state_map
 
 INTEGRATOR_NAMES = {int(v): k for k, v in INTEGRATORS.items()}
 QUALITY_NAMES = ("slip_speed", "ball_yaw_rate", "imd_rate", "penetration")
@@ -46,7 +48,9 @@ class MuJoCoOptions:
     Attributes:
         timestep: s.
         integrator: ``RK4``, ``implicitfast``, ``implicit`` or ``Euler``.
-        imd: IMD constraint form, ``damper`` (the file's) or ``frictionloss``.
+        imd: IMD constraint form, ``damper`` (the file's) or ``frictionloss`` (tree form only).
+        form: ``tree`` (ball joint at the ball centre) or ``freebody`` (two free bodies and an
+            equality constraint; adds the ``joint_gap`` quality column).
         sample_rate: output samples per second (Hz).
         fall_tilt_deg: body tilt that ends the run as a fall (deg).
     """
@@ -54,6 +58,7 @@ class MuJoCoOptions:
     timestep: float | None = None
     integrator: str | None = None
     imd: str = "damper"
+    form: str = "tree"
     sample_rate: float = 100.0
     fall_tilt_deg: float = 60.0
 
@@ -74,9 +79,12 @@ class MuJoCoSimulator:
         opt = self.options
         self.params = params
         self.variant = variant
-        self.model = build_model(params, variant, opt.timestep, opt.integrator, opt.imd)
+        self.model = build_model(
+            params, variant, opt.timestep, opt.integrator, opt.imd, form=opt.form
+        )
         self.data = mujoco.MjData(self.model)
-        self.map = StateMap(self.model)
+        self.map = state_map(self.model)
+        self.quality_names = QUALITY_NAMES + (("joint_gap",) if opt.form == "freebody" else ())
         self.controller = controller
         self.reference = reference
         # thesis-side bookkeeping (energy, initial states) with the same parameters
@@ -88,18 +96,21 @@ class MuJoCoSimulator:
         return Measurement(t=t, q_b=k.q_b, w_b=k.w_b, p_r=self.map.ball_position(d.qpos), v_r=k.v_r)
 
     def quality(self) -> tuple[np.ndarray, np.ndarray]:
-        """(constraint quality (4,) as QUALITY_NAMES, ground force on the ball (3,)) now."""
+        """(constraint quality as ``quality_names``, ground force on the ball (3,)) now."""
         d = self.data
         k = self.map.velocities(d.qpos, d.qvel)
         force, _torque, contact = self.map.ball_contact(d)
         if contact is None:
             slip, depth = math.nan, 0.0
         else:
-            centre = d.xpos[self.map.layout.ball_body]
+            centre = d.xpos[self.map.ball_body]
             v = k.v_r + np.cross(k.w_r, contact.pos - centre)
             slip, depth = float(np.hypot(v[0], v[1])), max(0.0, -float(contact.dist))
         imd = abs(float(k.relative_rate_b[2])) if self.variant == "imd" else 0.0
-        return np.array([slip, abs(float(k.w_r[2])), imd, depth]), force
+        values = [slip, abs(float(k.w_r[2])), imd, depth]
+        if self.options.form == "freebody":
+            values.append(self.map.joint_gap(d.qpos))
+        return np.array(values), force
 
     def static_metadata(self) -> dict:
         """What is known before the run: engine, variant, parameters, the model's visual geoms."""
@@ -133,7 +144,7 @@ class MuJoCoSimulator:
         states = np.empty((n_samples, S.STATE_SIZE))
         taus = np.empty((n_samples, 3))
         refs = np.empty((n_samples, 2))
-        quality = np.empty((n_samples, len(QUALITY_NAMES)))
+        quality = np.empty((n_samples, len(self.quality_names)))
         forces = np.empty((n_samples, 3))
         filled = 0
         status, reason = "ok", ""
@@ -201,6 +212,7 @@ class MuJoCoSimulator:
                 **asdict(opt),
                 "timestep": dt,
                 "integrator": INTEGRATOR_NAMES[int(m.opt.integrator)],
+                "form": opt.form,
             },
             "duration": float(duration),
             "status": status,
@@ -238,6 +250,6 @@ class MuJoCoSimulator:
             yaw_rate=psi_dot,
             residuals=quality,
             energy=np.array([self.thesis.energy(x) for x in states]),
-            residual_names=QUALITY_NAMES,
+            residual_names=self.quality_names,
             metadata=dict(metadata),
         )

@@ -17,14 +17,19 @@ import mujoco
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ballbot.mjcf import StateMap, build_model
+from ballbot.mjcf import build_model, state_map
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 
 D_MIN = 0.9999  # solimp of the shipped contact (mjcf/ballbot.xml)
 
-# (variant, IMD form, integrator): the forms compared with the thesis model
-FORMS = (("ball_yaw", "damper", None), ("imd", "frictionloss", "RK4"), ("imd", "damper", None))
+# (variant, IMD form, integrator, MJCF form): the forms compared with the thesis model
+FORMS = (
+    ("ball_yaw", "damper", None, "tree"),
+    ("imd", "frictionloss", "RK4", "tree"),
+    ("imd", "damper", None, "tree"),
+    ("ball_yaw", "damper", None, "freebody"),
+)
 
 
 @dataclass(frozen=True)
@@ -40,10 +45,12 @@ class Twin:
     params: dict = field(default_factory=dict)
     torque_sign: float = 1.0
 
-    def build(self, variant, imd="damper", integrator=None, timestep=None):
+    def build(self, variant, imd="damper", integrator=None, timestep=None, form="tree"):
         p = BallbotParams.from_mapping({**BallbotParams.thesis().to_dict(), **self.params})
-        model = build_model(p, variant, timestep=timestep, integrator=integrator, imd=imd)
-        return model, StateMap(model), mujoco.MjData(model)
+        model = build_model(
+            p, variant, timestep=timestep, integrator=integrator, imd=imd, form=form
+        )
+        return model, state_map(model), mujoco.MjData(model)
 
 
 def check(cid, stage, name, measured, tolerance, reason, details=None, passed=None) -> dict:
@@ -85,8 +92,13 @@ def random_states(variant, rng, n):
 
 def stage1_mapping(twin: Twin, n: int = 50, seed: int = 1) -> list[dict]:
     out = []
-    for variant in ("ball_yaw", "imd"):
-        _, smap, _ = twin.build(variant)
+    for variant, form in (
+        ("ball_yaw", "tree"),
+        ("imd", "tree"),
+        ("ball_yaw", "freebody"),
+        ("imd", "freebody"),
+    ):
+        _, smap, _ = twin.build(variant, form=form)
         _, cases = random_states(variant, np.random.default_rng(seed), n)
         worst = 0.0
         for x, _ in cases:
@@ -94,9 +106,9 @@ def stage1_mapping(twin: Twin, n: int = 50, seed: int = 1) -> list[dict]:
             worst = max(worst, float(np.max(np.abs(y - x) / np.maximum(1.0, np.abs(x)))))
         out.append(
             check(
-                f"mapping_{variant}",
+                f"mapping_{variant}" + ("" if form == "tree" else "_freebody"),
                 1,
-                f"state mapping round trip, {variant}",
+                f"state mapping round trip, {variant} ({form})",
                 worst,
                 1e-12,
                 "pure kinematics: only round-off (~1e-16 per operation) may remain",
@@ -123,13 +135,14 @@ def softness(model, data) -> float:
 
 def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
     out = []
-    for variant, imd, _ in FORMS[:2]:  # the damper has no instantaneous equivalent (a penalty)
-        model, smap, data = twin.build(variant, imd)
+    # the IMD damper has no instantaneous equivalent (a penalty)
+    for variant, imd, _, form in (f for f in FORMS if not (f[0] == "imd" and f[1] == "damper")):
+        model, smap, data = twin.build(variant, imd, form=form)
         m, cases = random_states(variant, np.random.default_rng(seed), n)
         ratios: dict[str, list] = {}
         rel: dict[str, list] = {}
         kappas = []
-        dof_z = smap.layout.robot_dof + 2
+        dof_z = smap.layout.robot_dof + 2 if form == "tree" else None
         for x, tau in cases:
             smap.set_state(data, x)
             data.ctrl[:] = twin.torque_sign * smap.ctrl(tau)
@@ -156,7 +169,7 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
                 "F_r": (force, u.F_r, f_norm),
                 "tau_rz": (torque[2], u.tau_rz, f_norm),
             }
-            if variant == "imd":  # the dof constraint's generalized force is τ_bz about body z
+            if dof_z is not None and variant == "imd":  # the dof constraint's force is τ_bz
                 pairs["tau_bz"] = (data.qfrc_constraint[dof_z], u.tau_bz, f_norm)
             for key, (got, want, scale) in pairs.items():
                 err = float(np.linalg.norm(np.atleast_1d(got) - np.atleast_1d(want)))
@@ -175,9 +188,9 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
         for key, values in ratios.items():
             out.append(
                 check(
-                    f"instant_{variant}_{key}",
+                    f"instant_{variant}{'' if form == 'tree' else '_freebody'}_{key}",
                     2,
-                    f"instantaneous {names[key]}, {variant} ({imd})",
+                    f"instantaneous {names[key]}, {variant} ({form}, {imd})",
                     max(values),
                     1.0,
                     "error as a fraction of the soft-constraint bound 2κ·(constraint part), "
@@ -196,8 +209,8 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
 # -- stages 3 and 5 -----------------------------------------------------------------------------
 
 
-def _open_loop(twin: Twin, variant, imd, integrator, timestep, x0, tau, horizon):
-    model, smap, data = twin.build(variant, imd, integrator, timestep)
+def _open_loop(twin: Twin, variant, imd, integrator, timestep, x0, tau, horizon, form="tree"):
+    model, smap, data = twin.build(variant, imd, integrator, timestep, form)
     smap.set_state(data, x0)
     data.ctrl[:] = twin.torque_sign * smap.ctrl(tau)
     n = round(horizon / model.opt.timestep)
@@ -231,31 +244,33 @@ def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> lis
     """
     out = []
     rng = np.random.default_rng(seed)
-    for variant, imd, integrator in FORMS:
+    for variant, imd, integrator, form in FORMS:
         m, cases = random_states(variant, rng, 3)
         worst, worst_ball, worst_raw = 0.0, 0.0, 0.0
         for x0, tau in cases:
             tau = tau * 0.25
             theta0 = quat.swing_twist(x0[6:10])[0]
             for h in horizons:
-                theta, ball, h_exact = _open_loop(twin, variant, imd, integrator, None, x0, tau, h)
+                theta, ball, h_exact = _open_loop(
+                    twin, variant, imd, integrator, None, x0, tau, h, form
+                )
                 theta_ref, ball_ref = _reference(m, x0, tau, h_exact)
                 change = np.linalg.norm(theta_ref - theta0) + 1e-9
                 worst_raw = max(worst_raw, np.linalg.norm(theta - theta_ref) / change)
                 if integrator is None and variant == "imd":
                     # two-step Richardson on dt, dt/2, dt/4: removes the O(dt) and O(dt²) terms
                     dt = 1e-3
-                    t2, b2, _ = _open_loop(twin, variant, imd, integrator, dt / 2, x0, tau, h)
-                    t4, b4, _ = _open_loop(twin, variant, imd, integrator, dt / 4, x0, tau, h)
+                    t2, b2, _ = _open_loop(twin, variant, imd, integrator, dt / 2, x0, tau, h, form)
+                    t4, b4, _ = _open_loop(twin, variant, imd, integrator, dt / 4, x0, tau, h, form)
                     theta = (8 * t4 - 6 * t2 + theta) / 3
                     ball = (8 * b4 - 6 * b2 + ball) / 3
                 worst = max(worst, np.linalg.norm(theta - theta_ref) / change)
                 worst_ball = max(worst_ball, np.linalg.norm(ball - ball_ref))
         extrapolated = integrator is None and variant == "imd"
-        label = f"{variant} ({imd}, {integrator or 'file integrator'})"
+        label = f"{variant} ({form}, {imd}, {integrator or 'file integrator'})"
         out.append(
             check(
-                f"horizon_{variant}_{imd}",
+                f"horizon_{variant}_{imd}" + ("" if form == "tree" else "_freebody"),
                 3,
                 f"open-loop tilt after 0.1–0.5 s, {label}"
                 + (", Richardson-extrapolated" if extrapolated else ""),

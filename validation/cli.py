@@ -20,6 +20,7 @@ import numpy as np
 from rerun.chunk import RrdReader
 
 from ballbot.mjcf import (
+    FORMS,
     IMD_FORMS,
     INTEGRATORS,
     MJCF_VARIANTS,
@@ -49,7 +50,7 @@ from .staging import StagedOutput
 EXIT_USAGE = 2
 ENGINES = ("standalone", "mujoco")
 STANDALONE_ONLY = ("rtol", "atol", "max_step", "reset_interval")
-MUJOCO_ONLY = ("timestep", "integrator", "imd")
+MUJOCO_ONLY = ("timestep", "integrator", "imd", "form")
 
 # Constraint residuals proper (thesis constraints 1–4); the quaternion norm is bookkeeping.
 CONSTRAINT_RESIDUALS = tuple(n for n in RESIDUAL_NAMES if n != "quaternion_norm")
@@ -318,6 +319,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="D_v",
         help="ball-ground viscous damping D_v, N m s/rad",
     )
+    exp.add_argument(
+        "--form",
+        choices=FORMS,
+        default="tree",
+        help="tree (default) or freebody (two free bodies + equality constraint)",
+    )
     exp.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     exp.set_defaults(func=cmd_mjcf)
 
@@ -446,6 +453,7 @@ def make_simulator(args, params, model, controller, reference):
             timestep=args.timestep,
             integrator=args.integrator,
             imd=args.imd or "damper",
+            form=args.form or "tree",
             sample_rate=args.sample_rate,
             fall_tilt_deg=args.fall_tilt,
         )
@@ -541,7 +549,7 @@ def cmd_mjcf(args) -> int:
     if args.out.exists() and not args.out.is_dir():
         raise UsageError(f"--out {args.out} exists and is not a folder")
     with StagedOutput(args.out) as stage:
-        written = export(params, args.variant, stage)
+        written = export(params, args.variant, stage, form=args.form)
     for path in written:
         print(f"wrote {args.out / path.name}")
     return 0

@@ -111,6 +111,17 @@ def scenarios(p: Plan) -> list[Scenario]:
                     keep_trajectory=variant == "ball_yaw",
                 )
             )
+        if "mujoco" in p.engines and variant == "ball_yaw":
+            out.append(
+                Scenario(
+                    "fig4_3/ball_yaw/mujoco-freebody",
+                    engine="mujoco",
+                    variant="ball_yaw",
+                    mujoco_form="freebody",
+                    duration=60.0 if p.level != "quick" else 30.0,
+                    keep_trajectory=True,
+                )
+            )
         if "mujoco" in p.engines and variant == "imd":
             out.append(
                 Scenario(
@@ -269,6 +280,13 @@ def closed_loop_checks(results: dict) -> list[dict]:
             "mujoco-frictionloss",
             10 * (1 - D_MIN),
             "the hard IMD form under RK4: the contact softness as for ball_yaw",
+        ),
+        (
+            "ball_yaw",
+            "mujoco-freebody",
+            10 * 4.5e-3,
+            "free-body form under RK4: its softness κ ≈ 4.5e-3 (the joint equality adds to the "
+            "contact; stage 2), ×10 for the closed loop",
         ),
     ]
     for variant, engine, tol, why in pairs:
@@ -499,3 +517,52 @@ def claims(
             f"t_setup 5 s vs 15 s: radius differs by {dr:.2e}, speed by {dv:.2e} (relative)",
         )
     return out
+
+
+def forms_table(results: dict, checks: list[dict], trajectories: dict) -> dict:
+    """Tree vs free-body vs standalone: stage-2 errors, Fig 4.3 agreement, constraint quality."""
+    rows = []
+    for label, prefix, scen in (
+        ("tree (ball_yaw.xml)", "instant_ball_yaw_", "fig4_3/ball_yaw/mujoco"),
+        (
+            "free-body (ballbot_freebody.xml)",
+            "instant_ball_yaw_freebody_",
+            "fig4_3/ball_yaw/mujoco-freebody",
+        ),
+        ("tree IMD, frictionloss + RK4", "instant_imd_", "fig4_3/imd/mujoco-frictionloss"),
+        ("tree IMD, damper (ballbot_imd.xml)", None, "fig4_3/imd/mujoco"),
+    ):
+        inst = [
+            c
+            for c in checks
+            if prefix
+            and c["id"].startswith(prefix)
+            and (prefix.endswith("freebody_") or "freebody" not in c["id"])
+        ]
+        r = results.get(scen, {})
+        variant = scen.split("/")[1]
+        a, b = _steady(results, f"fig4_3/{variant}/standalone"), _steady(results, scen)
+        rows.append(
+            {
+                "form": label,
+                "instantaneous_max_relative_error": max(
+                    (c["details"]["max_relative_error"] for c in inst), default=None
+                ),
+                "kappa_max": max((c["details"]["kappa_max"] for c in inst), default=None),
+                "fig4_3_speed_relative_difference": abs(b["speed_mps"] - a["speed_mps"])
+                / a["speed_mps"]
+                if a and b
+                else None,
+                "quality_max": r.get("residuals_max", {}),
+            }
+        )
+    diff = None
+    by = trajectories.get("ball_yaw", {})
+    if "mujoco" in by and "mujoco-freebody" in by:
+        a, b = by["mujoco"], by["mujoco-freebody"]
+        i, j = int(np.searchsorted(a.times, 10.0)), int(np.searchsorted(b.times, 10.0))
+        diff = {
+            "attitude_rad": float(np.linalg.norm(a.attitude[i] - b.attitude[j])),
+            "ball_position_m": float(np.linalg.norm(a.p_r[i] - b.p_r[j])),
+        }
+    return {"rows": rows, "tree_vs_freebody_after_10s": diff}

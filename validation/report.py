@@ -321,7 +321,7 @@ def _jsonable(obj):
     return obj
 
 
-def metrics(provenance, checks, results, claims_table, speed, fig33, grids) -> dict:
+def metrics(provenance, checks, results, claims_table, speed, fig33, grids, forms=None) -> dict:
     failed = [c["id"] for c in checks if not c["passed"]]
     runs_failed = [n for n, r in results.items() if r.get("status") != "ok"]
     return _jsonable(
@@ -341,6 +341,7 @@ def metrics(provenance, checks, results, claims_table, speed, fig33, grids) -> d
             "steady_speed": speed,
             "fig3_3": {k: v for k, v in fig33.items() if k.endswith("_rad")},
             "sweeps": grids,
+            "forms": forms or {"rows": [], "tree_vs_freebody_after_10s": None},
         }
     )
 
@@ -393,6 +394,37 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
             f"{qs['speed_mps']:.4f}",
         ]
     )
+    forms = []
+    for r in m["forms"]["rows"]:
+        q = r["quality_max"]
+        forms.append(
+            [
+                r["form"],
+                _fmt(r["instantaneous_max_relative_error"]),
+                _fmt(r["kappa_max"]),
+                _fmt(r["fig4_3_speed_relative_difference"]),
+                _fmt(q.get("joint_gap")),
+                _fmt(q.get("slip_speed")),
+                _fmt(q.get("ball_yaw_rate")),
+                _fmt(q.get("imd_rate")),
+                _fmt(q.get("penetration")),
+            ]
+        )
+    d = m["forms"]["tree_vs_freebody_after_10s"]
+    if d:
+        forms.append(
+            [
+                "tree − free-body after 10 s of Fig 4.3",
+                "–",
+                "–",
+                "–",
+                "–",
+                "–",
+                "–",
+                "–",
+                f"attitude {d['attitude_rad']:.2e} rad, ball {d['ball_position_m']:.2e} m",
+            ]
+        )
     scen = []
     for s in m["scenarios"]:
         st = s.get("steady") or {}

@@ -59,6 +59,7 @@ class Scenario:
     mujoco_integrator: str | None = None
     mujoco_imd: str = "damper"
     mujoco_timestep: float | None = None
+    mujoco_form: str = "tree"
     keep_trajectory: bool = False  # store the .npz beside the cached result
 
     def key(self) -> str:
@@ -93,6 +94,7 @@ def make_simulator(s: Scenario):
             timestep=s.mujoco_timestep,
             integrator=s.mujoco_integrator,
             imd=s.mujoco_imd,
+            form=s.mujoco_form,
             sample_rate=s.sample_rate,
         )
         return MuJoCoSimulator(params, s.variant, controller, reference, options)

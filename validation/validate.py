@@ -132,7 +132,8 @@ def validate(
         elif headline["ball_yaw"]:
             save_rrd(next(iter(headline["ball_yaw"].values())), stage / "fig4_3.rrd")
         provenance["wall_time_s"] = time.perf_counter() - t0
-        m = report.metrics(provenance, checks, results, claims_table, speed, fig33, grids)
+        forms = E.forms_table(results, checks, headline_all(results, by_name, cache, engines))
+        m = report.metrics(provenance, checks, results, claims_table, speed, fig33, grids, forms)
         problems = report.validate_against_schema(m)
         if problems:  # a bug of ours, never the user's: fail loudly
             raise RuntimeError("metrics.json does not match its schema: " + "; ".join(problems[:5]))
