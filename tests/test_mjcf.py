@@ -5,6 +5,7 @@ d_min = 0.9999 here) is solved with regulariser R = (1 − d)/d · A, so the con
 accelerations and constraint forces differ from the hard-constraint (thesis) values by a relative
 O(1 − d) = 1e-4; the tests allow 2 (1 − d_min) = 2e-4 for those."""
 
+import dataclasses
 import xml.etree.ElementTree as ET
 
 import mujoco
@@ -18,6 +19,7 @@ from ballbot.mjcf import (
     StateMap,
     TwinError,
     build_model,
+    state_map,
     xml_path,
 )
 from ballbot.mjcf import names as N
@@ -26,7 +28,7 @@ from ballbot.model import quaternion as quat
 from ballbot.model.controllers import Gains, make_controller
 from ballbot.model.references import CircleReference
 from ballbot.model.simulation import simulate
-from ballbot.validation.checks import random_states
+from ballbot.validation.checks import random_states, softness
 
 D_MIN = 0.9999
 SOFT = 2 * (1 - D_MIN)  # relative tolerance from the contact softness (module docstring)
@@ -209,26 +211,13 @@ def _rel(a, b):
     return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-12))
 
 
-def softness(model, data) -> float:
-    """κ = ‖A⁻¹ diag(R)‖₂ at the current constraint set: A = J M⁻¹ Jᵀ, R = ``efc_R``.
-
-    MuJoCo's constraint forces are f = −(A + R)⁻¹ a₀ where the hard ones are f* = −A⁻¹ a₀, so
-    f − f* ≈ −A⁻¹ R f*: κ bounds the relative force error, and the same fraction of the
-    acceleration the constraint forces produce, M⁻¹ Jᵀ f, is what the accelerations may miss."""
-    J = data.efc_J.reshape(data.nefc, model.nv)
-    MinvJT = np.zeros((model.nv, data.nefc))
-    for i in range(data.nefc):
-        out = np.zeros((1, model.nv))
-        mujoco.mj_solveM(model, data, out, J[i : i + 1])
-        MinvJT[:, i] = out[0]
-    return float(np.linalg.norm(np.linalg.solve(J @ MinvJT, np.diag(data.efc_R)), 2))
-
-
 @pytest.mark.parametrize(("variant", "imd"), [("ball_yaw", "damper"), ("imd", "frictionloss")])
 def test_instantaneous_dynamics_agree(variant, imd):
     """mj_forward at random consistent states and torques vs the standalone solve (3.44)/(3.52).
 
-    Tolerance 2κ (see :func:`softness`): κ ≈ 2e-4 for ball_yaw (≈ 1 − d_min: the contact rows
+    Tolerance 2κ (``ballbot.validation.checks.softness``: MuJoCo's constraint forces are
+    f = −(A + R)⁻¹ a₀ against the hard f* = −A⁻¹ a₀, so f − f* ≈ −A⁻¹ R f*): κ ≈ 2e-4 for
+    ball_yaw (≈ 1 − d_min: the contact rows
     are well conditioned), ≈ 8e-3 for the IMD, whose relative-yaw row acts on the small ball yaw
     inertia (diag A ≈ 1/I_r). Accelerations are compared against κ times the part of them
     the constraint forces produce (``qacc − qacc_smooth``).
@@ -448,3 +437,87 @@ def test_cli_engine_flag_errors(tmp_path, capsys, flags, message):
         main(["simulate", "--out", str(tmp_path / "o"), "--quiet", *flags])
     assert info.value.code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+# -- free-body form ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
+def test_freebody_scene_runs_and_is_named(variant):
+    model = mujoco.MjModel.from_xml_path(str(xml_path(variant, form="freebody")))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key(N.HOME_KEY).id)
+    rng = np.random.default_rng(0)
+    for i in range(int(1.0 / model.opt.timestep)):
+        if i % 10 == 0:
+            data.ctrl[:] = rng.uniform(-5, 5, size=model.nu)
+        mujoco.mj_step(model, data)
+    assert all(data.warning[w].number == 0 for w in range(int(mujoco.mjtWarning.mjNWARNING)))
+    robot = ET.parse(xml_path(variant, scene=False, form="freebody")).getroot()
+    joints = {e.get("name") for e in robot.iter("freejoint")}
+    assert joints == {N.BALL_FREE, N.ROBOT_FREE}
+    assert [e.get("name") for e in robot.find("equality")] == [N.JOINT_EQUALITY]
+    sites = {e.get("name") for e in robot.find("worldbody").iter("site")}
+    assert {N.BALL_SITE, N.JOINT_SITE} <= sites
+
+
+def test_freebody_torques_and_damping_act_as_in_the_tree():
+    """Site transmission with refsite: +R_b u on the robot, −R_b u on the ball; the ball's D_v
+    as three affine actuators: −D_v ω_r."""
+    p = dataclasses.replace(BallbotParams.thesis(), D_v=1.3)
+    model = build_model(p, "ball_yaw", form="freebody")
+    smap = state_map(model)
+    data = mujoco.MjData(model)
+    _, (x,) = consistent_states("ball_yaw", np.random.default_rng(2), 1)
+    smap.set_state(data, x)
+    u = np.array([3.0, -1.5, 0.7])
+    data.ctrl[:] = smap.ctrl(u)
+    mujoco.mj_forward(model, data)
+    k = smap.velocities(data.qpos, data.qvel)
+    tau_w = quat.to_matrix(x[6:10]) @ u
+    expected = np.zeros(model.nv)
+    ball, robot = model.body(N.BALL_BODY).id, model.body(N.ROBOT_BODY).id
+    mujoco.mj_applyFT(model, data, np.zeros(3), tau_w, data.xipos[robot], robot, expected)
+    mujoco.mj_applyFT(
+        model, data, np.zeros(3), -tau_w - p.D_v * k.w_r, data.xipos[ball], ball, expected
+    )
+    assert np.allclose(data.qfrc_actuator, expected, atol=1e-10)
+
+
+def test_freebody_mapping_dynamics_and_closed_loop():
+    """Round trip exact; instantaneous dynamics within 2κ (κ ≈ 4e-3: the joint equality is a
+    soft constraint too); Fig 4.3 for 10 s agrees with the tree form."""
+    rng = np.random.default_rng(4)
+    model = build_model(None, "ball_yaw", form="freebody")
+    smap = state_map(model)
+    data = mujoco.MjData(model)
+    m, cases = random_states("ball_yaw", rng, 10)
+    for x, tau in cases:
+        assert (
+            np.max(np.abs(smap.to_thesis(*smap.from_thesis(x)) - x) / np.maximum(1, np.abs(x)))
+            < 1e-12
+        )
+        smap.set_state(data, x)
+        data.ctrl[:] = smap.ctrl(tau)
+        mujoco.mj_forward(model, data)
+        kappa = softness(model, data)
+        force, _, _ = smap.ball_contact(data)
+        u = m.solve(x, tau)
+        assert np.linalg.norm(force - u.F_r) <= 2 * kappa * np.linalg.norm(data.efc_force)
+        assert (
+            np.linalg.norm(smap.accelerations(data)["wdot_b"] - u.wdot_b)
+            <= 2 * kappa * np.linalg.norm(u.wdot_b) + 1e-6
+        )
+    p = BallbotParams.thesis()
+    ref = CircleReference(np.radians(10.0), 5.0, 5.0)
+    runs = {}
+    for form in ("tree", "freebody"):
+        c = make_controller("id3d", SpatialModel(p, "ball_yaw"), Gains(1000, 200, 100, 50))
+        runs[form] = MuJoCoSimulator(p, "ball_yaw", c, ref, MuJoCoOptions(form=form)).run(10.0)
+    tree, free = runs["tree"], runs["freebody"]
+    assert free.ok and free.residual_names[-1] == "joint_gap"
+    assert free.residual("joint_gap").max() < 1e-6  # measured 9e-8 m
+    assert np.max(np.abs(tree.attitude - free.attitude)) < 1e-5  # measured ~3e-8 rad
+    assert np.linalg.norm(tree.p_r[-1] - free.p_r[-1]) < 1e-5  # measured 3e-7 m
+    with pytest.raises(TwinError, match="tree form only"):
+        build_model(None, "imd", imd="frictionloss", form="freebody")

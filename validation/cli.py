@@ -270,6 +270,13 @@ def build_parser() -> argparse.ArgumentParser:
         "file's, default) or frictionloss (a hard dof constraint set from Python)",
     )
     sim.add_argument(
+        "--form",
+        choices=FORMS,
+        default=None,
+        help="MuJoCo formulation (engine mujoco): tree (ball joint at the ball centre, default) or "
+        "freebody (two free bodies joined by an equality constraint, as the thesis derives it)",
+    )
+    sim.add_argument(
         "--rrd",
         type=Path,
         default=None,

@@ -457,6 +457,21 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
             speed_rows,
         ),
         (
+            "MuJoCo formulations vs the standalone model (tree, free-body, IMD forms)",
+            [
+                "form",
+                "stage-2 max rel. error",
+                "κ max",
+                "Fig 4.3 speed rel. diff.",
+                "joint gap (m)",
+                "slip (m/s)",
+                "ball yaw (rad/s)",
+                "IMD violation (rad/s)",
+                "penetration (m)",
+            ],
+            forms,
+        ),
+        (
             "Scenarios",
             [
                 "scenario",
