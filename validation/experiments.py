@@ -415,8 +415,9 @@ def claims(
         add(
             "Pure PD leaves a steady attitude error that shrinks with gain but never vanishes",
             "§4.3.1, Figs 4.4–4.7",
+            # "never vanishes": every steady error stays far above the integrator's ~1e-7 deg
             "confirmed"
-            if all(v > 0.005 for _, v in pd) and pd[0][1] > pd[-1][1]
+            if all(v > 1e-4 for _, v in pd) and all(a > b for (_, a), (_, b) in zip(pd, pd[1:]))
             else "contradicted",
             "ball_yaw rms error: " + ", ".join(f"{k[0]}/{k[1]}: {v:.3g}°" for k, v in pd),
         )
