@@ -9,6 +9,7 @@ thesis grids at 1° × 1 s on both engines).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -417,7 +418,8 @@ def claims(
             "§4.3.1, Figs 4.4–4.7",
             # "never vanishes": every steady error stays far above the integrator's ~1e-7 deg
             "confirmed"
-            if all(v > 1e-4 for _, v in pd) and all(a > b for (_, a), (_, b) in zip(pd, pd[1:]))
+            if all(v > 1e-4 for _, v in pd)
+            and all(a > b for (_, a), (_, b) in itertools.pairwise(pd))
             else "contradicted",
             "ball_yaw rms error: " + ", ".join(f"{k[0]}/{k[1]}: {v:.3g}°" for k, v in pd),
         )
