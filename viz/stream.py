@@ -9,6 +9,9 @@ bind 0.0.0.0 in rerun-sdk 0.41, so ``--serve`` runs the bundled ``rerun`` CLI wi
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import socket
 import subprocess
 import sys
@@ -21,6 +24,22 @@ from ballbot.model.fileio import atomic_target
 from ballbot.model.trajectory import Trajectory
 
 from .log import APPLICATION_ID, RunLogger, default_blueprint
+
+
+def _serve_until_interrupted(server: subprocess.Popen) -> None:
+    """Block until Ctrl-C or SIGTERM (or the server exits)."""
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        server.wait()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def free_port() -> int:
@@ -98,7 +117,8 @@ class LiveSession:
         if self.serve:
             grpc_port, web_port = free_port(), free_port()
             self._server = subprocess.Popen(
-                [
+                start_new_session=True,  # its own process group: stopped as a whole
+                args=[
                     *rerun_cli(),
                     "--serve-web",
                     "--bind",
@@ -144,10 +164,8 @@ class LiveSession:
             if self._server is not None:
                 if exc_type is None:
                     print(f"serving at {self.web_url}; press Ctrl-C to stop", file=sys.stderr)
-                    try:
-                        self._server.wait()
-                    except KeyboardInterrupt:
-                        pass
-                self._server.terminate()
+                    _serve_until_interrupted(self._server)
+                with contextlib.suppress(ProcessLookupError):
+                    os.killpg(self._server.pid, signal.SIGTERM)
                 self._server.wait(timeout=10)
         return False
