@@ -61,13 +61,14 @@ def consistent_states(variant, rng, n):
 # -- files ---------------------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize("form", ["tree", "freebody"])
 @pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
-def test_shipped_scene_runs_under_random_controls_without_warnings(variant):
+def test_shipped_scene_runs_under_random_controls_without_warnings(variant, form):
     """Menagerie's model test: compile the file as shipped, run 1 s of pseudo-random controls.
 
     The actuators are unlimited (the thesis states no limits); the controls are drawn within
     ±5 N m, a torque the controllers use, and held for 10 ms each."""
-    model = mujoco.MjModel.from_xml_path(str(xml_path(variant)))
+    model = mujoco.MjModel.from_xml_path(str(xml_path(variant, form=form)))
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key(N.HOME_KEY).id)
     rng = np.random.default_rng(0)
@@ -443,16 +444,7 @@ def test_cli_engine_flag_errors(tmp_path, capsys, flags, message):
 
 
 @pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
-def test_freebody_scene_runs_and_is_named(variant):
-    model = mujoco.MjModel.from_xml_path(str(xml_path(variant, form="freebody")))
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key(N.HOME_KEY).id)
-    rng = np.random.default_rng(0)
-    for i in range(int(1.0 / model.opt.timestep)):
-        if i % 10 == 0:
-            data.ctrl[:] = rng.uniform(-5, 5, size=model.nu)
-        mujoco.mj_step(model, data)
-    assert all(data.warning[w].number == 0 for w in range(int(mujoco.mjtWarning.mjNWARNING)))
+def test_freebody_file_is_named(variant):
     robot = ET.parse(xml_path(variant, scene=False, form="freebody")).getroot()
     joints = {e.get("name") for e in robot.iter("freejoint")}
     assert joints == {N.BALL_FREE, N.ROBOT_FREE}
