@@ -165,3 +165,37 @@ def test_validate_exit_status_and_bad_input(tmp_path, capsys, monkeypatch):
     with pytest.raises(SystemExit) as info:
         main(["validate", "--out", str(tmp_path / "file")])
     assert info.value.code == 2 and "not a folder" in capsys.readouterr().err
+
+
+def test_bench_writes_its_measurements(tmp_path):
+    """``ballbot bench``'s parts measure and report; no timing is asserted (DEVELOPERS.md)."""
+    import ballbot.validation.bench as B
+
+    result = {
+        "step_cost": B.step_costs(n_states=1, number=20, repeats=1),
+        "closed_loop": B.closed_loop(0.5),
+        "sweep": {
+            "runs_per_minute": 1.0,
+            "jobs": 1,
+            "sampled_runs": 0,
+            "default_grid_runs": 82,
+            "default_grid_minutes_at_this_rate": 82.0,
+        },
+    }
+    for row in result["step_cost"]:
+        assert row["derivative_us"] > 0 and row["mj_step_us"] > 0
+        assert row["ratio_derivative_over_mj_step"] == pytest.approx(
+            row["derivative_us"] / row["mj_step_us"]
+        )
+    assert {(r["engine"], r["controller"]) for r in result["closed_loop"]} == {
+        (e, c) for e in ("standalone", "mujoco") for c in ("pd", "id25", "id3d")
+    }
+    assert all(r["status"] == "ok" and r["real_time_factor"] > 0 for r in result["closed_loop"])
+    assert "ratio" in B.table(result) and "loop/mj_step" in B.table(result)
+    B.write_json(result, tmp_path / "bench.json")
+    assert (
+        json.loads((tmp_path / "bench.json").read_text())["step_cost"][0]["variant"] == "ball_yaw"
+    )
+    with pytest.raises(SystemExit) as info:
+        main(["bench", "--jobs", "0"])
+    assert info.value.code == 2

@@ -367,6 +367,22 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("--quiet", action="store_true", help="no progress bar")
     val.set_defaults(func=cmd_validate)
 
+    bench = sub.add_parser(
+        "bench",
+        help="measure model cost vs mj_step, closed-loop real-time factors, sweep throughput",
+        description="Performance in one run on this machine: the standalone derivative vs "
+        "mj_step on the same states, the Fig 4.3 closed loop on each engine and controller, and "
+        "sweep throughput for the default report's grids.",
+    )
+    bench.add_argument(
+        "--json", type=Path, default=None, metavar="FILE", help="also write the results as JSON"
+    )
+    bench.add_argument("--quick", action="store_true", help="shorter runs (a smoke test)")
+    bench.add_argument(
+        "--jobs", type=int, default=None, help="sweep processes (default: all cores)"
+    )
+    bench.set_defaults(func=cmd_bench)
+
     view = sub.add_parser("view", help="open a saved .rrd in the Rerun viewer")
     view.add_argument("file", type=Path, metavar="FILE.rrd")
     view.set_defaults(func=cmd_view)
@@ -581,6 +597,21 @@ def cmd_validate(args) -> int:
         f"wrote {args.out}/report.html, report.md, metrics.json"
     )
     return 0 if s["passed"] else 1
+
+
+def cmd_bench(args) -> int:
+    from .bench import bench, table, write_json
+
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.json is not None and args.json.is_dir():
+        raise UsageError(f"--json {args.json} is a folder; give a file name")
+    result = bench(quick=args.quick, jobs=args.jobs)
+    print(table(result))
+    if args.json is not None:
+        write_json(result, args.json)
+        print(f"wrote {args.json}")
+    return 0
 
 
 def cmd_view(args) -> int:
