@@ -105,3 +105,15 @@ def steady_metrics(
         attitude_error_max_deg=float(err.max()),
         window=win,
     )
+
+
+def steady_metrics_for(
+    traj: Trajectory, reference: str, period: float, t_setup: float, settle: float = 10.0
+) -> SteadyMetrics:
+    """:func:`steady_metrics` with the window rule of each reference kind: a circle uses whole
+    periods after its spiral-out; a line's steady state starts after its manoeuvre (one
+    period); holding upright starts at once."""
+    if reference == "circle":
+        return steady_metrics(traj, period, t_setup, settle)
+    start = period if reference == "line" else 0.0
+    return steady_metrics(traj, None, start, settle)

@@ -29,7 +29,7 @@ from ballbot.mjcf import (
     export,
 )
 from ballbot.model import VARIANTS, BallbotParams, ParameterError, SpatialModel
-from ballbot.model.analysis import steady_metrics
+from ballbot.model.analysis import steady_metrics_for
 from ballbot.model.controllers import (
     CONTROLLERS,
     DEFAULT_GAINS,
@@ -437,12 +437,6 @@ def load_params(args) -> BallbotParams:
     return params
 
 
-def _steady_window_start(args) -> float:
-    if args.reference == "line":
-        return args.period  # after the manoeuvre
-    return args.t_setup if args.reference == "circle" else 0.0
-
-
 def _engine_flags(args) -> None:
     """Reject flags of the other engine instead of silently ignoring them."""
     other = MUJOCO_ONLY if args.engine == "standalone" else STANDALONE_ONLY
@@ -659,7 +653,7 @@ def make_summary(traj, args) -> dict:
     period = args.period if args.reference == "circle" else None
     if traj.ok:
         try:
-            m = steady_metrics(traj, period, _steady_window_start(args), args.settle)
+            m = steady_metrics_for(traj, args.reference, args.period, args.t_setup, args.settle)
             steady = {
                 "speed_mps": m.speed_mps,
                 "radius_m": m.radius_m,

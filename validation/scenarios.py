@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ballbot.model import BallbotParams, SpatialModel
-from ballbot.model.analysis import steady_metrics
+from ballbot.model.analysis import steady_metrics_for
 from ballbot.model.controllers import Gains, make_controller
 from ballbot.model.fileio import atomic_target
 from ballbot.model.references import make_reference
@@ -110,12 +110,10 @@ def summarize(s: Scenario, traj: Trajectory) -> dict:
         "wall_time_s": traj.metadata.get("wall_time_s"),
     }
     if traj.ok:
-        period = s.period if s.reference == "circle" else None
-        start = (
-            s.t_setup if s.reference == "circle" else (s.period if s.reference == "line" else 0.0)
-        )
         try:
-            out["steady"] = steady_metrics(traj, period, start, s.settle).as_dict()
+            out["steady"] = steady_metrics_for(
+                traj, s.reference, s.period, s.t_setup, s.settle
+            ).as_dict()
         except ValueError as exc:
             out["steady"], out["steady_note"] = None, str(exc)
     else:
