@@ -249,7 +249,7 @@ class MuJoCoSimulator:
             yaw=psi,
             yaw_rate=psi_dot,
             residuals=quality,
-            energy=np.array([self.thesis.energy(x) for x in states]),
+            energy=np.array([self.thesis.energy(x, k) for x, k in zip(states, kin, strict=True)]),
             residual_names=self.quality_names,
             metadata=dict(metadata),
         )

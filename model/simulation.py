@@ -26,7 +26,7 @@ from scipy.optimize import brentq
 from . import state as S
 from .controllers import Measurement
 from .references import ReferenceSample
-from .spatial import RESIDUAL_NAMES, ModelError, SpatialModel
+from .spatial import RESIDUAL_NAMES, Kinematics, ModelError, SpatialModel
 from .trajectory import Trajectory, attitude_series
 
 try:  # the distribution's version, when installed
@@ -107,13 +107,15 @@ class StandaloneSimulator:
         self.reference = reference
         self.options = options or SimulationOptions()
 
-    def measurement(self, x: np.ndarray, t: float) -> Measurement:
-        k = self.model.kinematics(x)
+    def measurement(self, x: np.ndarray, t: float, k: Kinematics | None = None) -> Measurement:
+        k = self.model.kinematics(x) if k is None else k
         return Measurement(t=t, q_b=k.q_b, w_b=k.w_b, p_r=x[S.P_R].copy(), v_r=k.v_r)
 
-    def control(self, t: float, x: np.ndarray) -> tuple[np.ndarray, ReferenceSample]:
+    def control(
+        self, t: float, x: np.ndarray, k: Kinematics | None = None
+    ) -> tuple[np.ndarray, ReferenceSample]:
         ref = self.reference(t)
-        tau = np.asarray(self.controller.torque(self.measurement(x, t), ref), dtype=float)
+        tau = np.asarray(self.controller.torque(self.measurement(x, t, k), ref), dtype=float)
         if tau.shape != (3,) or not np.all(np.isfinite(tau)):
             raise _Abort("non_finite", f"controller returned {tau!r} at t = {t:.4f} s")
         return tau, ref
@@ -122,8 +124,11 @@ class StandaloneSimulator:
         if not np.all(np.isfinite(x)):
             raise _Abort("non_finite", f"non-finite state at t = {t:.4f} s")
         try:
-            tau, _ = self.control(t, x)
-            dx = self.model.derivative(x, tau)
+            k = self.model.kinematics(
+                x
+            )  # once: the controller's measurement and the model share it
+            tau, _ = self.control(t, x, k)
+            dx = self.model.derivative(x, tau, k)
         except ModelError as exc:
             raise _Abort(
                 "solver_failure", f"model evaluation failed at t = {t:.4f} s: {exc}"
@@ -275,7 +280,7 @@ class StandaloneSimulator:
         for i, (t, x) in enumerate(zip(times, states, strict=True)):
             k = m.kinematics(x)
             try:
-                tau, ref = self.control(float(t), x)
+                tau, ref = self.control(float(t), x, k)
                 F_r = m.solve(x, tau, k).F_r
             except (_Abort, ModelError):
                 tau, ref = np.full(3, np.nan), self.reference(float(t))
@@ -290,8 +295,8 @@ class StandaloneSimulator:
             out["tau_b"][i] = tau
             out["contact_force"][i] = F_r
             out["reference"][i] = ref.theta
-            residuals[i] = list(m.residuals(x).as_dict().values())
-            energy[i] = m.energy(x)
+            residuals[i] = list(m.residuals(x, k).as_dict().values())
+            energy[i] = m.energy(x, k)
         theta, psi, psi_dot = attitude_series(out["q_b"], out["w_b"])
         return Trajectory(
             times=times,

@@ -354,10 +354,12 @@ class SpatialModel:
         N[R_EULER_R] -= tau_w
         return self._solution(self._solve_linear(M, N), tau3)
 
-    def derivative(self, x: np.ndarray, tau_b) -> np.ndarray:
-        """State derivative ẋ = f(x, τ_b) of thesis (3.36), quaternions normalised first."""
+    def derivative(self, x: np.ndarray, tau_b, k: Kinematics | None = None) -> np.ndarray:
+        """State derivative ẋ = f(x, τ_b) of thesis (3.36), quaternions normalised first.
+
+        ``k``: the state's :meth:`kinematics`, if the caller has it already."""
         x = S.check_state(x)
-        k = self.kinematics(x)
+        k = self.kinematics(x) if k is None else k
         u = self.solve(x, tau_b, k)
         return self._derivative_from(k, u)
 
@@ -417,10 +419,10 @@ class SpatialModel:
             rows.append(np.concatenate([np.zeros(3), z_b, np.zeros(3), -z_b])[None, :])
         return np.vstack(rows)
 
-    def residuals(self, x: np.ndarray) -> Residuals:
+    def residuals(self, x: np.ndarray, k: Kinematics | None = None) -> Residuals:
         """Constraint residuals of a state; see :class:`Residuals`."""
         x = S.check_state(x)
-        k = self.kinematics(x)
+        k = self.kinematics(x) if k is None else k
         joint_pos = x[S.P_B] - x[S.P_R] - k.d_b
         joint_vel = k.v_b - k.v_r - _cross(k.w_b, k.d_b)
         rolling = k.v_r - _cross(self._r_w, k.w_r)
@@ -438,10 +440,10 @@ class SpatialModel:
             ),
         )
 
-    def energy(self, x: np.ndarray) -> float:
+    def energy(self, x: np.ndarray, k: Kinematics | None = None) -> float:
         """Total mechanical energy (J): kinetic + gravitational, potential zero at the ground."""
         x = S.check_state(x)
-        k = self.kinematics(x)
+        k = self.kinematics(x) if k is None else k
         p = self.params
         kinetic = 0.5 * (
             p.m_b * (k.v_b @ k.v_b) + k.w_b @ k.L_b + p.m_r * (k.v_r @ k.v_r) + k.w_r @ k.L_r
