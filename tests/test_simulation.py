@@ -131,7 +131,7 @@ def test_model_failure_is_recorded(params):
     m = SpatialModel(params, "ball_yaw")
 
     class Failing(SpatialModel):
-        def derivative(self, x, tau_b):
+        def derivative(self, x, tau_b, k=None):
             raise ModelError("singular constraint system (test)")
 
     sim = StandaloneSimulator(
