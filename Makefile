@@ -7,7 +7,7 @@ REPORT_DIR ?= out/report
 
 .PHONY: test report lint venv clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml model/_core.c
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[dev]'

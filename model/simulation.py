@@ -8,6 +8,11 @@ the state is reset to the closest constraint-satisfying state (:meth:`SpatialMod
 The controller runs in continuous time inside the derivative, as in the thesis. A run that falls
 (tilt beyond ``fall_tilt_deg``), produces non-finite values or whose solver fails ends early
 with the reason recorded in ``Trajectory.metadata`` — never with an exception.
+
+When the model is compiled (:attr:`SpatialModel.compiled`), the controller and reference are
+thesis ones and the method is RK45, each reset interval runs in :mod:`ballbot.model.fast`'s C
+loop, which steps exactly as ``scipy.integrate.RK45`` does; the samples are recorded there too.
+Otherwise this module's Python loop around scipy runs; the two agree to round-off.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ import scipy
 from scipy.integrate import DOP853, LSODA, RK23, RK45, Radau
 from scipy.optimize import brentq
 
+from . import fast
 from . import state as S
 from .controllers import Measurement
 from .references import ReferenceSample
@@ -106,6 +112,15 @@ class StandaloneSimulator:
         self.controller = controller
         self.reference = reference
         self.options = options or SimulationOptions()
+        #: the compiled closed loop's spec, None when the Python loop runs (see module docstring);
+        #: a subclass of SpatialModel may override its methods, so it runs the Python loop
+        compiled = model.compiled and type(model) is SpatialModel
+        self.spec = fast.sim_spec(model, controller, reference, self.options) if compiled else None
+
+    @property
+    def implementation(self) -> str:
+        """``"compiled"`` or ``"python"``: which closed loop :meth:`run` uses."""
+        return "python" if self.spec is None else "compiled"
 
     def measurement(self, x: np.ndarray, t: float, k: Kinematics | None = None) -> Measurement:
         k = self.model.kinematics(x) if k is None else k
@@ -191,8 +206,34 @@ class StandaloneSimulator:
                 if on_samples is not None:
                     on_samples(part)
 
+        spec = self.spec
+        x_end = np.empty(S.STATE_SIZE)
         while t < duration - 1e-12 and status == "ok":
             t_end = min(t + segment, duration)
+            if spec is not None:  # the compiled loop: one call per reset interval
+                code, filled, t_stop, n = fast.core().segment(
+                    spec, t, t_end, x, x_end, sample_times, states, filled
+                )
+                nfev += n
+                if code != fast.ST_OK:
+                    status, reason = fast.failure(code, t_stop, opt.fall_tilt_deg)
+                    break
+                t = t_end
+                if opt.reset_interval > 0 and t < duration - 1e-12:
+                    x = self.model.project(x_end)
+                    max_reset_correction = max(
+                        max_reset_correction, float(np.max(np.abs(x - x_end)))
+                    )
+                    n_resets += 1
+                    if filled and abs(sample_times[filled - 1] - t) < 1e-12:
+                        states[filled - 1] = x
+                else:
+                    x = x_end.copy()
+                if on_samples is not None or progress is not None:
+                    flush()
+                if progress is not None:
+                    progress(t, duration)
+                continue
             try:  # the constructor evaluates the derivative at t already
                 solver = _METHODS[opt.method](
                     self._rhs, t, x, t_end, rtol=opt.rtol, atol=opt.atol, max_step=opt.max_step
@@ -252,12 +293,15 @@ class StandaloneSimulator:
             "n_function_evaluations": int(nfev),
             "n_resets": n_resets,
             "max_reset_correction": max_reset_correction,
+            "implementation": self.implementation,
             "versions": versions(),
         }
         return Trajectory.concatenate(parts, meta)
 
     def record(self, times: np.ndarray, states: np.ndarray, metadata: dict) -> Trajectory:
         """Build the :class:`Trajectory` of sampled states (controller re-evaluated per sample)."""
+        if self.spec is not None:
+            return self._record_compiled(times, states, metadata)
         m = self.model
         n = len(times)
         out = {
@@ -306,6 +350,43 @@ class StandaloneSimulator:
             yaw_rate=psi_dot,
             residuals=residuals,
             energy=energy,
+            residual_names=RESIDUAL_NAMES,
+            metadata=dict(metadata),
+        )
+
+
+    _COLUMNS = (
+        ("q_b", 4),
+        ("w_b", 3),
+        ("p_b", 3),
+        ("p_r", 3),
+        ("v_r", 3),
+        ("q_r", 4),
+        ("w_r", 3),
+        ("tau_b", 3),
+        ("contact_force", 3),
+        ("reference", 2),
+        ("residuals", len(RESIDUAL_NAMES)),
+        ("energy", 1),
+    )
+
+    def _record_compiled(self, times: np.ndarray, states: np.ndarray, metadata: dict) -> Trajectory:
+        """:meth:`record` by the compiled path (the same columns, computed in C)."""
+        times = np.ascontiguousarray(times, dtype=float)
+        table = np.empty((len(times), fast.REC_COLS))
+        fast.core().record(self.spec, times, np.ascontiguousarray(states, dtype=float), table)
+        out, col = {}, 0
+        for name, width in self._COLUMNS:
+            out[name] = table[:, col : col + width].copy()
+            col += width
+        out["energy"] = out["energy"][:, 0]
+        theta, psi, psi_dot = attitude_series(out["q_b"], out["w_b"])
+        return Trajectory(
+            times=times.copy(),
+            **out,
+            attitude=theta,
+            yaw=psi,
+            yaw_rate=psi_dot,
             residual_names=RESIDUAL_NAMES,
             metadata=dict(metadata),
         )

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import fast
 from . import quaternion as quat
 from . import state as S
 from .params import BallbotParams
@@ -172,9 +173,16 @@ class SpatialModel:
     >>> m = SpatialModel(BallbotParams.thesis(), variant="ball_yaw")
     >>> x = m.consistent_state()            # upright, at rest
     >>> dx = m.derivative(x, [0.0, 0.0, 0.0])
+
+    ``implementation``: ``"compiled"`` evaluates :meth:`derivative` and :meth:`project` (and
+    closed loops of a :class:`~ballbot.model.simulation.StandaloneSimulator` on this model) with
+    :mod:`ballbot.model.fast`; ``"python"`` with the straightforward code of this module;
+    ``"auto"`` (default) compiled when built. The two agree to round-off.
     """
 
-    def __init__(self, params: BallbotParams, variant: str = "ball_yaw") -> None:
+    def __init__(
+        self, params: BallbotParams, variant: str = "ball_yaw", implementation: str = "auto"
+    ) -> None:
         if variant not in VARIANTS:
             raise ValueError(f"unknown variant {variant!r}; choose one of {', '.join(VARIANTS)}")
         if not isinstance(params, BallbotParams):
@@ -207,6 +215,10 @@ class SpatialModel:
         self._row_imd = 25 if self.has_imd else None
         self._template_forward = self._template(inverse=False)
         self._template_inverse = self._template(inverse=True)
+        self.implementation = implementation
+        #: whether the compiled fast path evaluates this model
+        self.compiled = fast.resolve(implementation)
+        self.spec = fast.model_spec(self)
 
     def __repr__(self) -> str:
         return f"SpatialModel(variant={self.variant!r}, params={self.params!r})"
@@ -278,6 +290,11 @@ class SpatialModel:
 
     def _input_world(self, k: Kinematics, tau_b) -> tuple[np.ndarray, np.ndarray]:
         """Validated input torque: (τ_b as a 3-vector in B, R_b τ_b in W)."""
+        tau3 = self._input_body(tau_b)
+        return tau3, k.R_b @ tau3
+
+    def _input_body(self, tau_b) -> np.ndarray:
+        """Validated input torque τ_b as a 3-vector in B (z = 0 for the IMD)."""
         tau = np.asarray(tau_b, dtype=float).reshape(-1)
         if self.has_imd:
             if tau.shape == (3,):
@@ -291,7 +308,7 @@ class SpatialModel:
             if tau.shape != (3,):
                 raise ValueError(f"input torque must have shape (3,), got {tau.shape}")
             tau3 = tau
-        return tau3, k.R_b @ tau3
+        return tau3
 
     def _fill(self, M: np.ndarray, k: Kinematics) -> np.ndarray:
         """State-dependent entries of M and the common right-hand side (without inputs)."""
@@ -357,7 +374,21 @@ class SpatialModel:
     def derivative(self, x: np.ndarray, tau_b, k: Kinematics | None = None) -> np.ndarray:
         """State derivative ẋ = f(x, τ_b) of thesis (3.36), quaternions normalised first.
 
-        ``k``: the state's :meth:`kinematics`, if the caller has it already."""
+        ``k``: the state's :meth:`kinematics`, if the caller has it already (the compiled path
+        computes its own)."""
+        if self.compiled:
+            x = np.ascontiguousarray(x, dtype=float)
+            if x.shape != (S.STATE_SIZE,):
+                raise ValueError(f"thesis state must have shape (26,), got {x.shape}")
+            tau3 = np.ascontiguousarray(self._input_body(tau_b))
+            out = np.empty(S.STATE_SIZE)
+            if fast.core().derivative(self.spec, x, tau3, out):
+                raise ModelError("singular or non-finite constraint system")
+            return out
+        return self.derivative_python(x, tau_b, k)
+
+    def derivative_python(self, x: np.ndarray, tau_b, k: Kinematics | None = None) -> np.ndarray:
+        """:meth:`derivative` by the straightforward path: M U = N assembled and solved whole."""
         x = S.check_state(x)
         k = self.kinematics(x) if k is None else k
         u = self.solve(x, tau_b, k)
@@ -466,6 +497,16 @@ class SpatialModel:
         onto {J v = 0}, M = diag(m_b 1, I_b,W, m_r 1, I_r 1), i.e. the smallest change in kinetic
         energy norm.
         """
+        if self.compiled:
+            x = np.ascontiguousarray(S.check_state(x))
+            out = np.empty(S.STATE_SIZE)
+            if fast.core().project(self.spec, x, out):
+                raise ModelError("singular constraint Jacobian in the projection")
+            return out
+        return self.project_python(x)
+
+    def project_python(self, x: np.ndarray) -> np.ndarray:
+        """:meth:`project` by the straightforward path."""
         x = S.check_state(x).copy()
         p = self.params
         x[S.Q_B] = quat.normalize(x[S.Q_B])

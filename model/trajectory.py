@@ -37,7 +37,6 @@ from pathlib import Path
 
 import numpy as np
 
-from . import quaternion as quat
 from .fileio import atomic_target
 
 ARRAY_FIELDS = (
@@ -68,15 +67,24 @@ def attitude_series(q_b: np.ndarray, w_b: np.ndarray) -> tuple[np.ndarray, np.nd
     ψ = 2 atan2(q_z, q_w) (DESIGN §4 twist), so ψ̇ = 2 (q_w q̇_z − q_z q̇_w) / (q_w² + q_z²) with
     q̇ = ½ ω ∘ q (thesis (3.36)).
     """
-    n = len(q_b)
-    theta = np.empty((n, 2))
-    psi = np.empty(n)
-    psi_dot = np.empty(n)
-    for i in range(n):
-        q = q_b[i] / np.linalg.norm(q_b[i])
-        theta[i], psi[i] = quat.swing_twist(q)
-        dq = quat.rate(q, w_b[i])
-        psi_dot[i] = 2.0 * (q[0] * dq[3] - q[3] * dq[0]) / (q[0] ** 2 + q[3] ** 2)
+    # Vectorised form of quaternion.swing_twist and quaternion.rate over all samples (the
+    # per-sample loop cost more than a compiled 60 s closed loop).
+    q_b = np.asarray(q_b, dtype=float).reshape(-1, 4)
+    w_b = np.asarray(w_b, dtype=float).reshape(-1, 3)
+    q = q_b / np.linalg.norm(q_b, axis=1)[:, None]
+    w, x, y, z = q.T
+    psi = 2.0 * np.arctan2(z, w)
+    psi = (psi + np.pi) % (2.0 * np.pi) - np.pi
+    zb0, zb1, zb2 = 2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)
+    horizontal = np.hypot(zb0, zb1)
+    tilt = np.arctan2(horizontal, zb2)
+    upright = horizontal < 1e-300
+    scale = np.divide(tilt, horizontal, out=np.zeros_like(tilt), where=~upright)
+    theta = np.column_stack([-zb1 * scale, zb0 * scale])
+    # q̇ = ½ [0, ω] ∘ q: only its w and z components enter ψ̇
+    dq0 = 0.5 * (-w_b[:, 0] * x - w_b[:, 1] * y - w_b[:, 2] * z)
+    dq3 = 0.5 * (w_b[:, 2] * w + w_b[:, 0] * y - w_b[:, 1] * x)
+    psi_dot = 2.0 * (w * dq3 - z * dq0) / (w**2 + z**2)
     return theta, np.unwrap(psi), psi_dot
 
 

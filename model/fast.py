@@ -1,0 +1,263 @@
+"""The compiled fast path: :mod:`ballbot.model._core` (``model/_core.c``) and what it is told.
+
+The Python modules (:mod:`.spatial`, :mod:`.controllers`, :mod:`.references`,
+:mod:`.simulation`, :mod:`ballbot.mjcf.plant`) are the straightforward reference implementation;
+``_core`` computes the same things from flat float64 *spec* arrays packed here:
+
+* the model's derivative (the 6–10 unknown reduced form of M U = N), forward and inverse solves,
+  the reset projection;
+* the thesis controllers (pd, id25, id3d) and references (circle, line, upright);
+* a whole reset interval of the standalone closed loop, stepped as scipy's RK45 steps it;
+* the MuJoCo closed loop, calling ``mj_step`` from C.
+
+Which path runs is chosen per object by ``implementation``: ``"compiled"``, ``"python"`` or
+``"auto"`` (compiled when built; the environment variable ``BALLBOT_IMPLEMENTATION`` overrides
+``auto``). A controller or reference of any other class (a user's own) always runs on the
+Python path. ``tests/test_fast.py`` holds the two paths to round-off of each other.
+"""
+
+from __future__ import annotations
+
+import glob
+import math
+import os
+import sys
+
+import numpy as np
+
+try:
+    from . import _core
+except ImportError:  # pragma: no cover - a source tree without the built extension
+    _core = None
+
+IMPLEMENTATIONS = ("auto", "compiled", "python")
+ENV_VAR = "BALLBOT_IMPLEMENTATION"
+
+# Layout constants (must match _core.c; checked on import)
+CORE_ABI = 1
+MODEL_SIZE, CTRL_SIZE, REF_SIZE = 12, 22, 5
+SIM_SIZE = MODEL_SIZE + CTRL_SIZE + REF_SIZE + 4
+MAP_SIZE = 52
+MJ_SPEC_SIZE = MAP_SIZE + CTRL_SIZE + REF_SIZE + 2
+REC_COLS = 39
+
+if _core is not None and _core.abi() != (
+    CORE_ABI,
+    MODEL_SIZE,
+    CTRL_SIZE,
+    REF_SIZE,
+    SIM_SIZE,
+    MAP_SIZE,
+    MJ_SPEC_SIZE,
+    REC_COLS,
+):  # pragma: no cover - a stale build
+    raise ImportError(
+        f"ballbot.model._core is stale (layout {_core.abi()}); reinstall: pip install -e ."
+    )
+
+# status codes of _core.segment / _core.mj_loop
+ST_OK, ST_FELL, ST_STATE, ST_CTRL, ST_DERIV, ST_MODEL, ST_SMALL, ST_WARNING = range(8)
+
+
+def available() -> bool:
+    """Whether the compiled extension is built and importable."""
+    return _core is not None
+
+
+def resolve(implementation: str = "auto") -> bool:
+    """True for the compiled path. ``auto`` follows ``$BALLBOT_IMPLEMENTATION``, else compiled
+    when available; ``compiled`` without the extension is an error."""
+    if implementation not in IMPLEMENTATIONS:
+        raise ValueError(
+            f"unknown implementation {implementation!r}; choose one of {', '.join(IMPLEMENTATIONS)}"
+        )
+    if implementation == "auto":
+        implementation = os.environ.get(ENV_VAR, "auto") or "auto"
+        if implementation not in IMPLEMENTATIONS:
+            raise ValueError(
+                f"{ENV_VAR}={implementation!r}; choose one of {', '.join(IMPLEMENTATIONS)}"
+            )
+    if implementation == "python":
+        return False
+    if implementation == "compiled" and _core is None:
+        raise RuntimeError(
+            "the compiled fast path (ballbot.model._core) is not built; install the package "
+            "with a C compiler available (pip install -e .)"
+        )
+    return _core is not None
+
+
+def core():
+    """The extension module (raises when it is not built)."""
+    if _core is None:
+        raise RuntimeError("ballbot.model._core is not built")
+    return _core
+
+
+# -- specs --------------------------------------------------------------------------------------
+
+
+def _model_block(params, damping: float, ball_yaw: bool, imd: bool) -> list[float]:
+    p = params
+    return [
+        p.m_b,
+        p.m_r,
+        p.l,
+        p.r,
+        p.g,
+        *map(float, p.I_b),
+        p.I_r,
+        float(damping),
+        float(ball_yaw),
+        float(imd),
+    ]
+
+
+def model_spec(model) -> np.ndarray:
+    """Spec of a :class:`~ballbot.model.spatial.SpatialModel`."""
+    return np.array(
+        _model_block(model.params, model.damping, model.has_ball_yaw, model.has_imd), dtype=float
+    )
+
+
+def controller_spec(controller) -> np.ndarray | None:
+    """Spec of a thesis controller, or None for any other controller class."""
+    from .controllers import ID3DController, ID25Controller, PDController
+
+    kind = {PDController: 0, ID25Controller: 1, ID3DController: 2}.get(type(controller))
+    if kind is None:
+        return None
+    g = controller.gains
+    head = [
+        kind,
+        g.kp,
+        g.kd,
+        g.kp_yaw,
+        g.kd_yaw,
+        float(controller.actuated_yaw),
+        float(controller.tilt_rate == "swing"),
+        float(getattr(controller, "feedforward", False)),
+        0.0,
+        0.0,
+    ]
+    if kind == 1:
+        planar = controller.model
+        head[8] = float(planar.damping == "thesis")
+        head[9] = planar.params.D_v
+        block = _model_block(planar.params, 0.0, False, False)
+    elif kind == 2:
+        block = list(model_spec(controller.model))
+    else:
+        block = [0.0] * MODEL_SIZE
+    return np.array(head + block, dtype=float)
+
+
+def reference_spec(reference) -> np.ndarray | None:
+    """Spec of a thesis reference, or None for any other reference class."""
+    from .references import CircleReference, LineReference, UprightReference
+
+    t = type(reference)
+    if t is CircleReference:
+        return np.array([0, reference.amplitude, reference.period, reference.t_setup, 0.0], float)
+    if t is LineReference:
+        return np.array([1, reference.amplitude, reference.period, 0.0, reference.heading], float)
+    if t is UprightReference:
+        return np.array([2, 0.0, 1.0, 0.0, 0.0], float)
+    return None
+
+
+def sim_spec(model, controller, reference, options) -> np.ndarray | None:
+    """Spec of a standalone closed loop, or None when some part has no compiled counterpart."""
+    c, r = controller_spec(controller), reference_spec(reference)
+    if c is None or r is None or options.method != "RK45":
+        return None
+    cos_fall = math.cos(math.radians(options.fall_tilt_deg))
+    tail = [options.rtol, options.atol, options.max_step, cos_fall]
+    return np.concatenate([model_spec(model), c, r, np.array(tail, dtype=float)])
+
+
+def map_spec(state_map) -> np.ndarray:
+    """Spec of a :mod:`ballbot.mjcf.mapping` state map (either form)."""
+    spec = np.zeros(MAP_SIZE)
+    motors = [float(a) for a in state_map._motors]
+    spec[25:28] = motors
+    spec[28] = state_map.model.nu
+    if state_map.form == "tree":
+        L = state_map.layout
+        spec[0] = 0
+        spec[1:5] = [L.ball_qpos, L.robot_qpos, L.ball_dof, L.robot_dof]
+        spec[5:8] = L.slide_qpos
+        spec[8:11] = L.slide_dof
+        spec[11:20] = np.asarray(L.slide_axis, dtype=float).reshape(9)
+        spec[20:23] = L.ball_origin
+        spec[23] = state_map.z_shift
+        spec[29:31] = [L.m_b, L.m_r]
+        spec[31:34] = L.lever_b
+        spec[34:43] = np.asarray(L.I_b, dtype=float).reshape(9)
+        spec[43:52] = np.asarray(L.I_r, dtype=float).reshape(9)
+    else:
+        M = state_map
+        spec[0] = 1
+        spec[1:5] = [M.ball_qpos, M.robot_qpos, M.ball_dof, M.robot_dof]
+        spec[23:25] = [M.z_shift, M.z_shift_robot]
+        spec[29:31] = [M.m_b, M.m_r]
+        spec[31:34] = M.lever_b
+        spec[34:43] = np.asarray(M.I_b, dtype=float).reshape(9)
+        spec[43:52] = np.asarray(M.I_r, dtype=float).reshape(9)
+    return spec
+
+
+def mj_spec(state_map, controller, reference, fall_tilt_deg: float, timestep: float):
+    """Spec of a MuJoCo closed loop, or None when controller or reference is not a thesis one."""
+    c, r = controller_spec(controller), reference_spec(reference)
+    if c is None or r is None:
+        return None
+    tail = np.array([math.cos(math.radians(fall_tilt_deg)), timestep])
+    return np.concatenate([map_spec(state_map), c, r, tail])
+
+
+_MJ_STEP: int | None = None
+
+
+def mj_step_address() -> int | None:
+    """Address of ``mj_step`` in the shared library the ``mujoco`` bindings load, or None."""
+    global _MJ_STEP
+    if _MJ_STEP is None:
+        import ctypes
+
+        import mujoco
+
+        here = os.path.dirname(mujoco.__file__)
+        names = {"linux": "libmujoco.so*", "darwin": "libmujoco*.dylib", "win32": "mujoco.dll"}
+        pattern = names.get(sys.platform, "libmujoco.so*")
+        found = sorted(glob.glob(os.path.join(here, pattern)))
+        if not found:
+            _MJ_STEP = 0
+        else:
+            lib = ctypes.CDLL(found[-1])
+            _MJ_STEP = ctypes.cast(lib.mj_step, ctypes.c_void_p).value or 0
+    return _MJ_STEP or None
+
+
+def failure(status: int, t: float, fall_tilt_deg: float) -> tuple[str, str]:
+    """(status, reason) of a compiled run that ended early, worded as the Python path words it."""
+    if status == ST_FELL:
+        return "fell", f"body tilt exceeded {fall_tilt_deg:g} deg at t = {t:.3f} s"
+    if status == ST_STATE:
+        return "non_finite", f"non-finite state at t = {t:.4f} s"
+    if status == ST_CTRL:
+        return "non_finite", f"controller returned a non-finite torque at t = {t:.4f} s"
+    if status == ST_DERIV:
+        return "non_finite", f"non-finite derivative at t = {t:.4f} s"
+    if status == ST_MODEL:
+        return (
+            "solver_failure",
+            f"model evaluation failed at t = {t:.4f} s: singular or non-finite constraint system",
+        )
+    if status == ST_SMALL:
+        return (
+            "solver_failure",
+            f"integrator failed at t = {t:.4f} s: "
+            "Required step size is less than spacing between numbers.",
+        )
+    return "non_finite", f"status {status} at t = {t:.4f} s"
