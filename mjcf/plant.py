@@ -4,7 +4,8 @@ simulator, returning the same :class:`~ballbot.model.trajectory.Trajectory`.
 Each ``mj_step`` the controller gets a :class:`~ballbot.model.controllers.Measurement` of the
 MuJoCo state (mapped to thesis coordinates) and its torque is held for that step. Samples are
 taken every ``round(1 / (sample_rate · timestep))`` steps. Per sample the constraint quality is
-recorded as the trajectory's residual columns:
+recorded as the trajectory's residual columns, evaluated at the sampled state by ``mj_forward``
+on a scratch ``MjData`` (state, control and warm start as the next ``mj_step`` starts from):
 
 * ``slip_speed``: horizontal velocity of the ball's material point at the contact (m/s),
   constraint 2 (rolling);
@@ -16,6 +17,11 @@ recorded as the trajectory's residual columns:
 
 and ``contact_force`` is the ground reaction on the ball (N). A run that falls, turns
 non-finite or draws a MuJoCo warning ends with the reason recorded, as the standalone one does.
+
+With a thesis controller and reference and the compiled fast path built, the loop (mapping,
+reference, controller, ``mj_step``) runs in :mod:`ballbot.model.fast`'s C code, which calls
+``mj_step`` of the very library the bindings load; otherwise the Python loop below runs. The
+two take identical MuJoCo steps and agree to round-off.
 """
 
 from __future__ import annotations
@@ -28,10 +34,11 @@ from dataclasses import asdict, dataclass
 import mujoco
 import numpy as np
 
-from ballbot.model import BallbotParams, SpatialModel
+from ballbot.model import BallbotParams, SpatialModel, fast
 from ballbot.model import state as S
 from ballbot.model.controllers import Measurement
 from ballbot.model.simulation import run_metadata, versions
+from ballbot.model.spatial import ModelError
 from ballbot.model.trajectory import Trajectory, attitude_series
 
 from .builder import INTEGRATORS, build_model, visual_geoms
@@ -53,6 +60,8 @@ class MuJoCoOptions:
             equality constraint; adds the ``joint_gap`` quality column).
         sample_rate: output samples per second (Hz).
         fall_tilt_deg: body tilt that ends the run as a fall (deg).
+        implementation: closed loop in ``"compiled"`` C or ``"python"``; ``"auto"`` (default):
+            compiled when built and the controller and reference are thesis ones.
     """
 
     timestep: float | None = None
@@ -61,6 +70,7 @@ class MuJoCoOptions:
     form: str = "tree"
     sample_rate: float = 100.0
     fall_tilt_deg: float = 60.0
+    implementation: str = "auto"
 
 
 def _warnings(data: mujoco.MjData) -> list[str]:
@@ -83,21 +93,34 @@ class MuJoCoSimulator:
             params, variant, opt.timestep, opt.integrator, opt.imd, form=opt.form
         )
         self.data = mujoco.MjData(self.model)
+        self._scratch = mujoco.MjData(self.model)  # quality at sampled states
         self.map = state_map(self.model)
         self.quality_names = QUALITY_NAMES + (("joint_gap",) if opt.form == "freebody" else ())
         self.controller = controller
         self.reference = reference
         # thesis-side bookkeeping (energy, initial states) with the same parameters
         self.thesis = SpatialModel(params, variant)
+        #: the compiled loop's spec, None when the Python loop runs
+        self.spec = None
+        if fast.resolve(opt.implementation) and fast.mj_step_address() is not None:
+            self.spec = fast.mj_spec(
+                self.map, controller, reference, opt.fall_tilt_deg, self.model.opt.timestep
+            )
+
+    @property
+    def implementation(self) -> str:
+        """``"compiled"`` or ``"python"``: which closed loop :meth:`run` uses."""
+        return "python" if self.spec is None else "compiled"
 
     def measurement(self, t: float) -> Measurement:
         d = self.data
         k = self.map.velocities(d.qpos, d.qvel)
         return Measurement(t=t, q_b=k.q_b, w_b=k.w_b, p_r=self.map.ball_position(d.qpos), v_r=k.v_r)
 
-    def quality(self) -> tuple[np.ndarray, np.ndarray]:
-        """(constraint quality as ``quality_names``, ground force on the ball (3,)) now."""
-        d = self.data
+    def quality(self, data: mujoco.MjData | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(constraint quality as ``quality_names``, ground force on the ball (3,)) of ``data``
+        (default: the simulator's own) as its last ``mj_forward``/``mj_step`` left it."""
+        d = self.data if data is None else data
         k = self.map.velocities(d.qpos, d.qvel)
         force, _torque, contact = self.map.ball_contact(d)
         if contact is None:
@@ -139,16 +162,7 @@ class MuJoCoSimulator:
         n_steps = round(duration / dt)
         every = max(1, round(1.0 / (opt.sample_rate * dt)))
         n_samples = n_steps // every + 1
-        cos_fall = math.cos(math.radians(opt.fall_tilt_deg))
-        times = np.empty(n_samples)
-        states = np.empty((n_samples, S.STATE_SIZE))
-        taus = np.empty((n_samples, 3))
-        refs = np.empty((n_samples, 2))
-        quality = np.empty((n_samples, len(self.quality_names)))
-        forces = np.empty((n_samples, 3))
-        filled = 0
-        status, reason = "ok", ""
-        step_time = control_time = 0.0
+        buf = _Samples(n_samples, m.nq, m.nv, m.nu)
         wall0 = time.perf_counter()
         report_every = max(1, round(1.0 / dt))
         static = self.static_metadata()
@@ -157,53 +171,17 @@ class MuJoCoSimulator:
 
         def flush() -> None:
             nonlocal recorded
-            if filled > recorded:
-                sl = slice(recorded, filled)
-                part = self._part(
-                    times[sl], states[sl], taus[sl], refs[sl], quality[sl], forces[sl], static
-                )
+            if buf.filled > recorded:
+                part = self._part(buf, slice(recorded, buf.filled), static)
                 parts.append(part)
-                recorded = filled
+                recorded = buf.filled
                 if on_samples is not None:
                     on_samples(part)
 
-        for i in range(n_steps + 1):
-            t = i * dt
-            c0 = time.perf_counter()
-            meas = self.measurement(t)
-            ref = self.reference(t)
-            tau = np.asarray(self.controller.torque(meas, ref), dtype=float)
-            control_time += time.perf_counter() - c0
-            if tau.shape != (3,) or not np.all(np.isfinite(tau)):
-                status, reason = "non_finite", f"controller returned {tau!r} at t = {t:.4f} s"
-                break
-            if i % every == 0:
-                times[filled] = t
-                states[filled] = self.map.to_thesis(d.qpos, d.qvel)
-                taus[filled] = tau
-                refs[filled] = ref.theta
-                quality[filled], forces[filled] = self.quality()
-                filled += 1
-            q = meas.q_b
-            if 1.0 - 2.0 * (q[1] ** 2 + q[2] ** 2) < cos_fall:
-                status = "fell"
-                reason = f"body tilt exceeded {opt.fall_tilt_deg:g} deg at t = {t:.3f} s"
-                break
-            if i == n_steps:
-                break
-            d.ctrl[:] = self.map.ctrl(tau)
-            s0 = time.perf_counter()
-            mujoco.mj_step(m, d)
-            step_time += time.perf_counter() - s0
-            # warning counters are cumulative: looking once per sample catches every one
-            if (i + 1) % every == 0 and (warned := _warnings(d)):
-                status = "non_finite"
-                reason = f"MuJoCo warning {', '.join(warned)} by t = {d.time:.4f} s"
-                break
-            if (i + 1) % report_every == 0:
-                flush()
-                if progress is not None:
-                    progress((i + 1) * dt, duration)
+        loop = self._loop_compiled if self.spec is not None else self._loop_python
+        status, reason, i, step_time, control_time = loop(
+            buf, n_steps, every, report_every, duration, flush, progress
+        )
         flush()
         wall = time.perf_counter() - wall0
         meta = {
@@ -217,24 +195,124 @@ class MuJoCoSimulator:
             "duration": float(duration),
             "status": status,
             "reason": reason,
-            "t_end": float(times[-1]) if filled else 0.0,
+            "t_end": float(buf.times[buf.filled - 1]) if buf.filled else 0.0,
             "wall_time_s": wall,
             "mj_step_time_s": step_time,
             "control_time_s": control_time,
             "n_steps": i,
             "z_shift_m": self.map.z_shift,
+            "implementation": self.implementation,
             "versions": {**versions(), "mujoco": mujoco.__version__},
         }
         return Trajectory.concatenate(parts, meta)
 
-    def _part(self, times, states, taus, refs, quality, forces, metadata) -> Trajectory:
-        kin = [self.thesis.kinematics(x) for x in states]
-        w_b = np.array([k.w_b for k in kin]).reshape(-1, 3)
-        w_r = np.array([k.w_r for k in kin]).reshape(-1, 3)
+    def _loop_python(self, buf, n_steps, every, report_every, duration, flush, progress):
+        """The straightforward loop: measurement, controller, ``mj_step``, in Python."""
+        m, d, opt = self.model, self.data, self.options
+        dt = m.opt.timestep
+        cos_fall = math.cos(math.radians(opt.fall_tilt_deg))
+        status, reason = "ok", ""
+        step_time = control_time = 0.0
+        i = 0
+        for i in range(n_steps + 1):
+            t = i * dt
+            c0 = time.perf_counter()
+            meas = self.measurement(t)
+            ref = self.reference(t)
+            tau = np.asarray(self.controller.torque(meas, ref), dtype=float)
+            control_time += time.perf_counter() - c0
+            if tau.shape != (3,) or not np.all(np.isfinite(tau)):
+                status, reason = "non_finite", f"controller returned {tau!r} at t = {t:.4f} s"
+                break
+            u = self.map.ctrl(tau)
+            if i % every == 0:
+                j = buf.filled
+                buf.times[j] = t
+                buf.states[j] = self.map.to_thesis(d.qpos, d.qvel)
+                buf.taus[j] = tau
+                buf.refs[j] = ref.theta
+                buf.qpos[j], buf.qvel[j], buf.warm[j], buf.ctrl[j] = (
+                    d.qpos,
+                    d.qvel,
+                    d.qacc_warmstart,
+                    u,
+                )
+                buf.filled += 1
+            q = meas.q_b
+            if 1.0 - 2.0 * (q[1] ** 2 + q[2] ** 2) < cos_fall:
+                status = "fell"
+                reason = f"body tilt exceeded {opt.fall_tilt_deg:g} deg at t = {t:.3f} s"
+                break
+            if i == n_steps:
+                break
+            d.ctrl[:] = u
+            s0 = time.perf_counter()
+            mujoco.mj_step(m, d)
+            step_time += time.perf_counter() - s0
+            # warning counters are cumulative: looking once per sample catches every one
+            if (i + 1) % every == 0 and (warned := _warnings(d)):
+                status = "non_finite"
+                reason = f"MuJoCo warning {', '.join(warned)} by t = {d.time:.4f} s"
+                break
+            if (i + 1) % report_every == 0:
+                flush()
+                if progress is not None:
+                    progress((i + 1) * dt, duration)
+        return status, reason, i, step_time, control_time
+
+    def _loop_compiled(self, buf, n_steps, every, report_every, duration, flush, progress):
+        """The same loop in C (:func:`ballbot.model.fast`), one call per simulated second."""
+        m, d, opt = self.model, self.data, self.options
+        core, step = fast.core(), fast.mj_step_address()
+        m_addr, d_addr = m._address, d._address
+        number = d.warning.number  # a strided view of mjData.warning[].number (int32)
+        if number.dtype != np.int32:
+            raise TypeError(f"unexpected mjData.warning dtype {number.dtype}")
+        warnings = (number.ctypes.data, len(number), number.strides[0])
+        status, reason = "ok", ""
+        i, step_time, wall0 = 0, 0.0, time.perf_counter()
+        while True:
+            code, i, buf.filled, t_fail, seconds, finished = core.mj_loop(
+                self.spec, step, m_addr, d_addr, d.qpos, d.qvel, d.ctrl, warnings,
+                d.qacc_warmstart, i, n_steps, every, report_every,
+                buf.times, buf.states, buf.taus, buf.refs, buf.qpos, buf.qvel, buf.warm,
+                buf.ctrl, buf.filled,
+            )  # fmt: skip
+            step_time += seconds
+            if code == fast.ST_WARNING:
+                warned = ", ".join(_warnings(d))
+                status, reason = "non_finite", f"MuJoCo warning {warned} by t = {d.time:.4f} s"
+            elif code == fast.ST_CTRL:
+                status = "non_finite"
+                reason = f"controller returned a non-finite torque at t = {t_fail:.4f} s"
+            elif code == fast.ST_MODEL:
+                raise ModelError(f"controller model evaluation failed at t = {t_fail:.4f} s")
+            elif code != fast.ST_OK:
+                status, reason = fast.failure(code, t_fail, opt.fall_tilt_deg)
+            if finished:
+                break
+            flush()
+            if progress is not None:
+                progress(i * m.opt.timestep, duration)
+        control_time = time.perf_counter() - wall0 - step_time
+        return status, reason, i, step_time, control_time
+
+    def _part(self, buf, sl: slice, metadata: dict) -> Trajectory:
+        states = buf.states[sl].copy()
+        if self.thesis.compiled:
+            kin = np.empty((len(states), 7))
+            fast.core().thesis_kinematics(self.thesis.spec, states, kin)
+            w_b, w_r, energy = kin[:, 0:3], kin[:, 3:6], kin[:, 6]
+        else:
+            kin = [self.thesis.kinematics(x) for x in states]
+            w_b = np.array([k.w_b for k in kin]).reshape(-1, 3)
+            w_r = np.array([k.w_r for k in kin]).reshape(-1, 3)
+            energy = np.array([self.thesis.energy(x, k) for x, k in zip(states, kin, strict=True)])
+        quality, forces = self._quality_rows(buf, sl, states, w_b, w_r)
         q_b = states[:, S.Q_B]
         theta, psi, psi_dot = attitude_series(q_b, w_b)
         return Trajectory(
-            times=times,
+            times=buf.times[sl].copy(),
             q_b=q_b,
             w_b=w_b,
             p_b=states[:, S.P_B],
@@ -242,14 +320,69 @@ class MuJoCoSimulator:
             v_r=states[:, S.MOM_R] / self.params.m_r,
             q_r=states[:, S.Q_R],
             w_r=w_r,
-            tau_b=taus,
+            tau_b=buf.taus[sl].copy(),
             contact_force=forces,
-            reference=refs,
+            reference=buf.refs[sl].copy(),
             attitude=theta,
             yaw=psi,
             yaw_rate=psi_dot,
             residuals=quality,
-            energy=np.array([self.thesis.energy(x, k) for x, k in zip(states, kin, strict=True)]),
+            energy=energy,
             residual_names=self.quality_names,
             metadata=dict(metadata),
         )
+
+
+    def _quality_rows(self, buf, sl: slice, states, w_b, w_r) -> tuple[np.ndarray, np.ndarray]:
+        """Quality columns and contact forces of samples ``sl``: :meth:`quality` of each sampled
+        state after ``mj_forward`` on the scratch data, the per-sample part (contact geometry
+        and force) in the loop and the arithmetic vectorised."""
+        m, d2 = self.model, self._scratch
+        n = len(states)
+        lever = np.full((n, 3), np.nan)  # contact point − ball centre (W)
+        depth = np.zeros(n)
+        forces = np.empty((n, 3))
+        ball = self.map.ball_body
+        for j, row in enumerate(range(sl.start, sl.stop)):
+            d2.time = buf.times[row]
+            d2.qpos[:], d2.qvel[:] = buf.qpos[row], buf.qvel[row]
+            d2.qacc_warmstart[:], d2.ctrl[:] = buf.warm[row], buf.ctrl[row]
+            mujoco.mj_forward(m, d2)
+            forces[j], _torque, contact = self.map.ball_contact(d2)
+            if contact is not None:
+                lever[j] = contact.pos - d2.xpos[ball]
+                depth[j] = max(0.0, -float(contact.dist))
+        v = states[:, S.MOM_R] / self.params.m_r + np.cross(w_r, lever)
+        columns = [np.hypot(v[:, 0], v[:, 1]), np.abs(w_r[:, 2])]
+        if self.variant == "imd":  # (ω_b − ω_r) · z_b, the robot joint's z rate
+            q = states[:, S.Q_B]
+            z_b = np.column_stack(
+                [
+                    2 * (q[:, 1] * q[:, 3] + q[:, 0] * q[:, 2]),
+                    2 * (q[:, 2] * q[:, 3] - q[:, 0] * q[:, 1]),
+                    1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2),
+                ]
+            )
+            columns.append(np.abs(np.sum((w_b - w_r) * z_b, axis=1)))
+        else:
+            columns.append(np.zeros(n))
+        columns.append(depth)
+        if self.options.form == "freebody":
+            columns.append(self.map.joint_gaps(buf.qpos[sl]))
+        return np.column_stack(columns), forces
+
+
+class _Samples:
+    """Sample buffers of a MuJoCo run: thesis states, torques, references, and the raw MuJoCo
+    state (qpos, qvel, warm start, ctrl) the quality columns are evaluated from."""
+
+    def __init__(self, n: int, nq: int, nv: int, nu: int) -> None:
+        self.filled = 0
+        self.times = np.empty(n)
+        self.states = np.empty((n, S.STATE_SIZE))
+        self.taus = np.empty((n, 3))
+        self.refs = np.empty((n, 2))
+        self.qpos = np.empty((n, nq))
+        self.qvel = np.empty((n, nv))
+        self.warm = np.empty((n, nv))
+        self.ctrl = np.empty((n, nu))

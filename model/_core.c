@@ -1222,17 +1222,6 @@ static int get_buf(PyObject *o, Buf *B, int writable, Py_ssize_t n_doubles, cons
     return 0;
 }
 
-static int get_ibuf(PyObject *o, Buf *B, Py_ssize_t n, const char *name) {
-    B->held = 0;
-    if (PyObject_GetBuffer(o, &B->b, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) return -1;
-    B->held = 1;
-    if (B->b.itemsize != 4 || B->b.len < n * 4) {
-        PyErr_Format(PyExc_TypeError, "%s must be a contiguous int32 array of %zd", name, n);
-        return -1;
-    }
-    return 0;
-}
-
 static void release(Buf *bufs, int n) {
     for (int i = 0; i < n; i++)
         if (bufs[i].held) PyBuffer_Release(&bufs[i].b);
@@ -1520,7 +1509,7 @@ done:
 }
 
 /* mj_loop(spec = map|ctrl|ref|cos_fall dt, mj_step address, model address, data address,
- *         qpos, qvel, ctrl, warning_numbers(int32), qacc_warmstart,
+ *         qpos, qvel, ctrl, (warning counters' address, count, stride in bytes), qacc_warmstart,
  *         i, n_steps, every, report_every,
  *         s_times, s_states, s_tau, s_ref, s_qpos, s_qvel, s_warm, s_ctrl, filled)
  * -> (status, i, filled, t_fail, step_seconds, finished); i is the next step to run, or the
@@ -1548,7 +1537,7 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
         return PyErr_Format(PyExc_ValueError, "mj_loop: bad pointer or step counts");
     if (get_buf(args[0], &B[0], 0, MJ_SPEC_SIZE, "spec") || get_buf(args[4], &B[1], 1, -1, "qpos") ||
         get_buf(args[5], &B[2], 1, -1, "qvel") || get_buf(args[6], &B[3], 1, -1, "ctrl") ||
-        get_ibuf(args[7], &B[4], 1, "warnings") || get_buf(args[8], &B[5], 0, -1, "qacc_warmstart") ||
+        get_buf(args[8], &B[5], 0, -1, "qacc_warmstart") ||
         get_buf(args[13], &B[6], 1, -1, "s_times") || get_buf(args[14], &B[7], 1, -1, "s_states") ||
         get_buf(args[15], &B[8], 1, -1, "s_tau") || get_buf(args[16], &B[9], 1, -1, "s_ref") ||
         get_buf(args[17], &B[10], 1, -1, "s_qpos") || get_buf(args[18], &B[11], 1, -1, "s_qvel") ||
@@ -1565,7 +1554,19 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
     double dt = sp[MAP_SIZE + CTRL_SIZE + REF_SIZE + 1];
     Py_ssize_t nq = LEN(B[1]), nv = LEN(B[2]), nu = LEN(B[3]);
     Py_ssize_t cap = LEN(B[6]);
-    int nwarn = (int)(B[4].b.len / 4);
+    /* the int32 `number` fields of mjData.warning[], a strided view */
+    if (!PyTuple_Check(args[7]) || PyTuple_GET_SIZE(args[7]) != 3) {
+        PyErr_SetString(PyExc_TypeError, "mj_loop: warnings must be (address, count, stride)");
+        goto done;
+    }
+    const char *warn_base = (const char *)PyLong_AsVoidPtr(PyTuple_GET_ITEM(args[7], 0));
+    long nwarn = PyLong_AsLong(PyTuple_GET_ITEM(args[7], 1));
+    long warn_stride = PyLong_AsLong(PyTuple_GET_ITEM(args[7], 2));
+    if (PyErr_Occurred()) goto done;
+    if (!warn_base || nwarn < 0) {
+        PyErr_SetString(PyExc_ValueError, "mj_loop: bad warning counters");
+        goto done;
+    }
     if (LEN(B[5]) < nv || LEN(B[7]) < 26 * cap || LEN(B[8]) < 3 * cap || LEN(B[9]) < 2 * cap ||
         LEN(B[10]) < nq * cap || LEN(B[11]) < nv * cap || LEN(B[12]) < nv * cap ||
         LEN(B[13]) < nu * cap || nu < M.nu) {
@@ -1573,7 +1574,6 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
         goto done;
     }
     double *qpos = BD(B[1]), *qvel = BD(B[2]), *ctrl = BD(B[3]), *warm = BD(B[5]);
-    const int32_t *warn = (const int32_t *)B[4].b.buf;
     if (nu > 16) {
         PyErr_SetString(PyExc_ValueError, "mj_loop: at most 16 actuators");
         goto done;
@@ -1641,7 +1641,7 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
         step_s += now_s() - s0;
         if ((i + 1) % every == 0) {
             long total = 0;
-            for (int w = 0; w < nwarn; w++) total += warn[w];
+            for (long w = 0; w < nwarn; w++) total += *(const int32_t *)(warn_base + w * warn_stride);
             if (total > 0) {
                 t_fail = (i + 1) * dt;
                 status = ST_WARNING;
