@@ -1,0 +1,283 @@
+"""The compiled fast path (model/_core.c) against the straightforward Python implementation.
+
+Every entry point is compared on seeded random inputs. Tolerances are round-off: the compiled
+model solves the reduced 6–10 unknown form of M U = N where Python solves the 25/26-unknown
+system, so single evaluations agree to ~1e-13 relative (the bound 1e-10 leaves room for the
+condition number of the systems, ~1e3). Closed loops take the very same RK45 steps (asserted by
+equal function-evaluation counts), so whole trajectories agree to ~1e-12; 1e-9 is asserted.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import VARIANTS, random_state
+
+from ballbot.model import SpatialModel, fast
+from ballbot.model import quaternion as quat
+from ballbot.model.controllers import Gains, Measurement, PDController, make_controller
+from ballbot.model.references import CircleReference, LineReference, UprightReference
+from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
+from ballbot.model.trajectory import ARRAY_FIELDS
+
+
+def test_built_and_chosen_by_default(params, monkeypatch):
+    """CI installs the package, which compiles the extension: a missing build is a failure."""
+    monkeypatch.delenv(fast.ENV_VAR, raising=False)
+    assert fast.available()
+    assert SpatialModel(params, "ball_yaw").compiled
+
+
+def _pair(params, variant):
+    return SpatialModel(params, variant, "compiled"), SpatialModel(params, variant, "python")
+
+
+def _close(a, b, rtol=1e-10):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    scale = 1.0 + np.abs(b)
+    return float(np.max(np.abs(a - b) / scale)) <= rtol
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_derivative_matches_the_full_system(params, rng, variant):
+    mc, mp = _pair(params, variant)
+    for _ in range(50):
+        x = random_state(mp, rng)
+        x_off = x + rng.normal(size=26) * 1e-4  # off the manifold too: the same function
+        tau = rng.normal(size=3) * 30.0
+        if variant == "imd":
+            tau[2] = 0.0
+        for state in (x, x_off):
+            assert _close(mc.derivative(state, tau), mp.derivative(state, tau))
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_forward_and_inverse_solves_match(params, rng, variant):
+    mc, mp = _pair(params, variant)
+    core = fast.core()
+    for _ in range(30):
+        x = random_state(mp, rng)
+        tau = rng.normal(size=3) * 30.0
+        if variant == "imd":
+            tau[2] = 0.0
+        out = np.empty(29)
+        assert core.solve(mc.spec, x, tau, False, out) == 0
+        ref = mp.solve(x, tau)
+        fields = (ref.Pdot_b, ref.Ldot_b, ref.wdot_b, ref.Pdot_r, ref.Ldot_r, ref.wdot_r)
+        expected = np.concatenate([*fields, ref.F_b, ref.F_r, [ref.tau_rz, ref.tau_bz], ref.tau_b])
+        assert _close(out, expected)
+        target = rng.normal(size=mp.n_inputs) * 50.0
+        assert core.solve(mc.spec, x, target, True, out) == 0
+        inv = mp.inverse_dynamics(x, target)
+        assert _close(out[26:29], inv.tau_b)
+        assert _close(out[3 : 3 + mp.n_inputs], target)  # the imposed L̇_b components
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_projection_matches(params, rng, variant):
+    mc, mp = _pair(params, variant)
+    for _ in range(30):
+        x = random_state(mp, rng) + rng.normal(size=26) * 1e-3
+        assert _close(mc.project(x), mp.project(x), 1e-12)
+        assert mc.residuals(mc.project(x)).max() < 1e-12
+
+
+def _references():
+    return [
+        CircleReference(math.radians(12.0), 5.0, 10.0),
+        CircleReference(math.radians(4.0), 3.0, 0.0),
+        LineReference(math.radians(8.0), 4.0, heading=0.7),
+        UprightReference(),
+    ]
+
+
+def test_references_match():
+    core = fast.core()
+    out = np.empty(7)
+    for ref in _references():
+        spec = fast.reference_spec(ref)
+        for t in (0.0, 0.3, 1.999, 2.0, 3.7, 9.99, 10.0, 17.3):
+            core.reference(spec, t, out)
+            r = ref(t)
+            expected = np.concatenate([r.theta, r.theta_dot, r.theta_ddot, [r.psi]])
+            assert _close(out, expected, 1e-14), (ref, t)
+
+
+@pytest.mark.parametrize("variant", ("ball_yaw", "imd"))
+@pytest.mark.parametrize("name", ("pd", "id25", "id3d"))
+@pytest.mark.parametrize("tilt_rate", ("world", "swing"))
+def test_controllers_match(params, rng, variant, name, tilt_rate):
+    plant = SpatialModel(params, variant, "python")
+    core = fast.core()
+    for feedforward in (False, True) if name != "pd" else (False,):
+        ctrl = make_controller(name, plant, feedforward=feedforward, tilt_rate=tilt_rate)
+        spec = fast.controller_spec(ctrl)
+        ref = CircleReference(math.radians(10.0), 5.0, 10.0)
+        rspec = fast.reference_spec(ref)
+        for _ in range(20):
+            x = random_state(plant, rng)
+            k = plant.kinematics(x)
+            t = float(rng.uniform(0.0, 20.0))
+            meas = Measurement(t, k.q_b, k.w_b, x[13:16].copy(), k.v_r)
+            out = np.empty(3)
+            m = np.concatenate([meas.q_b, meas.w_b, meas.p_r, meas.v_r])
+            assert core.torque(spec, rspec, t, m, out) == 0
+            assert _close(out, ctrl.torque(meas, ref(t)))
+
+
+def _run(params, variant, name, reference, implementation, duration, **kw):
+    plant = SpatialModel(params, variant, implementation)
+    ctrl = make_controller(name, plant, **kw)
+    return StandaloneSimulator(plant, ctrl, reference, SimulationOptions()).run(duration)
+
+
+# MuJoCo's contact forces (and the slip computed from them) come from its iterative constraint
+# solver, converged to opt.tolerance = 1e-8 relative; it turns round-off in the torque into
+# differences of that order (measured 1.5e-9 relative).
+SOLVER_FIELDS = ("contact_force", "residuals")
+
+
+def _assert_same_run(a, b, tol=1e-9, solver_tol=1e-9):
+    assert a.status == b.status and len(a) == len(b)
+    assert a.metadata["implementation"] == "compiled" and b.metadata["implementation"] == "python"
+    for name in ARRAY_FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.array_equal(np.isnan(x), np.isnan(y)), name
+        ok = ~np.isnan(y)
+        assert _close(x[ok], y[ok], solver_tol if name in SOLVER_FIELDS else tol), name
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("name", ("pd", "id25", "id3d"))
+def test_standalone_closed_loops_take_the_same_steps(params, variant, name):
+    ref = CircleReference(math.radians(10.0), 5.0, 2.0)
+    a = _run(params, variant, name, ref, "compiled", 3.0)
+    b = _run(params, variant, name, ref, "python", 3.0)
+    assert a.metadata["n_function_evaluations"] == b.metadata["n_function_evaluations"]
+    assert a.metadata["n_resets"] == b.metadata["n_resets"] == 2
+    _assert_same_run(a, b)
+
+
+def test_a_fall_ends_both_paths_at_the_same_time(params):
+    """A weak PD loses a 30° lean: both paths record the fall at the same crossing."""
+    ref = LineReference(math.radians(30.0), 2.0)
+    runs = []
+    for impl in ("compiled", "python"):
+        plant = SpatialModel(params, "ball_yaw", impl)
+        ctrl = PDController(Gains(5.0, 1.0), True)
+        runs.append(StandaloneSimulator(plant, ctrl, ref).run(6.0))
+    a, b = runs
+    assert a.status == b.status == "fell"
+    assert a.metadata["reason"] == b.metadata["reason"]
+    _assert_same_run(a, b)
+
+
+def test_a_subclass_or_foreign_controller_runs_the_python_loop(params):
+    plant = SpatialModel(params, "ball_yaw", "compiled")
+
+    class MyPD(PDController):
+        pass
+
+    sim = StandaloneSimulator(plant, MyPD(Gains(1000, 50), True), UprightReference())
+    assert sim.implementation == "python"
+    sim = StandaloneSimulator(plant, PDController(Gains(1000, 50), True), UprightReference())
+    assert sim.implementation == "compiled"
+    opts = SimulationOptions(method="DOP853")
+    assert StandaloneSimulator(plant, sim.controller, UprightReference(), opts).spec is None
+
+
+def test_implementation_choice(params, monkeypatch):
+    monkeypatch.setenv(fast.ENV_VAR, "python")
+    assert not SpatialModel(params, "ball_yaw").compiled
+    assert SpatialModel(params, "ball_yaw", "compiled").compiled
+    monkeypatch.setenv(fast.ENV_VAR, "fortran")
+    with pytest.raises(ValueError, match="BALLBOT_IMPLEMENTATION"):
+        SpatialModel(params, "ball_yaw")
+    with pytest.raises(ValueError, match="unknown implementation"):
+        SpatialModel(params, "ball_yaw", "gpu")
+
+
+def test_bad_buffers_are_refused(params):
+    m = SpatialModel(params, "ball_yaw", "compiled")
+    core = fast.core()
+    with pytest.raises(ValueError, match="x holds"):
+        core.derivative(m.spec, np.zeros(10), np.zeros(3), np.empty(26))
+    with pytest.raises(TypeError, match="float64"):
+        core.derivative(m.spec, np.zeros(26, dtype=np.float32), np.zeros(3), np.empty(26))
+    with pytest.raises(ValueError, match="shape"):
+        m.derivative(np.zeros(25), np.zeros(3))
+    x = m.consistent_state()
+    with pytest.raises(ValueError, match="tau_z must be 0"):
+        SpatialModel(params, "imd", "compiled").derivative(x, [1.0, 0.0, 2.0])
+
+
+# -- MuJoCo -------------------------------------------------------------------------------------
+
+MJ_CASES = [
+    ("ball_yaw", "tree", "damper", None),
+    ("imd", "tree", "damper", None),
+    ("imd", "tree", "frictionloss", "RK4"),
+    ("ball_yaw", "freebody", "damper", None),
+    ("imd", "freebody", "damper", None),
+]
+
+
+def _mj_run(params, variant, form, imd, integrator, name, ref, impl, duration, gains=None):
+    from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
+
+    plant = SpatialModel(params, variant)
+    opts = MuJoCoOptions(form=form, imd=imd, integrator=integrator, implementation=impl)
+    sim = MuJoCoSimulator(params, variant, make_controller(name, plant, gains), ref, opts)
+    assert sim.implementation == impl
+    return sim.run(duration)
+
+
+@pytest.mark.parametrize(("variant", "form", "imd", "integrator"), MJ_CASES)
+@pytest.mark.parametrize("name", ("pd", "id3d"))
+def test_mujoco_closed_loops_take_the_same_steps(params, variant, form, imd, integrator, name):
+    ref = CircleReference(math.radians(10.0), 2.0, 0.5)
+    runs = [
+        _mj_run(params, variant, form, imd, integrator, name, ref, impl, 1.5)
+        for impl in ("compiled", "python")
+    ]
+    a, b = runs
+    assert a.metadata["n_steps"] == b.metadata["n_steps"]
+    _assert_same_run(a, b, solver_tol=1e-7)
+
+
+def test_mujoco_fall_and_warning_end_both_paths_alike(params):
+    # a fall: a weak PD against a 30° lean
+    ref = LineReference(math.radians(30.0), 2.0)
+    weak = Gains(5.0, 1.0)
+    a, b = (
+        _mj_run(params, "ball_yaw", "tree", "damper", None, "pd", ref, impl, 5.0, weak)
+        for impl in ("compiled", "python")
+    )
+    assert a.status == b.status == "fell" and a.metadata["reason"] == b.metadata["reason"]
+    _assert_same_run(a, b, solver_tol=1e-7)
+    # a blow-up: absurd gains make MuJoCo warn (bad qacc); both stop at the same sample
+    wild = Gains(1e6, 1e5, 1e6, 1e5)
+    ref = CircleReference(math.radians(10.0), 2.0, 0.5)
+    a, b = (
+        _mj_run(params, "ball_yaw", "tree", "damper", None, "pd", ref, impl, 2.0, wild)
+        for impl in ("compiled", "python")
+    )
+    assert a.status == b.status == "non_finite"
+    assert a.metadata["reason"] == b.metadata["reason"]
+    assert a.metadata["n_steps"] == b.metadata["n_steps"]
+
+
+def test_quaternion_helpers_used_by_the_core_agree():
+    """swing_twist in C (via the PD torque with unit gains and zero rates) equals Python's."""
+    rng = np.random.default_rng(7)
+    ctrl = PDController(Gains(1.0, 0.0, 1.0, 0.0), True)
+    spec, rspec = fast.controller_spec(ctrl), fast.reference_spec(UprightReference())
+    out = np.empty(3)
+    for _ in range(50):
+        q = quat.normalize(rng.normal(size=4))
+        m = np.concatenate([q, np.zeros(9)])
+        fast.core().torque(spec, rspec, 0.0, m, out)
+        meas = Measurement(0.0, q, np.zeros(3), np.zeros(3), np.zeros(3))
+        assert _close(out, ctrl.torque(meas, UprightReference()(0.0)), 1e-12)
