@@ -100,6 +100,10 @@ class MuJoCoSimulator:
         self.reference = reference
         # thesis-side bookkeeping (energy, initial states) with the same parameters
         self.thesis = SpatialModel(params, variant)
+        #: when True, :meth:`run` keeps what an open-loop replay of the run needs:
+        #: ``replay = (initial full-physics state, initial warm start, ctrl per step)``
+        self.log_controls = False
+        self.replay = None
         #: the compiled loop's spec, None when the Python loop runs
         self.spec = None
         if fast.resolve(opt.implementation) and fast.mj_step_address() is not None:
@@ -160,6 +164,13 @@ class MuJoCoSimulator:
         mujoco.mj_forward(m, d)
         dt = m.opt.timestep
         n_steps = round(duration / dt)
+        controls = None
+        if self.log_controls:
+            spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+            initial = np.empty(mujoco.mj_stateSize(m, spec))
+            mujoco.mj_getState(m, d, initial, spec)
+            controls = np.zeros((n_steps + 1, m.nu))
+            self.replay = (initial, d.qacc_warmstart.copy(), controls)
         every = max(1, round(1.0 / (opt.sample_rate * dt)))
         n_samples = n_steps // every + 1
         buf = _Samples(n_samples, m.nq, m.nv, m.nu)
@@ -180,7 +191,7 @@ class MuJoCoSimulator:
 
         loop = self._loop_compiled if self.spec is not None else self._loop_python
         status, reason, i, step_time, control_time = loop(
-            buf, n_steps, every, report_every, duration, flush, progress
+            buf, n_steps, every, report_every, duration, flush, progress, controls
         )
         flush()
         wall = time.perf_counter() - wall0
@@ -206,7 +217,7 @@ class MuJoCoSimulator:
         }
         return Trajectory.concatenate(parts, meta)
 
-    def _loop_python(self, buf, n_steps, every, report_every, duration, flush, progress):
+    def _loop_python(self, buf, n_steps, every, report_every, duration, flush, progress, log):
         """The straightforward loop: measurement, controller, ``mj_step``, in Python."""
         m, d, opt = self.model, self.data, self.options
         dt = m.opt.timestep
@@ -246,6 +257,8 @@ class MuJoCoSimulator:
             if i == n_steps:
                 break
             d.ctrl[:] = u
+            if log is not None:
+                log[i] = u
             s0 = time.perf_counter()
             mujoco.mj_step(m, d)
             step_time += time.perf_counter() - s0
@@ -260,7 +273,7 @@ class MuJoCoSimulator:
                     progress((i + 1) * dt, duration)
         return status, reason, i, step_time, control_time
 
-    def _loop_compiled(self, buf, n_steps, every, report_every, duration, flush, progress):
+    def _loop_compiled(self, buf, n_steps, every, report_every, duration, flush, progress, log):
         """The same loop in C (:func:`ballbot.model.fast`), one call per simulated second."""
         m, d, opt = self.model, self.data, self.options
         core, step = fast.core(), fast.mj_step_address()
@@ -276,7 +289,7 @@ class MuJoCoSimulator:
                 self.spec, step, m_addr, d_addr, d.qpos, d.qvel, d.ctrl, warnings,
                 d.qacc_warmstart, i, n_steps, every, report_every,
                 buf.times, buf.states, buf.taus, buf.refs, buf.qpos, buf.qvel, buf.warm,
-                buf.ctrl, buf.filled,
+                buf.ctrl, buf.filled, log,
             )  # fmt: skip
             step_time += seconds
             if code == fast.ST_WARNING:
@@ -331,7 +344,6 @@ class MuJoCoSimulator:
             residual_names=self.quality_names,
             metadata=dict(metadata),
         )
-
 
     def _quality_rows(self, buf, sl: slice, states, w_b, w_r) -> tuple[np.ndarray, np.ndarray]:
         """Quality columns and contact forces of samples ``sl``: :meth:`quality` of each sampled

@@ -1511,17 +1511,19 @@ done:
 /* mj_loop(spec = map|ctrl|ref|cos_fall dt, mj_step address, model address, data address,
  *         qpos, qvel, ctrl, (warning counters' address, count, stride in bytes), qacc_warmstart,
  *         i, n_steps, every, report_every,
- *         s_times, s_states, s_tau, s_ref, s_qpos, s_qvel, s_warm, s_ctrl, filled)
+ *         s_times, s_states, s_tau, s_ref, s_qpos, s_qvel, s_warm, s_ctrl, filled,
+ *         ctrl_log or None)
  * -> (status, i, filled, t_fail, step_seconds, finished); i is the next step to run, or the
  * step the loop ended at when finished
  *
  * plant.MuJoCoSimulator.run's loop from step i until a report boundary, the end or a failure:
  * per step the measurement, reference and controller, a sample every `every` steps, the fall
- * check, ctrl, mj_step, and the warning counters at every sample step. */
+ * check, ctrl, mj_step, and the warning counters at every sample step. ctrl_log, if given,
+ * receives the ctrl of every step (row i), for an open-loop replay of the run. */
 #define MJ_SPEC_SIZE (MAP_SIZE + CTRL_SIZE + REF_SIZE + 2)
 static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
-    if (nargs != 22) return PyErr_Format(PyExc_TypeError, "mj_loop takes 22 arguments");
-    Buf B[14];
+    if (nargs != 23) return PyErr_Format(PyExc_TypeError, "mj_loop takes 23 arguments");
+    Buf B[15];
     memset(B, 0, sizeof B);
     PyObject *res = NULL;
     mj_step_fn step = (mj_step_fn)PyLong_AsVoidPtr(args[1]);
@@ -1543,6 +1545,15 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
         get_buf(args[17], &B[10], 1, -1, "s_qpos") || get_buf(args[18], &B[11], 1, -1, "s_qvel") ||
         get_buf(args[19], &B[12], 1, -1, "s_warm") || get_buf(args[20], &B[13], 1, -1, "s_ctrl"))
         goto done;
+    double *ctrl_log = NULL;
+    if (args[22] != Py_None) {
+        if (get_buf(args[22], &B[14], 1, -1, "ctrl_log")) goto done;
+        if (LEN(B[14]) < (n_steps + 1) * LEN(B[3])) {
+            PyErr_SetString(PyExc_ValueError, "mj_loop: ctrl_log needs n_steps + 1 rows");
+            goto done;
+        }
+        ctrl_log = BD(B[14]);
+    }
     Map M;
     Ctrl C;
     Ref R;
@@ -1636,6 +1647,7 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
             break;
         }
         memcpy(ctrl, u, 8 * nu);
+        if (ctrl_log) memcpy(ctrl_log + nu * i, u, 8 * nu);
         double s0 = now_s();
         step(mptr, dptr);
         step_s += now_s() - s0;
@@ -1660,7 +1672,7 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
     }
     res = Py_BuildValue("(ilnddi)", status, i, filled, t_fail, step_s, finished);
 done:
-    release(B, 14);
+    release(B, 15);
     return res;
 }
 

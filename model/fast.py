@@ -18,6 +18,7 @@ Python path. ``tests/test_fast.py`` holds the two paths to round-off of each oth
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import math
 import os
@@ -85,6 +86,21 @@ def resolve(implementation: str = "auto") -> bool:
             "with a C compiler available (pip install -e .)"
         )
     return _core is not None
+
+
+@contextlib.contextmanager
+def forced(implementation: str):
+    """Within the block, ``auto`` means ``implementation`` (sets ``$BALLBOT_IMPLEMENTATION``)."""
+    resolve(implementation)
+    old = os.environ.get(ENV_VAR)
+    os.environ[ENV_VAR] = implementation
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(ENV_VAR, None)
+        else:
+            os.environ[ENV_VAR] = old
 
 
 def core():

@@ -3,11 +3,15 @@ performance lives in benchmarks, never in timed unit tests; quote ratios from on
 
 Measures
 1. the standalone ``derivative`` cost against MuJoCo's ``mj_step`` for the same variant, on the
-   same consistent states (µs per call, and their ratio);
-2. the closed-loop real-time factor of the Fig 4.3 run (A = 10°, T = 5 s) on each engine and
-   controller;
+   same consistent states (µs per call, and their ratio), for the compiled and the
+   straightforward Python path;
+2. the closed-loop real-time factor of the Fig 4.3 run (A = 10°, T = 5 s) on each engine,
+   controller and variant, and for MuJoCo the cost of a closed-loop step (everything: mapping,
+   controller, Python, recording) over a bare ``mj_step`` of the same model measured in this
+   run; the id3d loop once more on the straightforward path, for the speed-up;
 3. sweep throughput: runs per minute of the default report's sweep scenarios, on all cores, for
-   a sample of the grid, and the time the whole default grid would take at that rate.
+   a sample of the grid (or a whole grid: ``grid="default"`` or ``"full"``, the thesis grids at
+   1° × 1 s on both engines), and the time the whole grid takes or would take at that rate.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ import numpy as np
 
 from ballbot.mjcf import build_model, state_map
 from ballbot.mjcf.plant import INTEGRATOR_NAMES
-from ballbot.model import BallbotParams
+from ballbot.model import BallbotParams, fast
 from ballbot.model.fileio import atomic_target
 from ballbot.model.simulation import versions
 
@@ -52,11 +56,18 @@ def step_costs(n_states: int = 5, number: int = 2000, repeats: int = 5) -> list[
         mj = build_model(None, variant)
         smap = state_map(mj)
         data = mujoco.MjData(mj)
-        d_cost, s_cost = [], []
+        d_cost, p_cost, s_cost = [], [], []
         for x, tau in cases:
             tau_in = tau[: model_sa.n_inputs]
             d_cost.append(
                 _best_of(lambda x=x, t=tau_in, m=model_sa: m.derivative(x, t), repeats, number)
+            )
+            p_cost.append(
+                _best_of(
+                    lambda x=x, t=tau_in, m=model_sa: m.derivative_python(x, t),
+                    repeats,
+                    max(1, number // 20),
+                )
             )
             # mj_step from the same state: each batch restarts there (the state then evolves
             # over the batch's ``number`` steps, as it does in a run)
@@ -75,7 +86,9 @@ def step_costs(n_states: int = 5, number: int = 2000, repeats: int = 5) -> list[
             {
                 "variant": variant,
                 "mujoco_integrator": integrator,
+                "implementation": "compiled" if model_sa.compiled else "python",
                 "derivative_us": 1e6 * float(np.median(d_cost)),
+                "derivative_python_us": 1e6 * float(np.median(p_cost)),
                 "mj_step_us": 1e6 * float(np.median(s_cost)),
                 "ratio_derivative_over_mj_step": float(np.median(d_cost) / np.median(s_cost)),
                 "target_ratio": 1.0,
@@ -84,77 +97,144 @@ def step_costs(n_states: int = 5, number: int = 2000, repeats: int = 5) -> list[
     return rows
 
 
-def closed_loop(duration: float = 60.0) -> list[dict]:
-    """Real-time factor of the Fig 4.3 scenario per engine and controller."""
+def bare_mj_step_us(variant: str, number: int = 3000, repeats: int = 5) -> float:
+    """A bare ``mj_step`` of the shipped model (µs), from the home keyframe under zero control
+    (at rest: fewer solver iterations than a moving state needs)."""
+    mj = build_model(None, variant)
+    data = mujoco.MjData(mj)
+    best = np.inf
+    for _ in range(repeats):
+        mujoco.mj_resetDataKeyframe(mj, data, 0)
+        t0 = time.perf_counter()
+        for _ in range(number):
+            mujoco.mj_step(mj, data)
+        best = min(best, (time.perf_counter() - t0) / number)
+    return 1e6 * float(best)
+
+
+def replay_mj_step_us(sim, n_steps: int, repeats: int = 3) -> float:
+    """Bare ``mj_step`` cost on the run's own states: the run replayed open loop with its logged
+    controls by ``mujoco.rollout`` (C++, no Python per step), best of ``repeats`` (µs/step)."""
+    from mujoco import rollout
+
+    initial, warm, controls = sim.replay
+    data = mujoco.MjData(sim.model)
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        rollout.rollout(
+            sim.model, data, initial[None], controls[None, :n_steps], initial_warmstart=warm[None]
+        )
+        best = min(best, time.perf_counter() - t0)
+    return 1e6 * best / n_steps
+
+
+def closed_loop(duration: float = 60.0, python_too: bool = True) -> list[dict]:
+    """Real-time factor of the Fig 4.3 scenario per engine, controller and variant."""
     rows = []
-    for engine in ("standalone", "mujoco"):
-        for controller, (kp, kd) in (("pd", (1000.0, 50.0)), *E.ID_GAINS.items()):
-            s = Scenario(
-                f"bench/{engine}/{controller}",
-                engine=engine,
-                controller=controller,
-                kp=kp,
-                kd=kd,
-                duration=duration,
-            )
+    bare = {v: bare_mj_step_us(v) for v in ("ball_yaw", "imd")}
+    cases = [
+        (engine, variant, controller, gains, "auto")
+        for engine in ("standalone", "mujoco")
+        for variant in ("ball_yaw", "imd")
+        for controller, gains in (("pd", (1000.0, 50.0)), *E.ID_GAINS.items())
+    ]
+    if python_too:  # the straightforward path, for the speed-up in the same run
+        cases += [
+            (e, "ball_yaw", "id3d", E.ID_GAINS["id3d"], "python") for e in ("standalone", "mujoco")
+        ]
+    for engine, variant, controller, (kp, kd), implementation in cases:
+        s = Scenario(
+            f"bench/{engine}/{variant}/{controller}",
+            engine=engine,
+            variant=variant,
+            controller=controller,
+            kp=kp,
+            kd=kd,
+            duration=duration,
+        )
+        with fast.forced(implementation):
             sim = make_simulator(s)
-            t0 = time.perf_counter()
-            traj = sim.run(duration)
-            wall = time.perf_counter() - t0
-            row = {
-                "engine": engine,
-                "controller": controller,
-                "duration_s": duration,
-                "wall_s": wall,
-                "real_time_factor": duration / wall,
-                "status": traj.status,
-            }
-            if engine == "mujoco":
-                steps = traj.metadata["n_steps"]
-                row["mj_step_us"] = 1e6 * traj.metadata["mj_step_time_s"] / steps
-                row["controller_us"] = 1e6 * traj.metadata["control_time_s"] / steps
-                row["loop_us_per_step"] = 1e6 * wall / steps
-                row["loop_over_mj_step"] = row["loop_us_per_step"] / row["mj_step_us"]
-            rows.append(row)
+        if engine == "mujoco":
+            sim.log_controls = True
+        t0 = time.perf_counter()
+        traj = sim.run(duration)
+        wall = time.perf_counter() - t0
+        row = {
+            "engine": engine,
+            "variant": variant,
+            "controller": controller,
+            "implementation": sim.implementation,
+            "duration_s": duration,
+            "wall_s": wall,
+            "real_time_factor": duration / wall,
+            "status": traj.status,
+        }
+        if engine == "standalone":
+            row["n_function_evaluations"] = traj.metadata["n_function_evaluations"]
+        else:
+            steps = traj.metadata["n_steps"]
+            row["mj_step_us"] = 1e6 * traj.metadata["mj_step_time_s"] / steps
+            row["bare_mj_step_us"] = replay_mj_step_us(sim, steps)
+            row["rest_mj_step_us"] = bare[variant]
+            row["controller_us"] = 1e6 * traj.metadata["control_time_s"] / steps
+            row["loop_us_per_step"] = 1e6 * wall / steps
+            row["loop_over_mj_step"] = row["loop_us_per_step"] / row["mj_step_us"]
+            row["loop_over_bare_mj_step"] = row["loop_us_per_step"] / bare[variant]
+            row["target_loop_over_bare_mj_step"] = 2.0
+        rows.append(row)
     return rows
 
 
-def sweep_throughput(sample: int = 4, jobs: int | None = None) -> dict:
-    """Runs per minute over a sample of the default grid's sweep scenarios (both engines)."""
-    grid = [s for s in E.scenarios(E.plan("default")) if s.name.startswith("sweep/")]
-    rng = np.random.default_rng(0)
-    picked = []
-    for engine in ("standalone", "mujoco"):
-        pool = [s for s in grid if s.engine == engine]
-        picked += [
-            pool[i] for i in rng.choice(len(pool), size=min(sample, len(pool)), replace=False)
-        ]
+def sweep_throughput(sample: int = 4, jobs: int | None = None, grid: str = "sample") -> dict:
+    """Runs per minute of sweep scenarios (both engines): ``sample`` runs per engine drawn from
+    the default grid, or a whole grid (``"default"``, or ``"full"``: the thesis grids at 1° × 1 s
+    over the thesis ranges, as ``ballbot validate --full`` runs them)."""
+    level = "full" if grid == "full" else "default"
+    scenarios = [s for s in E.scenarios(E.plan(level)) if s.name.startswith("sweep/")]
+    if grid == "sample":
+        rng = np.random.default_rng(0)
+        picked = []
+        for engine in ("standalone", "mujoco"):
+            pool = [s for s in scenarios if s.engine == engine]
+            take = rng.choice(len(pool), size=min(sample, len(pool)), replace=False)
+            picked += [pool[i] for i in take]
+    else:
+        picked = scenarios
     with tempfile.TemporaryDirectory() as cache:
         t0 = time.perf_counter()
         results = run_all(picked, Path(cache), jobs=jobs, label="bench sweep", quiet=True)
         wall = time.perf_counter() - t0
     per_minute = 60.0 * len(picked) / wall
+    by_engine = {}
+    for engine in ("standalone", "mujoco"):
+        walls = [r["wall_time_s"] for r in results.values() if r["scenario"]["engine"] == engine]
+        by_engine[engine] = {"runs": len(walls), "run_wall_s_mean": float(np.mean(walls))}
     return {
+        "grid": grid,
         "sampled_runs": len(picked),
         "wall_s": wall,
         "runs_per_minute": per_minute,
         "jobs": jobs or os.cpu_count(),
-        "default_grid_runs": len(grid),
-        "default_grid_minutes_at_this_rate": len(grid) / per_minute,
+        "by_engine": by_engine,
+        "default_grid_runs": len([s for s in E.scenarios(E.plan("default")) if "sweep/" in s.name]),
+        "full_grid_runs": len([s for s in E.scenarios(E.plan("full")) if "sweep/" in s.name]),
+        "grid_minutes_at_this_rate": len(scenarios) / per_minute,
         "failed": [n for n, r in results.items() if r.get("status") != "ok"],
     }
 
 
-def bench(quick: bool = False, jobs: int | None = None) -> dict:
+def bench(quick: bool = False, jobs: int | None = None, grid: str = "sample") -> dict:
     t0 = time.perf_counter()
     out = {
         "versions": {**versions(), "mujoco": mujoco.__version__},
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
         "parameters": BallbotParams.thesis().to_dict(),
         "quick": quick,
+        "compiled_available": fast.available(),
         "step_cost": step_costs(number=300 if quick else 2000, repeats=3 if quick else 5),
-        "closed_loop": closed_loop(10.0 if quick else 60.0),
-        "sweep": sweep_throughput(sample=1 if quick else 4, jobs=jobs),
+        "closed_loop": closed_loop(10.0 if quick else 60.0, python_too=not quick),
+        "sweep": sweep_throughput(sample=1 if quick else 4, jobs=jobs, grid=grid),
     }
     out["wall_s"] = time.perf_counter() - t0
     return out
@@ -164,26 +244,34 @@ def table(result: dict) -> str:
     lines = ["standalone derivative vs mj_step (same states):"]
     for r in result["step_cost"]:
         lines.append(
-            f"  {r['variant']:9s} derivative {r['derivative_us']:7.1f} µs   mj_step "
-            f"({r['mujoco_integrator']}) {r['mj_step_us']:6.1f} µs   ratio "
-            f"{r['ratio_derivative_over_mj_step']:.2f} (target ≤ 1)"
+            f"  {r['variant']:9s} derivative {r['derivative_us']:6.2f} µs ({r['implementation']}; "
+            f"python {r['derivative_python_us']:5.1f} µs)   mj_step ({r['mujoco_integrator']}) "
+            f"{r['mj_step_us']:5.1f} µs   ratio {r['ratio_derivative_over_mj_step']:.3f} "
+            "(target ≤ 1)"
         )
     lines.append(f"closed loop, Fig 4.3 ({result['closed_loop'][0]['duration_s']:g} s simulated):")
     for r in result["closed_loop"]:
         extra = (
-            f"   loop/mj_step {r['loop_over_mj_step']:.1f}× (controller {r['controller_us']:.0f} µs)"
+            f"   step {r['loop_us_per_step']:5.1f} µs = {r['loop_over_bare_mj_step']:.2f}× bare "
+            f"mj_step {r['bare_mj_step_us']:.1f} µs (target ≤ 2; at rest {r['rest_mj_step_us']:.1f})"
             if r["engine"] == "mujoco"
             else ""
         )
         lines.append(
-            f"  {r['engine']:10s} {r['controller']:5s} real-time factor "
-            f"{r['real_time_factor']:7.1f}×{extra}"
+            f"  {r['engine']:10s} {r['variant']:8s} {r['controller']:4s} {r['implementation']:8s} "
+            f"real-time factor {r['real_time_factor']:7.1f}×{extra}"
         )
     s = result["sweep"]
+    what = (
+        f"{s['sampled_runs']} sampled" if s["grid"] == "sample" else f"the whole {s['grid']} grid"
+    )
+    grid_runs = s["sampled_runs"] if s["grid"] != "sample" else s["default_grid_runs"]
     lines.append(
-        f"sweep: {s['runs_per_minute']:.1f} runs/min on {s['jobs']} processes "
-        f"({s['sampled_runs']} sampled); default grid of {s['default_grid_runs']} runs ≈ "
-        f"{s['default_grid_minutes_at_this_rate']:.1f} min"
+        f"sweep: {s['runs_per_minute']:.1f} runs/min on {s['jobs']} processes ({what}, "
+        f"{s['wall_s']:.1f} s); grid of {grid_runs} runs ≈ "
+        f"{s['grid_minutes_at_this_rate']:.2f} min; full thesis grids "
+        f"({s['full_grid_runs']} runs) ≈ {s['full_grid_runs'] / s['runs_per_minute']:.2f} min at "
+        "this rate"
     )
     return "\n".join(lines)
 

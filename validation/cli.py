@@ -379,6 +379,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     bench.add_argument("--quick", action="store_true", help="shorter runs (a smoke test)")
     bench.add_argument(
+        "--grid",
+        choices=("sample", "default", "full"),
+        default="sample",
+        help="sweep throughput over 4 runs per engine of the default grid (sample, default), the "
+        "whole default grid, or the full thesis grids at 1° × 1 s on both engines (full)",
+    )
+    bench.add_argument(
         "--jobs", type=int, default=None, help="sweep processes (default: all cores)"
     )
     bench.set_defaults(func=cmd_bench)
@@ -600,7 +607,7 @@ def cmd_bench(args) -> int:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
     if args.json is not None and args.json.is_dir():
         raise UsageError(f"--json {args.json} is a folder; give a file name")
-    result = bench(quick=args.quick, jobs=args.jobs)
+    result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid)
     print(table(result))
     if args.json is not None:
         write_json(result, args.json)
