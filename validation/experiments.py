@@ -166,21 +166,7 @@ def scenarios(p: Plan) -> list[Scenario]:
                         )
                     )
     # Figs 4.12–4.14: yaw rate, radius and speed vs amplitude and period (3D ID)
-    for variant, (amps, periods) in p.grid.items():
-        for engine in p.sweep_engines:
-            for A in amps:
-                for T in periods:
-                    out.append(
-                        Scenario(
-                            f"sweep/{variant}/{engine}/A{A:g}/T{T:g}",
-                            engine=engine,
-                            variant=variant,
-                            amplitude_deg=A,
-                            period=T,
-                            duration=20.0 + 2 * T,
-                            sample_rate=20.0,
-                        )
-                    )
+    out += grid_scenarios(p.grid, p.sweep_engines)
     # §4.3.5 steady speed at T = 5.56 s, A = 12.33°, with the damping D_v varied (erratum E6)
     for dv in p.dv_values:
         for engine in (
@@ -201,6 +187,28 @@ def scenarios(p: Plan) -> list[Scenario]:
     out.append(
         Scenario("startup/t_setup15", t_setup=15.0, duration=p.duration + 5.0, sample_rate=50.0)
     )
+    return out
+
+
+def grid_scenarios(grid: dict, engines: tuple[str, ...]) -> list[Scenario]:
+    """The ``sweep/{variant}/{engine}/A{A}/T{T}`` scenarios of a grid (variant -> (amplitudes,
+    periods)): 3D ID circles, each long enough for the steady window (Figs 4.12–4.14)."""
+    out = []
+    for variant, (amps, periods) in grid.items():
+        for engine in engines:
+            for A in amps:
+                for T in periods:
+                    out.append(
+                        Scenario(
+                            f"sweep/{variant}/{engine}/A{A:g}/T{T:g}",
+                            engine=engine,
+                            variant=variant,
+                            amplitude_deg=A,
+                            period=T,
+                            duration=20.0 + 2 * T,
+                            sample_rate=20.0,
+                        )
+                    )
     return out
 
 
