@@ -1,22 +1,28 @@
-"""Named, reproducible closed-loop scenarios, run on local processes with a cache.
+"""Named, reproducible closed-loop scenarios, run on local processes or a Dask cluster, cached.
 
 A :class:`Scenario` is plain data (engine, variant, controller and gains, reference, duration,
 parameters). :func:`run_scenario` simulates it and returns a JSON-able result: status and reason,
 the steady-state figures, and light time series for plots. :func:`run_all` runs many on all
-cores, shows progress, records a failing run with its reason and carries on, and caches every
-result under its scenario's hash, so an interrupted sweep resumes where it stopped.
+cores (or on an existing Dask cluster), shows progress, records a failing run with its reason and
+carries on, and caches every result under its scenario's hash, so an interrupted sweep resumes
+where it stopped. :func:`iter_results` yields the results as they complete, for sweeps that
+stream them to disk.
 """
 
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import math
 import os
+import socket
 import sys
+import tempfile
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -169,10 +175,287 @@ def load_trajectory(s: Scenario, cache_dir: Path) -> Trajectory:
     return Trajectory.load(cache_dir / f"{s.key()}.npz")
 
 
-def _worker(args):
-    s, cache_dir = args
+# -- execution: local processes or a Dask cluster ----------------------------------------------
+#
+# Workers only compute: each runs the unchanged ``run_scenario`` without a cache and hands the
+# result back; the client (this process) reads and writes the cache. Workers therefore need not
+# share the client's file system. A ``keep_trajectory`` scenario runs on the worker with a
+# temporary cache folder of its own, and the bytes of its .npz travel back with the result; the
+# client stores them beside the JSON. At most ``window`` runs are in flight (about twice the
+# number of worker slots), and each is dropped as soon as it is stored, so the client's memory
+# does not grow with the sweep.
+
+DASK_EXTRA = "ballbot-workbench[dask]"
+SCHEDULER_SCHEMES = ("tcp", "tls")
+CONNECT_TIMEOUT_S = 10.0
+
+
+class SchedulerError(Exception):
+    """A scheduler address that is malformed or unreachable, or Dask not installed."""
+
+
+def _compute(s: Scenario) -> tuple[str, dict, bytes | None]:
+    """What a worker runs: the scenario, its result and (if kept) its trajectory's bytes."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    return s.name, run_scenario(s, cache_dir)
+    if not s.keep_trajectory:
+        return s.name, run_scenario(s, None), None
+    with tempfile.TemporaryDirectory(prefix="ballbot-") as tmp:
+        result = run_scenario(s, Path(tmp))
+        npz = Path(tmp) / f"{s.key()}.npz"
+        return s.name, result, npz.read_bytes() if npz.exists() else None
+
+
+def _cached(s: Scenario, cache_dir: Path | None) -> dict | None:
+    """The cached result of ``s``, or None (missing, damaged, or its .npz missing)."""
+    if cache_dir is None:
+        return None
+    cached = cache_dir / f"{s.key()}.json"
+    if not cached.exists() or (s.keep_trajectory and not cached.with_suffix(".npz").exists()):
+        return None
+    try:
+        return json.loads(cached.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+
+
+def _store(s: Scenario, cache_dir: Path, result: dict, npz: bytes | None) -> None:
+    """Cache a result, the .npz first: the JSON's presence marks a complete entry."""
+    if npz is not None:
+        with atomic_target(cache_dir / f"{s.key()}.npz") as tmp:
+            tmp.write_bytes(npz)
+    with atomic_target(cache_dir / f"{s.key()}.json") as tmp:
+        tmp.write_text(json.dumps(result))
+
+
+def _not_run(s: Scenario, exc: BaseException) -> dict:
+    """Result of a run whose worker failed (not the scenario): recorded, never cached."""
+    return {
+        "status": "error",
+        "reason": f"worker failed: {type(exc).__name__}: {exc}",
+        "steady": None,
+        "scenario": {**asdict(s)},
+        "key": s.key(),
+        "worker_error": True,
+    }
+
+
+def parse_scheduler(address: str) -> tuple[str, str, int]:
+    """(scheme, host, port) of ``tcp://HOST:PORT`` (or ``tls://``; bare ``HOST:PORT`` is tcp)."""
+    text = address.strip()
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if scheme not in SCHEDULER_SCHEMES:
+        raise SchedulerError(
+            f"--scheduler {address!r}: unsupported scheme {scheme!r} "
+            f"(give {' or '.join(s + '://HOST:PORT' for s in SCHEDULER_SCHEMES)})"
+        )
+    host, colon, port = rest.rpartition(":")
+    host = host[1:-1] if host.startswith("[") and host.endswith("]") else host
+    if not colon or not host or "/" in host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SchedulerError(
+            f"--scheduler {address!r} is not an address of the form tcp://HOST:PORT "
+            "(e.g. tcp://127.0.0.1:8786)"
+        )
+    return scheme, host, int(port)
+
+
+class _Pool:
+    """Run scenarios with at most ``window`` in flight; subclasses say how to submit and wait."""
+
+    backend = "?"
+
+    def __init__(self) -> None:
+        self.window = 1
+        self.max_in_flight = 0
+        self.stats = {"cached": 0, "computed": 0}
+
+    def describe(self) -> dict:
+        raise NotImplementedError
+
+    def run(self, todo: list[Scenario]) -> Iterator[tuple[Scenario, dict, bytes | None]]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _windowed(self, todo, submit, wait_first, take):
+        """Submit up to ``window`` runs, yield each as it completes, top the window up."""
+        pending: dict = {}
+        queue = iter(todo)
+        try:
+            while True:
+                for s in itertools.islice(queue, max(0, self.window - len(pending))):
+                    pending[submit(s)] = s
+                self.max_in_flight = max(self.max_in_flight, len(pending))
+                if not pending:
+                    return
+                for fut in wait_first(list(pending)):
+                    s = pending.pop(fut)
+                    try:
+                        _, result, npz = take(fut)
+                    except Exception as exc:  # the worker, not the scenario, failed
+                        result, npz = _not_run(s, exc), None
+                    del fut
+                    yield s, result, npz
+        finally:
+            for fut in pending:
+                fut.cancel()
+
+
+class LocalPool(_Pool):
+    """``jobs`` local processes (in this process when ``jobs`` is 1)."""
+
+    backend = "local"
+
+    def __init__(self, jobs: int | None = None) -> None:
+        super().__init__()
+        self.jobs = jobs or os.cpu_count() or 1
+        self.window = 2 * self.jobs
+
+    def describe(self) -> dict:
+        return {"backend": self.backend, "jobs": self.jobs, "window": self.window}
+
+    def run(self, todo):
+        if self.jobs == 1:
+            for s in todo:
+                self.max_in_flight = 1
+                _, result, npz = _compute(s)
+                yield s, result, npz
+            return
+        if not todo:
+            return
+        with ProcessPoolExecutor(max_workers=min(self.jobs, len(todo))) as pool:
+            yield from self._windowed(
+                todo,
+                lambda s: pool.submit(_compute, s),
+                lambda fs: wait(fs, return_when=FIRST_COMPLETED).done,
+                lambda fut: fut.result(),
+            )
+
+
+class DaskPool(_Pool):
+    """An existing Dask cluster: ``distributed.Client(address)``; its workers need this package
+    (the same version) installed, not the client's files."""
+
+    backend = "dask"
+
+    def __init__(self, address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
+        super().__init__()
+        scheme, host, port = parse_scheduler(address)
+        self.address = f"{scheme}://{host if ':' not in host else f'[{host}]'}:{port}"
+        try:
+            import distributed
+        except ImportError:
+            raise SchedulerError(
+                f"--scheduler needs Dask's distributed package: pip install '{DASK_EXTRA}'"
+            ) from None
+        self._distributed = distributed
+        try:  # a plain TCP probe first: an unreachable address fails fast and quietly
+            socket.create_connection((host, port), timeout=timeout).close()
+        except OSError as exc:
+            raise SchedulerError(
+                f"--scheduler {address}: cannot reach a scheduler there ({exc.strerror or exc})"
+            ) from None
+        try:
+            self.client = distributed.Client(
+                self.address, timeout=f"{timeout}s", set_as_default=False
+            )
+        except Exception as exc:
+            raise SchedulerError(f"--scheduler {address}: cannot connect ({exc})") from None
+        try:
+            threads = sum(self.client.nthreads().values())
+            if threads == 0:
+                self.client.wait_for_workers(1, timeout=timeout)
+                threads = sum(self.client.nthreads().values())
+        except Exception:
+            self.client.close()
+            raise SchedulerError(
+                f"--scheduler {address}: the scheduler has no workers (waited {timeout:g} s)"
+            ) from None
+        self.workers = len(self.client.nthreads())
+        self.threads = threads
+        self.window = 2 * max(1, threads)
+
+    def describe(self) -> dict:
+        return {
+            "backend": self.backend,
+            "scheduler": self.address,
+            "workers": self.workers,
+            "threads": self.threads,
+            "window": self.window,
+        }
+
+    def run(self, todo):
+        dd = self._distributed
+
+        def take(fut):
+            try:
+                return fut.result()
+            finally:
+                fut.release()  # the cluster may forget it as soon as it is stored
+
+        def wait_first(fs):
+            try:
+                with self.client.as_current():
+                    return dd.wait(fs, return_when="FIRST_COMPLETED").done
+            except Exception:  # a cancelled future (e.g. the scheduler restarted): take it
+                done = [f for f in fs if f.done()]
+                if not done:
+                    raise
+                return done
+
+        yield from self._windowed(
+            todo, lambda s: self.client.submit(_compute, s, pure=False), wait_first, take
+        )
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def open_pool(jobs: int | None = None, scheduler: str | None = None) -> _Pool:
+    """Local processes by default, a Dask cluster given its scheduler's address."""
+    return LocalPool(jobs) if scheduler is None else DaskPool(scheduler)
+
+
+def iter_results(
+    scenarios: list[Scenario],
+    cache_dir: Path | None,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    pool: _Pool | None = None,
+) -> Iterator[tuple[str, dict]]:
+    """Yield ``(name, result)`` as runs complete: cached results first, then the rest on local
+    processes or a Dask cluster (``scheduler``, or an open ``pool``); each new result is cached
+    before it is yielded, so an interrupted sweep resumes where it stopped."""
+    names = [s.name for s in scenarios]
+    if len(set(names)) != len(names):
+        raise ValueError("scenario names must be unique")
+    own = pool is None
+    pool = open_pool(jobs, scheduler) if own else pool
+    try:
+        todo = []
+        for s in scenarios:
+            cached = _cached(s, cache_dir)
+            if cached is None:
+                todo.append(s)
+            else:
+                pool.stats["cached"] += 1
+                yield s.name, cached
+        for s, result, npz in pool.run(todo):
+            if cache_dir is not None and not result.get("worker_error"):
+                _store(s, cache_dir, result, npz)
+            pool.stats["computed"] += 1
+            yield s.name, result
+    finally:
+        if own:
+            pool.close()
 
 
 def run_all(
@@ -181,33 +464,16 @@ def run_all(
     jobs: int | None = None,
     label: str = "scenarios",
     quiet: bool = False,
+    scheduler: str | None = None,
+    pool: _Pool | None = None,
 ) -> dict[str, dict]:
-    """Run every scenario (names unique) on ``jobs`` local processes; results by name."""
-    names = [s.name for s in scenarios]
-    if len(set(names)) != len(names):
-        raise ValueError("scenario names must be unique")
-    jobs = jobs or os.cpu_count() or 1
+    """Run every scenario (names unique) on ``jobs`` local processes, or on the Dask cluster at
+    ``scheduler`` (or an open ``pool``); results by name."""
     results: dict[str, dict] = {}
-    todo = []
-    for s in scenarios:  # cached results first: a resumed sweep starts where it stopped
-        cached = cache_dir / f"{s.key()}.json"
-        if cached.exists() and (not s.keep_trajectory or cached.with_suffix(".npz").exists()):
-            results[s.name] = run_scenario(s, cache_dir)
-        else:
-            todo.append(s)
-    bar = ProgressBar(label, len(scenarios), done=len(results), quiet=quiet)
-    if todo:
-        if jobs == 1:
-            for s in todo:
-                results[s.name] = run_scenario(s, cache_dir)
-                bar.step(results[s.name])
-        else:
-            with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
-                futures = [pool.submit(_worker, (s, cache_dir)) for s in todo]
-                for fut in as_completed(futures):
-                    name, result = fut.result()
-                    results[name] = result
-                    bar.step(result)
+    bar = ProgressBar(label, len(scenarios), quiet=quiet)
+    for name, result in iter_results(scenarios, cache_dir, jobs, scheduler, pool):
+        results[name] = result
+        bar.step(result)
     bar.close()
     return {s.name: results[s.name] for s in scenarios}
 
