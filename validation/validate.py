@@ -55,8 +55,11 @@ def validate(
     command=(),
     twin: Twin | None = None,
     quiet: bool = False,
+    scheduler: str | None = None,
+    pool=None,
 ) -> dict:
-    """Run everything and write the reports into ``out``; returns the metrics."""
+    """Run everything and write the reports into ``out``; returns the metrics. The scenarios
+    run on ``jobs`` local processes, the Dask cluster at ``scheduler``, or an open ``pool``."""
     t0 = time.perf_counter()
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
     engines = tuple(engines)
@@ -65,7 +68,15 @@ def validate(
     checks = run_checks(twin, quick=level == "quick") if "mujoco" in engines else []
     p = E.plan(level, engines)
     scen = E.scenarios(p)
-    results = run_all(scen, cache, jobs=jobs, label=f"validate ({level})", quiet=quiet)
+    results = run_all(
+        scen,
+        cache,
+        jobs=jobs,
+        label=f"validate ({level})",
+        quiet=quiet,
+        scheduler=scheduler,
+        pool=pool,
+    )
     fig33 = E.fig3_3(engines)
     checks += E.closed_loop_checks(results)
     speed = E.steady_speed(results)
@@ -107,6 +118,7 @@ def validate(
             "platform": platform.platform(),
             "cpus": os.cpu_count(),
             "jobs": jobs or os.cpu_count(),
+            "executor": pool.describe() if pool is not None else {"scheduler": scheduler},
         },
         "grid": {
             v: {"amplitudes_deg": list(a), "periods_s": list(t)} for v, (a, t) in p.grid.items()

@@ -1,0 +1,131 @@
+"""``ballbot sweep``: the amplitude × period grids of Figs 4.12–4.14, streamed to disk.
+
+The scenarios are exactly the ``sweep/…`` scenarios of :func:`experiments.scenarios` (built by
+:func:`experiments.grid_scenarios`); ``thesis`` is the full level's grid, 1° × 1 s over the
+thesis's ranges. Each finished run is appended to ``DIR/results.jsonl`` as one JSON line
+(written with one unbuffered ``write``), so the file holds finished runs only and an interrupted
+sweep leaves a valid file; every result is also cached, so running the same command again
+resumes. ``DIR/summary.json`` (written atomically at the end) has the counts, the wall time and
+throughput, where it ran, and per variant and engine the grids of the steady figures.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+from ballbot.model.fileio import atomic_target
+from ballbot.model.simulation import PACKAGE_VERSION
+
+from . import experiments as E
+from .scenarios import ProgressBar, Scenario, _Pool, iter_results
+
+GRIDS = {"thesis": "full", "default": "default", "quick": "quick"}  # grid -> plan level
+VARIANTS = ("ball_yaw", "imd")
+ENGINES = ("standalone", "mujoco")
+FIGURES = ("speed_mps", "radius_m", "yaw_rate_radps", "attitude_error_rms_deg")
+
+
+def sweep_scenarios(grid: str, engines=ENGINES, variants=VARIANTS) -> list[Scenario]:
+    """The grid's scenarios for the given engines and variants."""
+    full = E.plan(GRIDS[grid]).grid
+    return E.grid_scenarios({v: full[v] for v in variants}, tuple(engines))
+
+
+def _slim(result: dict) -> dict:
+    """What the summary keeps of a run: where it sits in the grid and its steady figures."""
+    steady = result.get("steady") if result.get("status") == "ok" else None
+    sc = result.get("scenario", {})
+    return {
+        "status": result.get("status"),
+        "scenario": {k: sc.get(k) for k in ("amplitude_deg", "period", "variant", "engine")},
+        "steady": {k: steady.get(k) for k in FIGURES} if steady else None,
+    }
+
+
+def _none_for_nan(grid) -> list:
+    return [[None if v is None or math.isnan(v) else float(v) for v in row] for row in grid]
+
+
+class JsonLines:
+    """Append-only JSON lines: each record is one ``os.write`` of a complete line."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_APPEND, 0o666)
+        self.count = 0
+
+    def write(self, record: dict) -> None:
+        data = memoryview((json.dumps(record) + "\n").encode())
+        while data:
+            data = data[os.write(self.fd, data) :]
+        self.count += 1
+
+    def close(self) -> None:
+        os.close(self.fd)
+
+
+def run_sweep(
+    scenarios: list[Scenario],
+    out: Path,
+    cache_dir: Path,
+    pool: _Pool,
+    label: str = "sweep",
+    quiet: bool = False,
+    meta: dict | None = None,
+) -> dict:
+    """Run the scenarios on ``pool``, streaming results to ``out``; returns the summary."""
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    slim: dict[str, dict] = {}
+    failures = []
+    bar = ProgressBar(label, len(scenarios), quiet=quiet)
+    lines = JsonLines(out / "results.jsonl")
+    try:
+        for name, result in iter_results(scenarios, cache_dir, pool=pool):
+            lines.write({"name": name, **result})
+            slim[name] = _slim(result)
+            if result.get("status") != "ok":
+                failures.append(
+                    {"name": name, "status": result.get("status"), "reason": result.get("reason")}
+                )
+            bar.step(result)
+    finally:
+        lines.close()
+        bar.close()
+    wall = time.perf_counter() - t0
+    computed = pool.stats["computed"]
+    grids = {}
+    for variant in VARIANTS:
+        for engine in ENGINES:
+            if not any(name.startswith(f"sweep/{variant}/{engine}/") for name in slim):
+                continue
+            entry: dict = {}
+            for key in FIGURES:
+                amps, periods, grid = E.sweep_grid(slim, variant, engine, key)
+                entry.update(amplitudes_deg=amps, periods_s=periods)
+                entry[key] = _none_for_nan(grid)
+            grids[f"{variant}/{engine}"] = entry
+    summary = {
+        **(meta or {}),
+        "runs": len(slim),
+        "ok": sum(r["status"] == "ok" for r in slim.values()),
+        "failed": len(failures),
+        "cached": pool.stats["cached"],
+        "computed": computed,
+        "wall_time_s": wall,
+        "runs_per_minute": 60.0 * computed / wall if computed and wall > 0 else None,
+        "executor": pool.describe(),
+        "max_in_flight": pool.max_in_flight,
+        "package_version": PACKAGE_VERSION,
+        "failures": failures,
+        "grids": grids,
+        "grid_rows_columns": "values[i][j] at amplitudes_deg[i], periods_s[j]; null where the "
+        "run failed or has no steady window",
+    }
+    with atomic_target(out / "summary.json") as tmp:
+        tmp.write_text(json.dumps(summary, indent=1) + "\n")
+    return summary
