@@ -122,17 +122,24 @@ def test_kept_trajectory_travels_back_from_the_workers(scheduler, tmp_path):
     assert len(a) > 10 and (a.p_r == b.p_r).all() and (a.times == b.times).all()
 
 
+def _traced() -> int:
+    """Bytes allocated in this process, less the comm's read buffers (64 kB chunks allocated
+    and freed at random moments by the I/O thread: noise, not results)."""
+    snap = tracemalloc.take_snapshot().filter_traces([tracemalloc.Filter(False, "*/tornado/*")])
+    return sum(stat.size for stat in snap.statistics("filename"))
+
+
 def _retained(scenarios, pool, keep: bool) -> int:
     """Bytes still allocated in this process after streaming (or keeping) the results."""
     kept = []
     gc.collect()
-    before = tracemalloc.get_traced_memory()[0]
+    before = _traced()
     with tempfile.TemporaryDirectory() as cache:
         for _, result in iter_results(scenarios, Path(cache), pool=pool):
             if keep:
                 kept.append(result)
     gc.collect()
-    return tracemalloc.get_traced_memory()[0] - before
+    return _traced() - before
 
 
 def test_client_memory_stays_flat_with_sweep_size(scheduler):
