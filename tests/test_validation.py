@@ -174,24 +174,38 @@ def test_bench_writes_its_measurements(tmp_path):
     result = {
         "step_cost": B.step_costs(n_states=1, number=20, repeats=1),
         "closed_loop": B.closed_loop(0.5),
-        "sweep": {
-            "runs_per_minute": 1.0,
-            "jobs": 1,
-            "sampled_runs": 0,
-            "default_grid_runs": 82,
-            "default_grid_minutes_at_this_rate": 82.0,
-        },
+        "sweep": B.sweep_throughput(sample=1, jobs=1),
     }
     for row in result["step_cost"]:
         assert row["derivative_us"] > 0 and row["mj_step_us"] > 0
         assert row["ratio_derivative_over_mj_step"] == pytest.approx(
             row["derivative_us"] / row["mj_step_us"]
         )
-    assert {(r["engine"], r["controller"]) for r in result["closed_loop"]} == {
-        (e, c) for e in ("standalone", "mujoco") for c in ("pd", "id25", "id3d")
+        assert row["implementation"] == "compiled" and row["derivative_python_us"] > 0
+    compiled = {
+        (r["engine"], r["variant"], r["controller"])
+        for r in result["closed_loop"]
+        if r["implementation"] == "compiled"
+    }
+    assert compiled == {
+        (e, v, c)
+        for e in ("standalone", "mujoco")
+        for v in ("ball_yaw", "imd")
+        for c in ("pd", "id25", "id3d")
+    }
+    python = [r for r in result["closed_loop"] if r["implementation"] == "python"]
+    assert {(r["engine"], r["controller"]) for r in python} == {
+        ("standalone", "id3d"),
+        ("mujoco", "id3d"),
     }
     assert all(r["status"] == "ok" and r["real_time_factor"] > 0 for r in result["closed_loop"])
-    assert "ratio" in B.table(result) and "loop/mj_step" in B.table(result)
+    for r in result["closed_loop"]:
+        if r["engine"] == "mujoco":  # the open-loop replay measured a real step cost
+            assert r["bare_mj_step_us"] > 0 and r["loop_over_bare_mj_step"] > 0
+    sweep = result["sweep"]
+    assert sweep["sampled_runs"] == 2 and not sweep["failed"]
+    assert sweep["full_grid_runs"] == 2 * (13 * 9 + 10 * 16)  # thesis grids, both engines
+    assert "ratio" in B.table(result) and "bare mj_step" in B.table(result)
     B.write_json(result, tmp_path / "bench.json")
     assert (
         json.loads((tmp_path / "bench.json").read_text())["step_cost"][0]["variant"] == "ball_yaw"
