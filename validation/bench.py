@@ -180,7 +180,7 @@ def closed_loop(duration: float = 60.0, python_too: bool = True) -> list[dict]:
             row["controller_us"] = 1e6 * traj.metadata["control_time_s"] / steps
             row["loop_us_per_step"] = 1e6 * wall / steps
             row["loop_over_mj_step"] = row["loop_us_per_step"] / row["mj_step_us"]
-            row["loop_over_bare_mj_step"] = row["loop_us_per_step"] / bare[variant]
+            row["loop_over_bare_mj_step"] = row["loop_us_per_step"] / row["bare_mj_step_us"]
             row["target_loop_over_bare_mj_step"] = 2.0
         rows.append(row)
     return rows
