@@ -175,7 +175,9 @@ class MuJoCoSimulator:
         n_samples = n_steps // every + 1
         buf = _Samples(n_samples, m.nq, m.nv, m.nu)
         wall0 = time.perf_counter()
-        report_every = max(1, round(1.0 / dt))
+        # back in Python every simulated second only for live hooks (one part otherwise)
+        live = on_samples is not None or progress is not None
+        report_every = max(1, round(1.0 / dt)) if live else n_steps + 1
         static = self.static_metadata()
         parts: list[Trajectory] = []
         recorded = 0
