@@ -1191,11 +1191,21 @@ static void map_to_thesis(const Map *M, const double *qpos, const double *qvel, 
 
 typedef void (*mj_step_fn)(const void *m, void *d);
 
+#ifdef _WIN32
+#include <windows.h>
+static double now_s(void) {
+    LARGE_INTEGER f, c;
+    QueryPerformanceFrequency(&f);
+    QueryPerformanceCounter(&c);
+    return (double)c.QuadPart / (double)f.QuadPart;
+}
+#else
 static double now_s(void) {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
+#endif
 
 /* ---------------------------------------------------------------------------------------- */
 /* Python entry points                                                                        */
@@ -1519,7 +1529,12 @@ done:
  * plant.MuJoCoSimulator.run's loop from step i until a report boundary, the end or a failure:
  * per step the measurement, reference and controller, a sample every `every` steps, the fall
  * check, ctrl, mj_step, and the warning counters at every sample step. ctrl_log, if given,
- * receives the ctrl of every step (row i), for an open-loop replay of the run. */
+ * receives the ctrl of every step (row i), for an open-loop replay of the run.
+ *
+ * MuJoCo's warnings (bad qacc etc.) end the loop as in Python. A MuJoCo *error* (mju_error,
+ * e.g. an exhausted mjData arena) raises a C++ exception from the bindings' handler, which
+ * cannot cross this C code: the process aborts instead of raising mujoco.FatalError. The
+ * shipped models do not come near such limits. */
 #define MJ_SPEC_SIZE (MAP_SIZE + CTRL_SIZE + REF_SIZE + 2)
 static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     if (nargs != 23) return PyErr_Format(PyExc_TypeError, "mj_loop takes 23 arguments");

@@ -114,6 +114,7 @@ def summarize(s: Scenario, traj: Trajectory) -> dict:
         "reason": traj.metadata.get("reason", ""),
         "t_end": float(traj.times[-1]) if len(traj) else 0.0,
         "wall_time_s": traj.metadata.get("wall_time_s"),
+        "implementation": traj.metadata.get("implementation"),
     }
     if traj.ok:
         try:

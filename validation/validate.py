@@ -13,7 +13,7 @@ from pathlib import Path
 import mujoco
 import rerun as rr
 
-from ballbot.model import BallbotParams
+from ballbot.model import BallbotParams, fast
 from ballbot.model.simulation import versions
 from ballbot.viz import save_rrd
 
@@ -108,6 +108,8 @@ def validate(
     provenance = {
         "versions": {**versions(), "mujoco": mujoco.__version__, "rerun-sdk": rr.__version__},
         "git_revision": git_revision(),
+        # which path "auto" took in this process (model/fast.py); each scenario records its own
+        "implementation": "compiled" if fast.resolve("auto") else "python",
         "parameters": BallbotParams.thesis().to_dict(),
         "command": list(command),
         "level": level,
