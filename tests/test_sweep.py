@@ -113,6 +113,30 @@ def test_dask_sweep_equals_the_local_one(scheduler, local_sweep, tmp_path):
     assert len(list((out / "cache").glob("*.json"))) == 4
 
 
+def test_dask_workers_run_the_compiled_mujoco_loop(scheduler, tmp_path):
+    """The MuJoCo twin on the workers: the compiled loop (mj_step through a pointer into the
+    bindings' own library) works in a worker process and gives the local run's samples."""
+    s = Scenario(
+        "mj",
+        engine="mujoco",
+        variant="imd",
+        amplitude_deg=6.0,
+        period=3.0,
+        t_setup=2.0,
+        duration=6.0,
+        settle=1.0,
+        sample_rate=20.0,
+    )
+    remote = run_all([s], tmp_path / "dask", scheduler=scheduler, quiet=True)["mj"]
+    local = run_all([s], tmp_path / "local", jobs=1, quiet=True)["mj"]
+    assert remote["status"] == local["status"] == "ok"
+    assert remote["implementation"] == local["implementation"] == "compiled"
+    assert remote["series"] == local["series"]  # the simulation is deterministic: exactly
+    # the steady-window fit goes through BLAS, whose thread count may differ between processes
+    for key, value in local["steady"].items():
+        assert remote["steady"][key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+
+
 def test_kept_trajectory_travels_back_from_the_workers(scheduler, tmp_path):
     keep = _cheap(1, "keep")[0].with_(keep_trajectory=True)
     remote = run_all([keep], tmp_path / "dask", scheduler=scheduler, quiet=True)
