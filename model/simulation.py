@@ -188,7 +188,6 @@ class StandaloneSimulator:
         status, reason = "ok", ""
         t = 0.0
         segment = opt.reset_interval if opt.reset_interval > 0 else duration
-        tilt_margin = self._tilt_margin
         wall0 = time.perf_counter()
         n_resets = 0
         max_reset_correction = 0.0
@@ -206,67 +205,16 @@ class StandaloneSimulator:
                 if on_samples is not None:
                     on_samples(part)
 
-        spec = self.spec
-        x_end = np.empty(S.STATE_SIZE)
+        step_segment = self._segment_python if self.spec is None else self._segment_compiled
+        live = on_samples is not None or progress is not None
         while t < duration - 1e-12 and status == "ok":
             t_end = min(t + segment, duration)
-            if spec is not None:  # the compiled loop: one call per reset interval
-                code, filled, t_stop, n = fast.core().segment(
-                    spec, t, t_end, x, x_end, sample_times, states, filled
-                )
-                nfev += n
-                if code != fast.ST_OK:
-                    status, reason = fast.failure(code, t_stop, opt.fall_tilt_deg)
-                    break
-                t = t_end
-                if opt.reset_interval > 0 and t < duration - 1e-12:
-                    x = self.model.project(x_end)
-                    max_reset_correction = max(
-                        max_reset_correction, float(np.max(np.abs(x - x_end)))
-                    )
-                    n_resets += 1
-                    if filled and abs(sample_times[filled - 1] - t) < 1e-12:
-                        states[filled - 1] = x
-                else:
-                    x = x_end.copy()
-                if on_samples is not None or progress is not None:
-                    flush()
-                if progress is not None:
-                    progress(t, duration)
-                continue
-            try:  # the constructor evaluates the derivative at t already
-                solver = _METHODS[opt.method](
-                    self._rhs, t, x, t_end, rtol=opt.rtol, atol=opt.atol, max_step=opt.max_step
-                )
-            except _Abort as exc:
-                status, reason = exc.status, exc.reason
-                break
-            while solver.status == "running":
-                t_old = solver.t
-                try:
-                    message = solver.step()
-                except _Abort as exc:
-                    status, reason = exc.status, exc.reason
-                    break
-                if solver.status == "failed":
-                    status = "solver_failure"
-                    reason = f"integrator failed at t = {t_old:.4f} s: {message}"
-                    break
-                dense = solver.dense_output()
-                t_new = solver.t
-                if tilt_margin(solver.y) < 0.0:  # fell during this step: locate the crossing
-                    t_new = brentq(lambda s, d=dense: tilt_margin(d(s)), t_old, solver.t, xtol=1e-9)
-                    status = "fell"
-                    reason = f"body tilt exceeded {opt.fall_tilt_deg:g} deg at t = {t_new:.3f} s"
-                while filled < n_samples and sample_times[filled] <= t_new + 1e-12:
-                    states[filled] = dense(sample_times[filled])
-                    filled += 1
-                if status != "ok":
-                    break
-            nfev += solver.nfev
+            status, reason, x_end, filled, n = step_segment(
+                t, t_end, x, sample_times, states, filled
+            )
+            nfev += n
             if status != "ok":
                 break
-            x_end = solver.y
             t = t_end
             if opt.reset_interval > 0 and t < duration - 1e-12:
                 x = self.model.project(x_end)
@@ -277,7 +225,8 @@ class StandaloneSimulator:
                     states[filled - 1] = x
             else:
                 x = x_end
-            flush()
+            if live:  # parts as they are produced; otherwise one record at the end
+                flush()
             if progress is not None:
                 progress(t, duration)
         flush()  # what an early end left
@@ -298,29 +247,63 @@ class StandaloneSimulator:
         }
         return Trajectory.concatenate(parts, meta)
 
+    def _segment_compiled(self, t, t_end, x, sample_times, states, filled):
+        """One reset interval in :mod:`ballbot.model.fast`'s C loop (as :meth:`_segment_python`)."""
+        x_end = np.empty(S.STATE_SIZE)
+        code, filled, t_stop, nfev = fast.core().segment(
+            self.spec, t, t_end, x, x_end, sample_times, states, filled
+        )
+        status, reason = (
+            ("ok", "")
+            if code == fast.ST_OK
+            else fast.failure(code, t_stop, self.options.fall_tilt_deg)
+        )
+        return status, reason, x_end, filled, nfev
+
+    def _segment_python(self, t, t_end, x, sample_times, states, filled):
+        """One reset interval [t, t_end] by scipy's solver, sampling ``states`` from its dense
+        output; (status, reason, state at t_end, samples filled, function evaluations)."""
+        opt = self.options
+        tilt_margin = self._tilt_margin
+        n_samples = len(sample_times)
+        status, reason = "ok", ""
+        try:  # the constructor evaluates the derivative at t already
+            solver = _METHODS[opt.method](
+                self._rhs, t, x, t_end, rtol=opt.rtol, atol=opt.atol, max_step=opt.max_step
+            )
+        except _Abort as exc:
+            return exc.status, exc.reason, x, filled, 0
+        while solver.status == "running":
+            t_old = solver.t
+            try:
+                message = solver.step()
+            except _Abort as exc:
+                status, reason = exc.status, exc.reason
+                break
+            if solver.status == "failed":
+                status = "solver_failure"
+                reason = f"integrator failed at t = {t_old:.4f} s: {message}"
+                break
+            dense = solver.dense_output()
+            t_new = solver.t
+            if tilt_margin(solver.y) < 0.0:  # fell during this step: locate the crossing
+                t_new = brentq(lambda s, d=dense: tilt_margin(d(s)), t_old, solver.t, xtol=1e-9)
+                status = "fell"
+                reason = f"body tilt exceeded {opt.fall_tilt_deg:g} deg at t = {t_new:.3f} s"
+            while filled < n_samples and sample_times[filled] <= t_new + 1e-12:
+                states[filled] = dense(sample_times[filled])
+                filled += 1
+            if status != "ok":
+                break
+        return status, reason, solver.y, filled, solver.nfev
+
     def record(self, times: np.ndarray, states: np.ndarray, metadata: dict) -> Trajectory:
         """Build the :class:`Trajectory` of sampled states (controller re-evaluated per sample)."""
         if self.spec is not None:
             return self._record_compiled(times, states, metadata)
         m = self.model
         n = len(times)
-        out = {
-            name: np.empty((n, w))
-            for name, w in (
-                ("q_b", 4),
-                ("w_b", 3),
-                ("p_b", 3),
-                ("p_r", 3),
-                ("v_r", 3),
-                ("q_r", 4),
-                ("w_r", 3),
-                ("tau_b", 3),
-                ("contact_force", 3),
-                ("reference", 2),
-            )
-        }
-        residuals = np.empty((n, len(RESIDUAL_NAMES)))
-        energy = np.empty(n)
+        out = {name: np.empty((n, w)) for name, w in RECORD_COLUMNS}
         for i, (t, x) in enumerate(zip(times, states, strict=True)):
             k = m.kinematics(x)
             try:
@@ -339,36 +322,9 @@ class StandaloneSimulator:
             out["tau_b"][i] = tau
             out["contact_force"][i] = F_r
             out["reference"][i] = ref.theta
-            residuals[i] = list(m.residuals(x, k).as_dict().values())
-            energy[i] = m.energy(x, k)
-        theta, psi, psi_dot = attitude_series(out["q_b"], out["w_b"])
-        return Trajectory(
-            times=times,
-            **out,
-            attitude=theta,
-            yaw=psi,
-            yaw_rate=psi_dot,
-            residuals=residuals,
-            energy=energy,
-            residual_names=RESIDUAL_NAMES,
-            metadata=dict(metadata),
-        )
-
-
-    _COLUMNS = (
-        ("q_b", 4),
-        ("w_b", 3),
-        ("p_b", 3),
-        ("p_r", 3),
-        ("v_r", 3),
-        ("q_r", 4),
-        ("w_r", 3),
-        ("tau_b", 3),
-        ("contact_force", 3),
-        ("reference", 2),
-        ("residuals", len(RESIDUAL_NAMES)),
-        ("energy", 1),
-    )
+            out["residuals"][i] = list(m.residuals(x, k).as_dict().values())
+            out["energy"][i] = m.energy(x, k)
+        return _trajectory(times, out, metadata)
 
     def _record_compiled(self, times: np.ndarray, states: np.ndarray, metadata: dict) -> Trajectory:
         """:meth:`record` by the compiled path (the same columns, computed in C)."""
@@ -376,20 +332,42 @@ class StandaloneSimulator:
         table = np.empty((len(times), fast.REC_COLS))
         fast.core().record(self.spec, times, np.ascontiguousarray(states, dtype=float), table)
         out, col = {}, 0
-        for name, width in self._COLUMNS:
+        for name, width in RECORD_COLUMNS:
             out[name] = table[:, col : col + width].copy()
             col += width
-        out["energy"] = out["energy"][:, 0]
-        theta, psi, psi_dot = attitude_series(out["q_b"], out["w_b"])
-        return Trajectory(
-            times=times.copy(),
-            **out,
-            attitude=theta,
-            yaw=psi,
-            yaw_rate=psi_dot,
-            residual_names=RESIDUAL_NAMES,
-            metadata=dict(metadata),
-        )
+        return _trajectory(times.copy(), out, metadata)
+
+
+#: the per-sample columns a standalone record computes, in the compiled record's order
+RECORD_COLUMNS = (
+    ("q_b", 4),
+    ("w_b", 3),
+    ("p_b", 3),
+    ("p_r", 3),
+    ("v_r", 3),
+    ("q_r", 4),
+    ("w_r", 3),
+    ("tau_b", 3),
+    ("contact_force", 3),
+    ("reference", 2),
+    ("residuals", len(RESIDUAL_NAMES)),
+    ("energy", 1),
+)
+assert sum(w for _, w in RECORD_COLUMNS) == fast.REC_COLS
+
+
+def _trajectory(times: np.ndarray, out: dict, metadata: dict) -> Trajectory:
+    """The :class:`Trajectory` of recorded columns ``out`` (:data:`RECORD_COLUMNS`)."""
+    theta, psi, psi_dot = attitude_series(out["q_b"], out["w_b"])
+    return Trajectory(
+        times=times,
+        **{**out, "energy": out["energy"][:, 0]},
+        attitude=theta,
+        yaw=psi,
+        yaw_rate=psi_dot,
+        residual_names=RESIDUAL_NAMES,
+        metadata=dict(metadata),
+    )
 
 
 def run_metadata(engine: str, variant: str, controller, reference, params) -> dict:
