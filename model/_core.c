@@ -343,7 +343,7 @@ static int model_solve(const Model *m, const Kin *k, const double *tau_b, const 
             z[row++] = target[a] - wL_b[a];
         }
     }
-    if (lu_solve(A, z, n) != 0) return -1;
+    if (lu_solve(A, z, n) != 0) return -1; /* also refuses a non-finite solution */
     const double *wdb = z, *wdr = z + 3;
     double a_r[3], dwd[3];
     cross(r_w, wdr, a_r);
@@ -369,8 +369,6 @@ static int model_solve(const Model *m, const Kin *k, const double *tau_b, const 
     } else {
         memcpy(s->tau_b, tau3, sizeof tau3);
     }
-    for (int i = 0; i < n; i++)
-        if (!isfinite(z[i])) return -1;
     return 0;
 }
 
@@ -629,30 +627,37 @@ static void ctrl_parse(const double *p, Ctrl *c) {
     model_parse(p + CTRL_HEAD, &c->im);
 }
 
+/* body z in W, R(q) e_z, of a unit quaternion */
+static void body_z(const double *q, double *zb) {
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    zb[0] = 2 * (x * z + w * y);
+    zb[1] = 2 * (y * z - w * x);
+    zb[2] = 1 - 2 * (x * x + y * y);
+}
+
 /* quaternion.swing_twist */
 static void swing_twist(const double *q_in, double *theta, double *psi) {
-    double n = sqrt(q_in[0] * q_in[0] + q_in[1] * q_in[1] + q_in[2] * q_in[2] + q_in[3] * q_in[3]);
-    double w = q_in[0] / n, x = q_in[1] / n, y = q_in[2] / n, z = q_in[3] / n;
-    double p = 2.0 * atan2(z, w);
+    double q[4], zb[3];
+    normalize4(q_in, q);
+    double p = 2.0 * atan2(q[3], q[0]);
     *psi = py_mod(p + M_PI, 2.0 * M_PI) - M_PI;
-    double zb0 = 2 * (x * z + w * y), zb1 = 2 * (y * z - w * x), zb2 = 1 - 2 * (x * x + y * y);
-    double h = hypot(zb0, zb1);
-    double tilt = atan2(h, zb2);
+    body_z(q, zb);
+    double h = hypot(zb[0], zb[1]);
+    double tilt = atan2(h, zb[2]);
     if (h < 1e-300) {
         theta[0] = theta[1] = 0.0;
         return;
     }
     double scale = tilt / h;
-    theta[0] = -zb1 * scale;
-    theta[1] = zb0 * scale;
+    theta[0] = -zb[1] * scale;
+    theta[1] = zb[0] * scale;
 }
 
 /* quaternion.swing_rate */
 static void swing_rate(const double *q_in, const double *wv, double *out) {
-    double n = sqrt(q_in[0] * q_in[0] + q_in[1] * q_in[1] + q_in[2] * q_in[2] + q_in[3] * q_in[3]);
-    double w0 = q_in[0] / n, x = q_in[1] / n, y = q_in[2] / n, z = q_in[3] / n;
-    double zb[3] = {2 * (x * z + w0 * y), 2 * (y * z - w0 * x), 1 - 2 * (x * x + y * y)};
-    double zd[3];
+    double q[4], zb[3], zd[3];
+    normalize4(q_in, q);
+    body_z(q, zb);
     cross(wv, zb, zd);
     double h = hypot(zb[0], zb[1]);
     if (h < 1e-8) {
@@ -792,24 +797,38 @@ static void sim_parse(const double *p, Sim *s) {
 #define ST_SMALL 6   /* step size below the spacing of floats */
 #define ST_WARNING 7 /* MuJoCo raised a warning */
 
+static void meas_set(Meas *me, const double *q_b, const double *w_b, const double *p_r,
+                     const double *v_r) {
+    memcpy(me->q_b, q_b, sizeof me->q_b);
+    memcpy(me->w_b, w_b, sizeof me->w_b);
+    memcpy(me->p_r, p_r, sizeof me->p_r);
+    memcpy(me->v_r, v_r, sizeof me->v_r);
+}
+
+/* StandaloneSimulator.control: kinematics k of plant state x, the reference at t and the
+ * controller's torque for the measurement. ST_OK, ST_MODEL or ST_CTRL (non-finite torque). */
+static int standalone_control(const Sim *S, double t, const double *x, Kin *k, RefSample *ref,
+                              double *tau) {
+    kinematics(&S->plant, x, k);
+    Meas me;
+    meas_set(&me, k->q_b, k->w_b, x + 13, k->v_r);
+    ref_eval(&S->ref, t, ref);
+    if (control(&S->ctrl, &me, ref, tau) != ERR_NONE) return ST_MODEL;
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(tau[i])) return ST_CTRL;
+    return ST_OK;
+}
+
 static int closed_loop_rhs(Sim *S, double t, const double *x, double *dx) {
     S->nfev++;
     S->fail_t = t;
     for (int i = 0; i < 26; i++)
         if (!isfinite(x[i])) return ST_STATE;
     Kin k;
-    kinematics(&S->plant, x, &k);
-    Meas me;
-    memcpy(me.q_b, k.q_b, sizeof me.q_b);
-    memcpy(me.w_b, k.w_b, sizeof me.w_b);
-    memcpy(me.p_r, x + 13, sizeof me.p_r);
-    memcpy(me.v_r, k.v_r, sizeof me.v_r);
     RefSample ref;
-    ref_eval(&S->ref, t, &ref);
     double tau[3];
-    if (control(&S->ctrl, &me, &ref, tau) != ERR_NONE) return ST_MODEL;
-    for (int i = 0; i < 3; i++)
-        if (!isfinite(tau[i])) return ST_CTRL;
+    int rc = standalone_control(S, t, x, &k, &ref, tau);
+    if (rc != ST_OK) return rc;
     Sol s;
     if (model_solve(&S->plant, &k, tau, NULL, &s) != 0) return ST_MODEL;
     derivative_from(&k, &s, dx);
@@ -1340,10 +1359,7 @@ static PyObject *py_torque(PyObject *self, PyObject *const *args, Py_ssize_t nar
     ref_eval(&r, t, &rs);
     Meas me;
     const double *mv = BD(B[2]);
-    memcpy(me.q_b, mv, 32);
-    memcpy(me.w_b, mv + 4, 24);
-    memcpy(me.p_r, mv + 7, 24);
-    memcpy(me.v_r, mv + 10, 24);
+    meas_set(&me, mv, mv + 4, mv + 7, mv + 10);
     res = PyLong_FromLong(control(&c, &me, &rs, BD(B[3])));
 done:
     release(B, 4);
@@ -1428,17 +1444,9 @@ static PyObject *py_record(PyObject *self, PyObject *const *args, Py_ssize_t nar
         double *o = O + REC_COLS * j;
         double t = ts[j];
         Kin k;
-        kinematics(&S.plant, x, &k);
-        Meas me;
-        memcpy(me.q_b, k.q_b, 32);
-        memcpy(me.w_b, k.w_b, 24);
-        memcpy(me.p_r, x + 13, 24);
-        memcpy(me.v_r, k.v_r, 24);
         RefSample ref;
-        ref_eval(&S.ref, t, &ref);
         double tau[3], F[3];
-        int ok = control(&S.ctrl, &me, &ref, tau) == ERR_NONE && isfinite(tau[0]) &&
-                 isfinite(tau[1]) && isfinite(tau[2]);
+        int ok = standalone_control(&S, t, x, &k, &ref, tau) == ST_OK;
         Sol s;
         if (ok && model_solve(&S.plant, &k, tau, NULL, &s) == 0) {
             memcpy(F, s.F_r, 24);
@@ -1611,10 +1619,7 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
         MjKin k;
         map_velocities(&M, qpos, qvel, &k);
         Meas me;
-        memcpy(me.q_b, k.q_b, 32);
-        memcpy(me.w_b, k.w_b, 24);
-        memcpy(me.p_r, k.p_r, 24);
-        memcpy(me.v_r, k.v_r, 24);
+        meas_set(&me, k.q_b, k.w_b, k.p_r, k.v_r);
         RefSample rs;
         ref_eval(&R, t, &rs);
         double tau[3];
