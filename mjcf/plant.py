@@ -79,6 +79,12 @@ def _warnings(data: mujoco.MjData) -> list[str]:
     return [mujoco.mjtWarning(i).name for i in range(n) if data.warning[i].number > 0]
 
 
+def _warning_reason(data: mujoco.MjData) -> str:
+    """The reason a run ends for the warnings raised so far ("" when there are none)."""
+    warned = _warnings(data)
+    return f"MuJoCo warning {', '.join(warned)} by t = {data.time:.4f} s" if warned else ""
+
+
 class MuJoCoSimulator:
     """Closed-loop simulation of the MJCF twin with a thesis controller."""
 
@@ -265,9 +271,8 @@ class MuJoCoSimulator:
             mujoco.mj_step(m, d)
             step_time += time.perf_counter() - s0
             # warning counters are cumulative: looking once per sample catches every one
-            if (i + 1) % every == 0 and (warned := _warnings(d)):
+            if (i + 1) % every == 0 and (reason := _warning_reason(d)):
                 status = "non_finite"
-                reason = f"MuJoCo warning {', '.join(warned)} by t = {d.time:.4f} s"
                 break
             if (i + 1) % report_every == 0:
                 flush()
@@ -295,11 +300,7 @@ class MuJoCoSimulator:
             )  # fmt: skip
             step_time += seconds
             if code == fast.ST_WARNING:
-                warned = ", ".join(_warnings(d))
-                status, reason = "non_finite", f"MuJoCo warning {warned} by t = {d.time:.4f} s"
-            elif code == fast.ST_CTRL:
-                status = "non_finite"
-                reason = f"controller returned a non-finite torque at t = {t_fail:.4f} s"
+                status, reason = "non_finite", _warning_reason(d)
             elif code == fast.ST_MODEL:
                 raise ModelError(f"controller model evaluation failed at t = {t_fail:.4f} s")
             elif code != fast.ST_OK:
