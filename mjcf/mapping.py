@@ -320,16 +320,7 @@ class FreeBodyMap(_Common):
         """:meth:`joint_gap` of many states at once (rows of qpos)."""
         qpos_rows = np.asarray(qpos_rows, dtype=float).reshape(-1, self.model.nq)
         q = qpos_rows[:, self.robot_qpos + 3 : self.robot_qpos + 7]
-        q = q / np.linalg.norm(q, axis=1)[:, None]
-        w, x, y, z = q.T
-        R = np.stack(
-            [
-                np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)]),
-                np.column_stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]),
-                np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]),
-            ],
-            axis=1,
-        )
+        R = quat.to_matrices(q / np.linalg.norm(q, axis=1)[:, None])
         joint = qpos_rows[:, self.robot_qpos : self.robot_qpos + 3] - R @ self.lever_b
         return np.linalg.norm(joint - qpos_rows[:, self.ball_qpos : self.ball_qpos + 3], axis=1)
 

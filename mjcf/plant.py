@@ -35,6 +35,7 @@ import mujoco
 import numpy as np
 
 from ballbot.model import BallbotParams, SpatialModel, fast
+from ballbot.model import quaternion as quat
 from ballbot.model import state as S
 from ballbot.model.controllers import Measurement
 from ballbot.model.simulation import run_metadata, versions
@@ -370,14 +371,7 @@ class MuJoCoSimulator:
         v = states[:, S.MOM_R] / self.params.m_r + np.cross(w_r, lever)
         columns = [np.hypot(v[:, 0], v[:, 1]), np.abs(w_r[:, 2])]
         if self.variant == "imd":  # (ω_b − ω_r) · z_b, the robot joint's z rate
-            q = states[:, S.Q_B]
-            z_b = np.column_stack(
-                [
-                    2 * (q[:, 1] * q[:, 3] + q[:, 0] * q[:, 2]),
-                    2 * (q[:, 2] * q[:, 3] - q[:, 0] * q[:, 1]),
-                    1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2),
-                ]
-            )
+            z_b = quat.to_matrices(states[:, S.Q_B])[:, :, 2]
             columns.append(np.abs(np.sum((w_b - w_r) * z_b, axis=1)))
         else:
             columns.append(np.zeros(n))

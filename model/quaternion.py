@@ -85,6 +85,19 @@ def to_matrix(q: np.ndarray) -> np.ndarray:
     )
 
 
+def to_matrices(q: np.ndarray) -> np.ndarray:
+    """:func:`to_matrix` of many quaternions at once: rows of ``q`` (N, 4) → (N, 3, 3)."""
+    w, x, y, z = np.asarray(q, dtype=float).reshape(-1, 4).T
+    return np.stack(
+        [
+            np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)]),
+            np.column_stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]),
+            np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]),
+        ],
+        axis=1,
+    )
+
+
 def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``q ∘ v ∘ q*`` for a unit quaternion ``q`` and a 3-vector ``v``."""
     return product(product(q, pure(v)), conjugate(q))[1:]

@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import quaternion as quat
 from .fileio import atomic_target
 
 ARRAY_FIELDS = (
@@ -75,7 +76,7 @@ def attitude_series(q_b: np.ndarray, w_b: np.ndarray) -> tuple[np.ndarray, np.nd
     w, x, y, z = q.T
     psi = 2.0 * np.arctan2(z, w)
     psi = (psi + np.pi) % (2.0 * np.pi) - np.pi
-    zb0, zb1, zb2 = 2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)
+    zb0, zb1, zb2 = quat.to_matrices(q)[:, :, 2].T  # body z in W
     horizontal = np.hypot(zb0, zb1)
     tilt = np.arctan2(horizontal, zb2)
     upright = horizontal < 1e-300

@@ -102,3 +102,13 @@ def test_swing_rate_ignores_spin_about_the_body_axis():
     spin = 2.5 * quat.to_matrix(q)[:, 2]  # pure yaw about the tilted body z
     assert np.allclose(quat.swing_rate(q, spin), 0.0, atol=1e-14)
     assert np.linalg.norm(spin[:2]) > 0.5  # while ω_xy is far from zero
+
+
+def test_to_matrices_is_to_matrix_row_by_row():
+    rng = np.random.default_rng(3)
+    qs = rng.normal(size=(20, 4))
+    qs /= np.linalg.norm(qs, axis=1)[:, None]
+    many = quat.to_matrices(qs)
+    assert many.shape == (20, 3, 3)
+    for q, R in zip(qs, many, strict=True):
+        assert np.array_equal(R, quat.to_matrix(q))
