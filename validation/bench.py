@@ -35,6 +35,7 @@ from ballbot.model.simulation import versions
 from . import experiments as E
 from .checks import random_states
 from .scenarios import Scenario, make_simulator, run_all
+from .sweep import sweep_scenarios
 
 
 def _best_of(fn, repeats: int, number: int) -> float:
@@ -44,6 +45,22 @@ def _best_of(fn, repeats: int, number: int) -> float:
         t0 = time.perf_counter()
         for _ in range(number):
             fn()
+        best = min(best, (time.perf_counter() - t0) / number)
+    return float(best)
+
+
+def _best_steps(model, data, repeats: int, number: int, start=None) -> float:
+    """Smallest mean ``mj_step`` time (s) over ``repeats`` batches of ``number`` steps, each
+    batch from ``start`` = (qpos, qvel, ctrl), or from the home keyframe (set untimed)."""
+    best = np.inf
+    for _ in range(repeats):
+        if start is None:
+            mujoco.mj_resetDataKeyframe(model, data, 0)
+        else:
+            data.qpos[:], data.qvel[:], data.ctrl[:] = start
+        t0 = time.perf_counter()
+        for _ in range(number):
+            mujoco.mj_step(model, data)
         best = min(best, (time.perf_counter() - t0) / number)
     return float(best)
 
@@ -71,16 +88,8 @@ def step_costs(n_states: int = 5, number: int = 2000, repeats: int = 5) -> list[
             )
             # mj_step from the same state: each batch restarts there (the state then evolves
             # over the batch's ``number`` steps, as it does in a run)
-            qpos, qvel = smap.from_thesis(x)
-            best = np.inf
-            for _ in range(repeats):
-                data.qpos[:], data.qvel[:] = qpos, qvel
-                data.ctrl[:] = smap.ctrl(tau)
-                t0 = time.perf_counter()
-                for _ in range(number):
-                    mujoco.mj_step(mj, data)
-                best = min(best, (time.perf_counter() - t0) / number)
-            s_cost.append(best)
+            start = (*smap.from_thesis(x), smap.ctrl(tau))
+            s_cost.append(_best_steps(mj, data, repeats, number, start))
         integrator = INTEGRATOR_NAMES[int(mj.opt.integrator)]
         rows.append(
             {
@@ -102,14 +111,7 @@ def bare_mj_step_us(variant: str, number: int = 3000, repeats: int = 5) -> float
     (at rest: fewer solver iterations than a moving state needs)."""
     mj = build_model(None, variant)
     data = mujoco.MjData(mj)
-    best = np.inf
-    for _ in range(repeats):
-        mujoco.mj_resetDataKeyframe(mj, data, 0)
-        t0 = time.perf_counter()
-        for _ in range(number):
-            mujoco.mj_step(mj, data)
-        best = min(best, (time.perf_counter() - t0) / number)
-    return 1e6 * float(best)
+    return 1e6 * _best_steps(mj, data, repeats, number)
 
 
 def replay_mj_step_us(sim, n_steps: int, repeats: int = 3) -> float:
@@ -190,8 +192,7 @@ def sweep_throughput(sample: int = 4, jobs: int | None = None, grid: str = "samp
     """Runs per minute of sweep scenarios (both engines): ``sample`` runs per engine drawn from
     the default grid, or a whole grid (``"default"``, or ``"full"``: the thesis grids at 1° × 1 s
     over the thesis ranges, as ``ballbot validate --full`` runs them)."""
-    level = "full" if grid == "full" else "default"
-    scenarios = [s for s in E.scenarios(E.plan(level)) if s.name.startswith("sweep/")]
+    scenarios = sweep_scenarios("thesis" if grid == "full" else "default")
     if grid == "sample":
         rng = np.random.default_rng(0)
         picked = []
@@ -217,8 +218,8 @@ def sweep_throughput(sample: int = 4, jobs: int | None = None, grid: str = "samp
         "runs_per_minute": per_minute,
         "jobs": jobs or os.cpu_count(),
         "by_engine": by_engine,
-        "default_grid_runs": len([s for s in E.scenarios(E.plan("default")) if "sweep/" in s.name]),
-        "full_grid_runs": len([s for s in E.scenarios(E.plan("full")) if "sweep/" in s.name]),
+        "default_grid_runs": len(sweep_scenarios("default")),
+        "full_grid_runs": len(sweep_scenarios("thesis")),
         "grid_minutes_at_this_rate": len(scenarios) / per_minute,
         "failed": [n for n, r in results.items() if r.get("status") != "ok"],
     }
