@@ -194,32 +194,26 @@ def sim_spec(model, controller, reference, options) -> np.ndarray | None:
 
 def map_spec(state_map) -> np.ndarray:
     """Spec of a :mod:`ballbot.mjcf.mapping` state map (either form)."""
+    tree = state_map.form == "tree"
+    # the tree map keeps its indices and inertials in a Layout, the free-body map on itself
+    src = state_map.layout if tree else state_map
     spec = np.zeros(MAP_SIZE)
-    motors = [float(a) for a in state_map._motors]
-    spec[25:28] = motors
+    spec[0] = 0 if tree else 1
+    spec[1:5] = [src.ball_qpos, src.robot_qpos, src.ball_dof, src.robot_dof]
+    spec[23] = state_map.z_shift
+    spec[25:28] = [float(a) for a in state_map._motors]
     spec[28] = state_map.model.nu
-    if state_map.form == "tree":
-        L = state_map.layout
-        spec[0] = 0
-        spec[1:5] = [L.ball_qpos, L.robot_qpos, L.ball_dof, L.robot_dof]
-        spec[5:8] = L.slide_qpos
-        spec[8:11] = L.slide_dof
-        spec[11:20] = np.asarray(L.slide_axis, dtype=float).reshape(9)
-        spec[20:23] = L.ball_origin
-        spec[23] = state_map.z_shift
-        spec[29:31] = [L.m_b, L.m_r]
-        spec[31:34] = L.lever_b
-        spec[34:43] = np.asarray(L.I_b, dtype=float).reshape(9)
-        spec[43:52] = np.asarray(L.I_r, dtype=float).reshape(9)
+    spec[29:31] = [src.m_b, src.m_r]
+    spec[31:34] = src.lever_b
+    spec[34:43] = np.asarray(src.I_b, dtype=float).reshape(9)
+    spec[43:52] = np.asarray(src.I_r, dtype=float).reshape(9)
+    if tree:  # the ball's slide joints
+        spec[5:8] = src.slide_qpos
+        spec[8:11] = src.slide_dof
+        spec[11:20] = np.asarray(src.slide_axis, dtype=float).reshape(9)
+        spec[20:23] = src.ball_origin
     else:
-        M = state_map
-        spec[0] = 1
-        spec[1:5] = [M.ball_qpos, M.robot_qpos, M.ball_dof, M.robot_dof]
-        spec[23:25] = [M.z_shift, M.z_shift_robot]
-        spec[29:31] = [M.m_b, M.m_r]
-        spec[31:34] = M.lever_b
-        spec[34:43] = np.asarray(M.I_b, dtype=float).reshape(9)
-        spec[43:52] = np.asarray(M.I_r, dtype=float).reshape(9)
+        spec[24] = state_map.z_shift_robot
     return spec
 
 
