@@ -377,9 +377,7 @@ class SpatialModel:
         ``k``: the state's :meth:`kinematics`, if the caller has it already (the compiled path
         computes its own)."""
         if self.compiled:
-            x = np.ascontiguousarray(x, dtype=float)
-            if x.shape != (S.STATE_SIZE,):
-                raise ValueError(f"thesis state must have shape (26,), got {x.shape}")
+            x = np.ascontiguousarray(S.check_state(x))
             tau3 = np.ascontiguousarray(self._input_body(tau_b))
             out = np.empty(S.STATE_SIZE)
             if fast.core().derivative(self.spec, x, tau3, out):
