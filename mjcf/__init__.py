@@ -9,6 +9,7 @@
 from .builder import (
     IMD_FORMS,
     INTEGRATORS,
+    OPTION_SETS,
     TwinError,
     build_model,
     build_spec,
@@ -26,6 +27,7 @@ __all__ = [
     "IMD_FORMS",
     "INTEGRATORS",
     "MJCF_VARIANTS",
+    "OPTION_SETS",
     "QUALITY_NAMES",
     "FreeBodyMap",
     "Layout",

@@ -1,5 +1,6 @@
 <!--
-  Ballbot: a robot body balancing on a single ball, IMD variant (inverse mouse-ball drive: two body-frame torques).
+  Ballbot: a robot body balancing on a single ball, IMD variant (inverse mouse-ball drive: two
+  body-frame torques).
 
   Model of A. N. Inal, "3D Dynamic Modeling of a Spherical Wheeled Self-Balancing Mobile Robot",
   M.S. thesis, Bilkent University, 2012 (§3.2.3), parameters of its Table 3.3. See README.md for
@@ -10,42 +11,49 @@
   Actuators: ctrl u = (tau_x, tau_y) (N m, in the robot frame B) on robot_rot act +R_b u on the
   robot and -R_b u on the ball (thesis (3.50), (3.49)). Unlimited: the thesis states no limits.
   The body's yaw relative to the ball about body z is not actuated and not allowed to slip
-  (thesis constraint 4, (3.45)): a stiff damper on that axis, imd_damper, holds it.
-  Requires MuJoCo >= 3.2 (tested with 4.0.1).
+  (thesis constraint 4, (3.45)): the damper imd_damper holds it (see below and README.md).
+
+  Drop-in asset: this file sets nothing global (no compiler, option, size or keyframe) and every
+  name it defines besides the documented bodies, joints, actuators and sensors starts with
+  "ballbot_", so it can be included into any scene or attached (with a prefix) more than once.
+  The physics options it is accurate with live in scene_imd.xml; README.md says what other options
+  (MuJoCo's defaults, which MjSpec.attach gives) do to it.
+  Requires MuJoCo >= 3.2 (tested with 4.1.0).
 -->
 <mujoco model="ballbot_imd">
-  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-
-  <!-- Rolling without slip and ball yaw are contact constraints: elliptic friction cone, large
-       impratio and noslip iterations make them near-hard. implicitfast is required: the stiff
-       imd_damper below is unstable under RK4/Euler at this timestep. Its first-order
-       integration costs ~1 % in steady speed at 1 ms (see README.md). -->
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="100" solver="Newton"
-          iterations="100" tolerance="1e-12" noslip_iterations="20" noslip_tolerance="1e-12"
-          gravity="0 0 -9.81"/>
-
   <asset>
-    <texture name="ball" type="cube" builtin="checker" rgb1="0.85 0.35 0.2" rgb2="0.95 0.9 0.8"
-             width="64" height="64"/>
-    <material name="ball" texture="ball" texuniform="false"/>
-    <material name="body" rgba="0.3 0.4 0.7 1"/>
-    <material name="heading" rgba="0.95 0.8 0.1 1"/>
+    <texture name="ballbot_ball" type="cube" builtin="checker" rgb1="0.85 0.35 0.2"
+             rgb2="0.95 0.9 0.8" width="64" height="64"/>
+    <material name="ballbot_ball" texture="ballbot_ball" texuniform="false"/>
+    <material name="ballbot_body" rgba="0.3 0.4 0.7 1"/>
+    <material name="ballbot_heading" rgba="0.95 0.8 0.1 1"/>
   </asset>
 
   <default>
     <default class="ballbot">
       <joint damping="0" armature="0" frictionloss="0"/>
       <motor ctrllimited="false"/>
-      <default class="visual">
+      <default class="ballbot_visual">
         <geom contype="0" conaffinity="0" group="2" density="0"/>
       </default>
-      <default class="collision">
-        <!-- priority 1: the ball's contact parameters are used as they are, not mixed with the
-             floor's. condim 4: sliding + torsional friction; torsional 1 m x normal force holds
-             the ball's yaw (thesis constraint 3). solref time constant 2 ms (>= 2 timesteps),
-             solimp 0.9999: accelerations and contact forces within ~1e-4 of a hard contact. -->
-        <geom group="3" condim="4" priority="1" friction="2 1 0" solref="0.002 1"
-              solimp="0.9999 0.9999 0.001 0.5 2"/>
+      <default class="ballbot_collision">
+        <!-- priority 1: these contact parameters are used as they are, not mixed with the
+             floor's. solref time constant 2 ms (MuJoCo raises it to 2 timesteps when the step is
+             longer), solimp 0.9999: accelerations and contact forces within ~1e-4 of a hard
+             contact. Group 3, the Menagerie collision group. -->
+        <geom group="3" priority="1" solref="0.002 1" solimp="0.9999 0.9999 0.001 0.5 2"
+              density="0"/>
+        <default class="ballbot_ball_collision">
+          <!-- condim 4: sliding + torsional friction; torsional 1 m x normal force holds the
+               ball's yaw (thesis constraint 3); sliding 2: mu = 1 slips under the thesis's
+               manoeuvres -->
+          <geom condim="4" friction="2 1 0"/>
+        </default>
+        <default class="ballbot_body_collision">
+          <!-- the body and the strut meet the ground only in a fall: ordinary friction, with a
+               little rolling friction so that a fallen robot comes to rest -->
+          <geom condim="6" friction="1 0.005 0.005"/>
+        </default>
       </default>
     </default>
   </default>
@@ -61,44 +69,57 @@
            contact, so the difference from the thesis's diag(D_v, D_v, 0) does not act. -->
       <joint name="ball_rot" type="ball" damping="0.5"/>
       <inertial pos="0 0 0" mass="2.44" diaginertia="0.018 0.018 0.018"/>
-      <geom name="ball" class="collision" type="sphere" size="0.106"/>
-      <geom name="ball_visual" class="visual" type="sphere" size="0.106" material="ball"/>
+      <geom name="ballbot_ball" class="ballbot_ball_collision" type="sphere" size="0.106"/>
+      <geom name="ballbot_ball_visual" class="ballbot_visual" type="sphere" size="0.106"
+            material="ballbot_ball"/>
 
       <!-- robot body origin at its COM, l = 0.69 m above the ball centre -->
       <body name="robot" pos="0 0 0.69">
         <joint name="robot_rot" type="ball" pos="0 0 -0.69"/>
         <inertial pos="0 0 0" mass="51.66" diaginertia="12.59 12.48 0.66"/>
-        <geom name="body_visual" class="visual" type="cylinder" size="0.12 0.6" pos="0 0 0.05"
-              material="body"/>
-        <geom name="strut_visual" class="visual" type="cylinder" size="0.03 0.25" pos="0 0 -0.45"
-              material="body"/>
-        <geom name="heading_visual" class="visual" type="box" size="0.1 0.025 0.025"
-              pos="0.2 0 0.55" material="heading"/>
-        <site name="imu" pos="0 0 0"/>
+        <geom name="ballbot_body_visual" class="ballbot_visual" type="cylinder" size="0.12 0.6"
+              pos="0 0 0.05" material="ballbot_body"/>
+        <geom name="ballbot_strut_visual" class="ballbot_visual" type="cylinder"
+              size="0.03 0.017" pos="0 0 -0.567" material="ballbot_body"/>
+        <geom name="ballbot_heading_visual" class="ballbot_visual" type="box"
+              size="0.1 0.025 0.025" pos="0.2 0 0.55" material="ballbot_heading"/>
+        <!-- collision shapes of the body cylinder and of the strut between the ball and the
+             body (massless: the inertial above is the robot's) -->
+        <geom name="ballbot_body_collision" class="ballbot_body_collision" type="capsule"
+              size="0.12" fromto="0 0 -0.43 0 0 0.53"/>
+        <geom name="ballbot_strut_collision" class="ballbot_body_collision" type="capsule"
+              size="0.03" fromto="0 0 -0.554 0 0 -0.52"/>
+        <site name="ballbot_imu" pos="0 0 0"/>
       </body>
     </body>
   </worldbody>
 
+  <contact>
+    <!-- the strut reaches into the ball: never collide the robot with its own ball (also when a
+         scene disables MuJoCo's parent-child filter) -->
+    <exclude name="ballbot_ball_robot" body1="ball" body2="robot"/>
+  </contact>
+
   <actuator>
     <motor name="tau_x" class="ballbot" joint="robot_rot" gear="1 0 0 0 0 0"/>
     <motor name="tau_y" class="ballbot" joint="robot_rot" gear="0 1 0 0 0 0"/>
-    <!-- Constraint 4 as a stiff damper: torque -kv (omega_b - omega_r).z_B about body z, the z entry
-         of robot_rot's qvel; violation ~ tau_bz / kv. gain 0: its ctrl is ignored. -->
+    <!-- Constraint 4 as a damper: torque -kv (omega_b - omega_r).z_B about body z, the z entry
+         of robot_rot's qvel (gain 0: its ctrl is ignored). kv = 5 N m s/rad keeps every
+         integrator stable at time steps up to 5 ms in every situation: with the
+         ball off the ground (a fallen robot lies on its body and holds the ball up) the
+         relative yaw has the inertia I_r I_bz / (I_r + I_bz) = 0.0175 kg m2, and explicit
+         Euler needs kv dt / 0.0175 < 2 (kv < 7 at 5 ms; RK4: kv < 9.7). It slips by
+         tau_bz / kv (<= 0.11 rad/s on the thesis manoeuvres), which averages out on a steady
+         circle: with RK4 at 1 ms the steady speed, radius and yaw rate are within 0.06 % of the
+         thesis model over its whole IMD grid (README.md). -->
     <general name="imd_damper" class="ballbot" joint="robot_rot" gear="0 0 1 0 0 0"
-             gaintype="fixed" gainprm="0" biastype="affine" biasprm="0 0 -10000"/>
+             gaintype="fixed" gainprm="0" biastype="affine" biasprm="0 0 -5"/>
   </actuator>
 
   <sensor>
     <framequat name="body_quat" objtype="body" objname="robot"/>
-    <gyro name="body_gyro" site="imu"/>
+    <gyro name="body_gyro" site="ballbot_imu"/>
     <framepos name="ball_pos" objtype="body" objname="ball"/>
     <framelinvel name="ball_linvel" objtype="body" objname="ball"/>
   </sensor>
-
-  <keyframe>
-    <!-- upright at rest in contact equilibrium: ball centre at z = r - delta, delta = the static
-         penetration for this solref/solimp/timestep (a ball placed at exactly z = r has no
-         active contact at t = 0). Recomputed by ballbot.mjcf.build_model for other parameters. -->
-    <key name="home" qpos="0 0 -8.427016667e-09 1 0 0 0 1 0 0 0"/>
-  </keyframe>
 </mujoco>

@@ -17,7 +17,7 @@ Two forms of the IMD constraint 4 (relative yaw about body z held at zero):
 from __future__ import annotations
 
 import importlib.resources
-import shutil
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
@@ -34,6 +34,10 @@ INTEGRATORS = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
 }
 IMD_FORMS = ("damper", "frictionloss")
+# Physics options: the scene file's (what the model is accurate with), or MuJoCo's defaults —
+# what a scene without an <option> gives the included robot file, and what MjSpec.attach keeps
+# when the parent scene sets none (mjcf/README.md, "Options").
+OPTION_SETS = ("scene", "defaults")
 DEFAULT_IMD_FRICTIONLOSS = 1e4  # N m: far above any τ_bz the controllers ask for
 
 
@@ -57,9 +61,13 @@ def xml_path(variant: str = "ball_yaw", scene: bool = True, form: str = "tree") 
     return Path(str(importlib.resources.files("ballbot.mjcf") / (scene_file if scene else robot)))
 
 
-def _check(params, variant, integrator, imd, form="tree"):
+def _check(params, variant, integrator, imd, form="tree", option_set="scene"):
     if params is not None and not isinstance(params, BallbotParams):
         raise TypeError("params must be a BallbotParams")
+    if option_set not in OPTION_SETS:
+        raise TwinError(
+            f"unknown option set {option_set!r}; choose one of {', '.join(OPTION_SETS)}"
+        )
     xml_path(variant, form=form)  # validates the variant and form
     if integrator is not None and integrator not in INTEGRATORS:
         raise TwinError(
@@ -76,10 +84,16 @@ def build_spec(
     timestep: float | None = None,
     integrator: str | None = None,
     form: str = "tree",
+    option_set: str = "scene",
 ) -> mujoco.MjSpec:
-    """The shipped model as an ``MjSpec``, edited to ``params`` (None: Table 3.3 as shipped)."""
-    _check(params, variant, integrator, "damper", form)
+    """The shipped model as an ``MjSpec``, edited to ``params`` (None: Table 3.3 as shipped).
+
+    ``option_set="defaults"`` replaces the scene file's ``<option>`` by MuJoCo's defaults (then
+    ``timestep`` and ``integrator`` apply on top, and the gravity of ``params``)."""
+    _check(params, variant, integrator, "damper", form, option_set)
     spec = mujoco.MjSpec.from_file(str(xml_path(variant, scene, form)))
+    if option_set == "defaults":
+        spec.option = mujoco.MjSpec().option
     if timestep is not None:
         if not (np.isfinite(timestep) and timestep > 0):
             raise TwinError(f"timestep must be positive, got {timestep}")
@@ -88,11 +102,14 @@ def build_spec(
         spec.option.integrator = INTEGRATORS[integrator]
     if params is not None:
         _apply_params(spec, params, form)
+        if scene:  # a global option: the scene's, never the robot file's
+            spec.option.gravity = [0.0, 0.0, -params.g]
     return spec
 
 
 def _apply_params(spec: mujoco.MjSpec, p: BallbotParams, form: str = "tree") -> None:
     ball, robot = spec.body(N.BALL_BODY), spec.body(N.ROBOT_BODY)
+    l0, r0 = _shipped_lengths(spec, form)
     ball.pos = [0.0, 0.0, p.r]
     ball.mass = p.m_r
     ball.inertia = [p.I_r, p.I_r, p.I_r]
@@ -114,14 +131,42 @@ def _apply_params(spec: mujoco.MjSpec, p: BallbotParams, form: str = "tree") -> 
             damper.biasprm = [0.0, 0.0, -p.D_v, *list(damper.biasprm)[3:]]
     for name in (N.BALL_GEOM, N.BALL_VISUAL):
         spec.geom(name).size = [p.r, 0.0, 0.0]
-    # visuals follow the geometry: the strut spans the ball top to the body cylinder's bottom
-    body = spec.geom(N.BODY_VISUAL)
-    bottom = body.pos[2] - body.size[1]
-    top_of_ball = -p.l + p.r
-    strut = spec.geom(N.STRUT_VISUAL)
-    strut.size = [strut.size[0], max(0.5 * (bottom - top_of_ball), 0.01), 0.0]
-    strut.pos = [0.0, 0.0, 0.5 * (bottom + top_of_ball)]
-    spec.option.gravity = [0.0, 0.0, -p.g]
+    _place_body_geoms(spec, l0, r0, p)
+
+
+def _shipped_lengths(spec: mujoco.MjSpec, form: str) -> tuple[float, float]:
+    """(l, r) the spec's geometry was drawn for (read before :func:`_apply_params` edits it)."""
+    r0 = float(spec.geom(N.BALL_GEOM).size[0])
+    if form == "tree":
+        return float(spec.body(N.ROBOT_BODY).pos[2]), r0
+    return float(-spec.site(N.JOINT_SITE).pos[2]), r0
+
+
+def _place_body_geoms(spec: mujoco.MjSpec, l0: float, r0: float, p: BallbotParams) -> None:
+    """Fit the robot's visual and collision shapes (robot frame, origin at its COM) to l and r.
+
+    The shapes carry no mass (the inertial is the parameters'). The body keeps its top and is
+    shortened from below where a short l or a large ball would put its bottom less than the
+    shipped gap above the ball (a body collision shape reaching the floor would hold the robot
+    up); the strut spans the ball's top to the body's bottom, as drawn in the shipped files.
+    """
+    body, capsule = spec.geom(N.BODY_VISUAL), spec.geom(N.BODY_COLLISION)
+    strut, strut_capsule = spec.geom(N.STRUT_VISUAL), spec.geom(N.STRUT_COLLISION)
+    top = body.pos[2] + body.size[1]
+    bottom0 = body.pos[2] - body.size[1]
+    gap = bottom0 - (r0 - l0)  # body bottom above the ball's top in the shipped files (m)
+    ball_top = p.r - p.l
+    radius = capsule.size[0]
+    bottom = max(bottom0, ball_top + gap)
+    top = max(top, bottom + 2.0 * radius + 0.01)
+    body.pos = [body.pos[0], body.pos[1], 0.5 * (top + bottom)]
+    body.size = [body.size[0], 0.5 * (top - bottom), 0.0]
+    capsule.fromto = [0.0, 0.0, bottom + radius, 0.0, 0.0, top - radius]
+    strut.size = [strut.size[0], max(0.5 * (bottom - ball_top), 0.005), 0.0]
+    strut.pos = [0.0, 0.0, 0.5 * (bottom + ball_top)]
+    r_strut = strut_capsule.size[0]
+    lower = ball_top + r_strut
+    strut_capsule.fromto = [0.0, 0.0, lower, 0.0, 0.0, max(bottom + r_strut, lower + 1e-3)]
 
 
 def form_of(model: mujoco.MjModel) -> str:
@@ -221,17 +266,19 @@ def build_model(
     imd: str = "damper",
     scene: bool = True,
     form: str = "tree",
+    option_set: str = "scene",
 ) -> mujoco.MjModel:
-    """Compiled model (scene with floor by default) for ``params``, ``variant`` and ``form``.
+    """Compiled model (scene with floor by default) for ``params``, ``variant`` and ``form``,
+    with the scene file's physics options or MuJoCo's defaults (``option_set``).
 
     The ``home`` keyframe is re-placed at this model's static penetration.
     """
-    _check(params, variant, integrator, imd, form)
+    _check(params, variant, integrator, imd, form, option_set)
     if imd != "damper" and variant != "imd":
         raise TwinError("--imd applies to the imd variant only")
     if imd != "damper" and form != "tree":
         raise TwinError("the frictionloss IMD exists for the tree form only")
-    spec = build_spec(params, variant, scene, timestep, integrator, form)
+    spec = build_spec(params, variant, scene, timestep, integrator, form, option_set)
     model = spec.compile()
     if scene:
         _place_home(spec, model)
@@ -295,22 +342,47 @@ def export(params: BallbotParams, variant: str, out: str | Path, form: str = "tr
     """Write ``ballbot[_freebody][_imd].xml`` (robot, edited to ``params``) and its ``scene``
     file to ``out``.
 
-    The robot file is the spec's own XML output, so it loads anywhere with
-    ``mujoco.MjModel.from_xml_path``; the scene file is copied and includes it.
+    The robot file is the spec's own XML output without the ``<compiler>`` element MjSpec writes,
+    so, like the shipped file, it sets nothing global and can be included into any scene. The
+    scene file is the shipped one with its ``home`` keyframe (and gravity) for ``params``.
     """
     xml_path(variant, form=form)
     robot_name, scene_name = N.FILES[(variant, form)]
-    scene_spec = build_spec(params, variant, scene=True, form=form)
     robot_spec = build_spec(params, variant, scene=False, form=form)
-    delta_model = scene_spec.compile()
-    _place_home(robot_spec, delta_model)  # keyframe for this parameter set
+    model = build_model(params, variant, form=form)  # the scene, home keyframe placed
+    home = model.key_qpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, N.HOME_KEY)]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     robot_path = out / robot_name
-    robot_path.write_text(_header(params, variant) + robot_spec.to_xml())
+    robot_path.write_text(_header(params, variant) + _without_globals(robot_spec.to_xml()))
     scene_path = out / scene_name
-    shutil.copyfile(xml_path(variant, scene=True, form=form), scene_path)
+    scene_path.write_text(
+        f"<!-- Ballbot scene ({variant}) exported by ballbot-workbench; includes {robot_name} -->\n"
+        + _scene_for(xml_path(variant, scene=True, form=form), home, params.g)
+    )
     return [robot_path, scene_path]
+
+
+def _without_globals(xml: str) -> str:
+    """``MjSpec.to_xml`` output without its ``<compiler>`` element (the angles it writes are
+    quaternions, so the unit setting is not needed, and it would change an including scene)."""
+    root = ET.fromstring(xml)
+    for element in root.findall("compiler"):
+        root.remove(element)
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _scene_for(shipped: Path, home: np.ndarray, g: float) -> str:
+    """The shipped scene file's text with the ``home`` keyframe's qpos and the gravity set."""
+    root = ET.parse(shipped, ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))).getroot()
+    for key in root.iter("key"):
+        if key.get("name") == N.HOME_KEY:
+            key.set("qpos", " ".join(f"{v:.10g}" for v in home))
+    if g != 9.81:
+        option = root.find("option")
+        option.set("gravity", f"0 0 {-g:.10g}")
+    return ET.tostring(root, encoding="unicode") + "\n"
 
 
 def _header(params: BallbotParams, variant: str) -> str:

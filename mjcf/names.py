@@ -8,22 +8,38 @@ ROBOT_BODY = "robot"
 SLIDE_JOINTS = ("ball_x", "ball_y", "ball_z")
 BALL_JOINT = "ball_rot"  # the ball's rotation (ball joint; damping = D_v)
 ROBOT_JOINT = "robot_rot"  # the robot's rotation relative to the ball, at the ball centre
-BALL_GEOM = "ball"  # collision sphere
-BALL_VISUAL = "ball_visual"
-BODY_VISUAL = "body_visual"
-STRUT_VISUAL = "strut_visual"
-HEADING_VISUAL = "heading_visual"
-FLOOR_GEOM = "floor"
+# Everything else the robot files define is namespaced "ballbot_…" so that the files can be
+# included into any scene (mjcf/README.md, "Using it in another project").
+BALL_GEOM = "ballbot_ball"  # collision sphere
+BALL_VISUAL = "ballbot_ball_visual"
+BODY_VISUAL = "ballbot_body_visual"
+STRUT_VISUAL = "ballbot_strut_visual"
+HEADING_VISUAL = "ballbot_heading_visual"
+BODY_COLLISION = "ballbot_body_collision"  # capsule around the body cylinder
+STRUT_COLLISION = "ballbot_strut_collision"  # capsule over the strut between ball and body
+IMU_SITE = "ballbot_imu"
+BALL_ROBOT_EXCLUDE = "ballbot_ball_robot"  # <contact><exclude>: the strut reaches into the ball
+MATERIALS = ("ballbot_ball", "ballbot_body", "ballbot_heading")
+TEXTURES = ("ballbot_ball",)
+DEFAULT_CLASSES = (
+    "ballbot",
+    "ballbot_visual",
+    "ballbot_collision",
+    "ballbot_ball_collision",
+    "ballbot_body_collision",
+)
+SENSORS = ("body_quat", "body_gyro", "ball_pos", "ball_linvel")
+FLOOR_GEOM = "floor"  # scene files
 MOTORS = ("tau_x", "tau_y", "tau_z")  # body-frame torques on ROBOT_JOINT
 IMD_DAMPER = "imd_damper"  # IMD: stiff damper on ROBOT_JOINT's z axis (constraint 4)
-HOME_KEY = "home"
+HOME_KEY = "home"  # scene files: upright at rest at the static penetration
 
 # free-body form (two free bodies + an equality connect; mjcf/ballbot_freebody*.xml)
 BALL_FREE = "ball_free"
 ROBOT_FREE = "robot_free"
-BALL_SITE = "ball_centre"
-JOINT_SITE = "joint"  # on the robot at the ball centre: the torques' reference frame
-JOINT_EQUALITY = "joint"  # constraint 1 (3.21) as <connect>
+BALL_SITE = "ballbot_ball_centre"
+JOINT_SITE = "ballbot_joint"  # on the robot at the ball centre: the torques' reference frame
+JOINT_EQUALITY = "ballbot_joint"  # constraint 1 (3.21) as <connect>
 BALL_DAMPERS = ("ball_damping_x", "ball_damping_y", "ball_damping_z")
 
 # (variant, form) -> (robot file, scene file)

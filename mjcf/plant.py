@@ -59,6 +59,9 @@ class MuJoCoOptions:
         imd: IMD constraint form, ``damper`` (the file's) or ``frictionloss`` (tree form only).
         form: ``tree`` (ball joint at the ball centre) or ``freebody`` (two free bodies and an
             equality constraint; adds the ``joint_gap`` quality column).
+        option_set: physics options, ``scene`` (the scene file's) or ``defaults`` (MuJoCo's, as
+            ``MjSpec.attach`` into a scene without options gives them); ``timestep`` and
+            ``integrator`` apply on top.
         sample_rate: output samples per second (Hz).
         fall_tilt_deg: body tilt that ends the run as a fall (deg).
         implementation: closed loop in ``"compiled"`` C or ``"python"``; ``"auto"`` (default):
@@ -69,6 +72,7 @@ class MuJoCoOptions:
     integrator: str | None = None
     imd: str = "damper"
     form: str = "tree"
+    option_set: str = "scene"
     sample_rate: float = 100.0
     fall_tilt_deg: float = 60.0
     implementation: str = "auto"
@@ -97,7 +101,13 @@ class MuJoCoSimulator:
         self.params = params
         self.variant = variant
         self.model = build_model(
-            params, variant, opt.timestep, opt.integrator, opt.imd, form=opt.form
+            params,
+            variant,
+            opt.timestep,
+            opt.integrator,
+            opt.imd,
+            form=opt.form,
+            option_set=opt.option_set,
         )
         self.data = mujoco.MjData(self.model)
         self._scratch = mujoco.MjData(self.model)  # quality at sampled states

@@ -92,36 +92,94 @@ def test_built_models_run_without_warnings(variant, imd):
     assert all(data.warning[w].number == 0 for w in range(int(mujoco.mjtWarning.mjNWARNING)))
 
 
+@pytest.mark.parametrize("form", ["tree", "freebody"])
 @pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
-def test_names_module_matches_the_xml(variant):
-    robot = ET.parse(xml_path(variant, scene=False)).getroot()
-    scene = ET.parse(xml_path(variant, scene=True)).getroot()
+def test_names_module_matches_the_xml(variant, form):
+    """names.py spells every name the files define; the robot files define no global setting."""
+    robot = ET.parse(xml_path(variant, scene=False, form=form)).getroot()
+    scene = ET.parse(xml_path(variant, scene=True, form=form)).getroot()
     named = {
         tag: {e.get("name") for e in robot.iter(tag) if e.get("name")}
-        for tag in ("body", "joint", "geom", "key")
-    }  # defaults carry no names
+        for tag in ("body", "joint", "freejoint", "geom", "site", "material", "texture")
+    }
     assert named["body"] == {N.BALL_BODY, N.ROBOT_BODY}
-    assert named["joint"] == {*N.SLIDE_JOINTS, N.BALL_JOINT, N.ROBOT_JOINT}
+    if form == "tree":
+        assert named["joint"] == {*N.SLIDE_JOINTS, N.BALL_JOINT, N.ROBOT_JOINT}
+        assert named["site"] == {N.IMU_SITE}
+    else:
+        assert named["freejoint"] == {N.BALL_FREE, N.ROBOT_FREE}
+        assert named["site"] == {N.IMU_SITE, N.BALL_SITE, N.JOINT_SITE}
+        assert [e.get("name") for e in robot.find("equality")] == [N.JOINT_EQUALITY]
     assert named["geom"] == {
         N.BALL_GEOM,
         N.BALL_VISUAL,
         N.BODY_VISUAL,
         N.STRUT_VISUAL,
         N.HEADING_VISUAL,
+        N.BODY_COLLISION,
+        N.STRUT_COLLISION,
     }
-    assert named["key"] == {N.HOME_KEY}
+    assert named["material"] == set(N.MATERIALS) and named["texture"] == set(N.TEXTURES)
+    main = robot.find("default")  # MuJoCo's "main" class: the files must not change it
+    assert [e.tag for e in main] == ["default"] and not main.attrib
+    assert {e.get("class") for e in main.iter("default") if e is not main} == set(N.DEFAULT_CLASSES)
+    assert [e.get("name") for e in robot.find("contact")] == [N.BALL_ROBOT_EXCLUDE]
     actuators = [e.get("name") for e in robot.find("actuator")]
-    expected = list(N.MOTORS) if variant == "ball_yaw" else [*N.MOTORS[:2], N.IMD_DAMPER]
-    assert actuators == expected
+    motors = list(N.MOTORS) if variant == "ball_yaw" else [*N.MOTORS[:2], N.IMD_DAMPER]
+    assert actuators == (motors if form == "tree" else [*motors, *N.BALL_DAMPERS])
+    assert [e.get("name") for e in robot.find("sensor")] == list(N.SENSORS)
+    # nothing global in the robot file (mjcf/README.md, "Using it in another project")
+    assert {e.tag for e in robot} <= {"asset", "default", "worldbody", "contact", "equality",
+                                      "actuator", "sensor"}  # fmt: skip
     assert {e.get("name") for e in scene.iter("geom")} == {N.FLOOR_GEOM}
+    assert [e.get("name") for e in scene.iter("key")] == [N.HOME_KEY]
     # every element of the robot file is named (Menagerie convention)
     for section, tags in (
-        ("worldbody", ("body", "joint", "geom", "site")),
+        ("worldbody", ("body", "joint", "freejoint", "geom", "site")),
         ("actuator", ("motor", "general")),
         ("asset", ("texture", "material")),
     ):
         for tag in tags:
             assert all(e.get("name") for e in robot.find(section).iter(tag)), tag
+
+
+@pytest.mark.parametrize("form", ["tree", "freebody"])
+@pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
+def test_thesis_parameters_rebuild_the_shipped_file(variant, form):
+    """build_model(Table 3.3) edits nothing that matters: the same geoms and inertials as the
+    shipped scene (the shapes' placement rule reproduces the drawn files)."""
+    shipped = mujoco.MjModel.from_xml_path(str(xml_path(variant, form=form)))
+    built = build_model(BallbotParams.thesis(), variant, form=form)
+    for field in ("geom_size", "geom_pos", "geom_type", "body_pos", "body_mass", "body_inertia"):
+        assert np.allclose(getattr(shipped, field), getattr(built, field), atol=1e-12), field
+    for field in ("geom_quat",):  # capsules from fromto: either sign of the same rotation
+        assert np.allclose(np.abs(getattr(shipped, field)), np.abs(getattr(built, field))), field
+    assert np.allclose(shipped.key_qpos, built.key_qpos, atol=1e-12)  # home as shipped
+
+
+@pytest.mark.parametrize("seed", [3, 4, 5, 6])
+def test_body_shapes_follow_other_parameters(seed):
+    """For other l and r the body's shapes stay above the ball (the upright robot touches the
+    floor with its ball only) and the strut spans the ball's top to the body."""
+    p = random_params(np.random.default_rng(seed))
+    model = build_model(p, "ball_yaw")
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    assert [model.geom(c.geom2).name for c in data.contact[: data.ncon]] == [N.BALL_GEOM]
+    ball_top = data.xpos[model.body(N.BALL_BODY).id][2] + p.r
+
+    def span(name):  # (lowest, highest) z of an upright capsule or cylinder
+        g = model.geom(name).id
+        half = model.geom_size[g][1]
+        cap = model.geom_size[g][0] if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE else 0
+        return data.geom_xpos[g][2] - half - cap, data.geom_xpos[g][2] + half + cap
+
+    for name in (N.BODY_COLLISION, N.STRUT_COLLISION):
+        assert span(name)[0] >= ball_top - 1e-9
+    assert span(N.STRUT_VISUAL)[0] == pytest.approx(ball_top, abs=1e-9)
+    assert span(N.STRUT_VISUAL)[1] == pytest.approx(span(N.BODY_VISUAL)[0], abs=1e-9)
+    assert span(N.BODY_COLLISION) == pytest.approx(span(N.BODY_VISUAL), abs=1e-9)
 
 
 def test_bad_requests_are_refused():
@@ -295,13 +353,34 @@ def test_passive_fall_agrees_with_rk4(variant, imd):
     assert err <= SOFT * change
 
 
-def test_passive_fall_imd_damper_is_first_order_in_the_timestep():
-    """The shipped IMD file (damper, implicitfast) is first order: its error halves with the
-    time step (measured 7e-4 rad at 1 ms, 0.2 % of the 0.33 rad tilt change)."""
-    e1, change = _passive_fall("imd", "damper")
-    e2, _ = _passive_fall("imd", "damper", timestep=5e-4)
-    assert e1 < 0.005 * change
-    assert 1.6 < e1 / e2 < 2.4
+def _scaled_damper(monkeypatch, scale):
+    """Make build_model multiply the IMD damper's kv by ``scale`` (the file's kv otherwise)."""
+    from ballbot.mjcf import builder
+
+    original = builder.build_model
+
+    def scaled(*args, **kw):
+        model = original(*args, **kw)
+        damper = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, N.IMD_DAMPER)
+        model.actuator_biasprm[damper, 2] *= scale
+        return model
+
+    monkeypatch.setattr(__import__(__name__), "build_model", scaled)
+
+
+def test_passive_fall_imd_damper_converges_as_one_over_kv(monkeypatch):
+    """The shipped IMD damper is a penalty for constraint 4: its difference from the thesis
+    model is ∝ 1/kv. Measured on this fall: 5.6e-4 of the 0.33 rad tilt change at the file's
+    kv = 5 N m s/rad, then halving with each doubling (ratio 1.97 from 16 to 32 kv); the
+    extrapolation 2 e(32 kv) − e(16 kv) leaves the contact softness."""
+    e_file, change = _passive_fall("imd", "damper")
+    assert e_file < 1e-3 * change
+    errors = {}
+    for scale in (16, 32):
+        _scaled_damper(monkeypatch, scale)
+        errors[scale] = _passive_fall("imd", "damper")[0]
+    assert 1.8 < errors[16] / errors[32] < 2.2
+    assert 2 * errors[32] - errors[16] <= SOFT * change
 
 
 @pytest.fixture(scope="module")
@@ -352,15 +431,32 @@ def test_plant_records_a_fall(tmp_path):
     traj.save(tmp_path / "fell.npz")
 
 
-def test_damper_imd_quality_as_documented():
-    """The shipped IMD form (damper, implicitfast, kv = 1e4): violation ≈ τ_bz / kv."""
+def test_damper_imd_yaw_lags_by_the_spin_up_over_kv():
+    """The damper transmits the torque that spins the body up, I_bz ψ̈, only through a slip
+    (ω_b − ω_r)·z_b = τ_bz / kv: over the spiral-out the body's yaw falls behind the hard
+    (frictionloss) form by ∫ τ_bz / kv dt = I_bz Δψ̇ / kv (0.31 rad at Fig 4.3, kv = 5), and the
+    steady yaw rate is the same (the damper carries no mean torque on the steady circle)."""
     p = BallbotParams.thesis()
-    c = make_controller("pd", SpatialModel(p, "imd"), Gains(1000.0, 50.0))
-    traj = MuJoCoSimulator(p, "imd", c, CircleReference(np.radians(10), 5.0, 5.0)).run(10.0)
-    assert traj.ok
-    assert traj.residual("imd_rate").max() < 1e-3  # measured 3e-4 rad/s
-    assert traj.residual("ball_yaw_rate").max() < 1e-2  # measured 2.5e-3 rad/s
-    assert traj.residual("slip_speed").max() < 1e-3
+    ref = CircleReference(np.radians(10), 5.0, 10.0)
+    runs = {}
+    for imd in ("damper", "frictionloss"):
+        c = make_controller("id3d", SpatialModel(p, "imd"), Gains(1000, 200, 100, 50))
+        opts = MuJoCoOptions(imd=imd, integrator="RK4")
+        runs[imd] = MuJoCoSimulator(p, "imd", c, ref, opts).run(20.0)
+    damper, hard = runs["damper"], runs["frictionloss"]
+    assert damper.ok and hard.ok
+    model = build_model(p, "imd")
+    kv = -model.actuator_biasprm[model.actuator(N.IMD_DAMPER).id, 2]
+    late = damper.times >= 15.0
+    yaw_rate = np.mean(hard.yaw_rate[late])
+    predicted = p.I_b[2] * abs(yaw_rate) / kv
+    lag = np.abs(damper.yaw[late] - hard.yaw[late])
+    assert lag.mean() == pytest.approx(predicted, rel=0.15)
+    assert np.mean(damper.yaw_rate[late]) == pytest.approx(yaw_rate, rel=2e-3)
+    # its slip is the damper's torque over kv, and the other constraints hold as in the hard form
+    assert damper.residual("imd_rate").max() < 0.2  # measured 0.05 rad/s
+    assert damper.residual("slip_speed").max() < 1e-6
+    assert damper.residual("ball_yaw_rate").max() < 1e-4
 
 
 def test_cli_mujoco_engine_and_export(tmp_path):

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ballbot.mjcf import build_model, state_map
+from ballbot.mjcf import names as N
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 
@@ -209,8 +210,13 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
 # -- stages 3 and 5 -----------------------------------------------------------------------------
 
 
-def _open_loop(twin: Twin, variant, imd, integrator, timestep, x0, tau, horizon, form="tree"):
+def _open_loop(
+    twin: Twin, variant, imd, integrator, timestep, x0, tau, horizon, form="tree", kv_scale=1.0
+):
     model, smap, data = twin.build(variant, imd, integrator, timestep, form)
+    if kv_scale != 1.0:
+        damper = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, N.IMD_DAMPER)
+        model.actuator_biasprm[damper, 2] *= kv_scale
     smap.set_state(data, x0)
     data.ctrl[:] = twin.torque_sign * smap.ctrl(tau)
     n = round(horizon / model.opt.timestep)
@@ -220,7 +226,14 @@ def _open_loop(twin: Twin, variant, imd, integrator, timestep, x0, tau, horizon,
     return quat.swing_twist(k.q_b)[0], smap.ball_position(data.qpos)[:2], n * model.opt.timestep
 
 
+# The thesis model has no floor for the body: a horizon is compared only while the body stays
+# clear of it, i.e. below the tilt that ends closed-loop runs as a fall (the MJCF body's collision
+# shape meets the floor at ~65°).
+MAX_COMPARED_TILT = np.radians(60.0)
+
+
 def _reference(m, x0, tau, horizon):
+    """Tilt, ball position (x, y) and the largest tilt on the way of the standalone model."""
     sol = solve_ivp(
         lambda t, x: m.derivative(x, tau[: m.n_inputs]),
         (0, horizon),
@@ -228,25 +241,35 @@ def _reference(m, x0, tau, horizon):
         method="DOP853",
         rtol=1e-11,
         atol=1e-12,
+        dense_output=True,
     )
     x = sol.y[:, -1]
-    return quat.swing_twist(x[6:10])[0], x[13:15]
+    path = sol.sol(np.linspace(0.0, horizon, 101))[6:10].T
+    tilt = max(float(np.linalg.norm(quat.swing_twist(q)[0])) for q in path)
+    return quat.swing_twist(x[6:10])[0], x[13:15], tilt
+
+
+# The IMD damper is a penalty: its difference from constraint 4 is ∝ 1/kv (measured: halves with
+# every doubling of kv from 40 N m s/rad up). Stage 3 runs it at these multiples of the file's kv
+# and extrapolates to kv → ∞ (Richardson, ratio 2: removes the 1/kv and 1/kv² terms).
+DAMPER_KV_SCALES = (16.0, 32.0, 64.0)
 
 
 def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> list[dict]:
     """From the same state with the same constant torque, the tilt after 0.1–0.5 s.
 
-    RK4 forms are compared directly. The shipped IMD form integrates its stiff damper with the
-    first-order implicitfast, so its difference is ∝ dt (up to 8 % of the tilt change at 1 ms on
-    these fast random states): it is run at dt, dt/2, dt/4 and the Richardson extrapolation
-    (8 θ(dt/4) − 6 θ(dt/2) + θ(dt)) / 3 is compared — it must agree to the contact softness like
-    the others, i.e. the damper form converges to the thesis model.
+    Every form runs its file's (or the stated) integrator at 1 ms; all are RK4, so what may
+    remain is the contact softness. The IMD damper's own compliance is removed by extrapolating
+    in 1/kv (``DAMPER_KV_SCALES``); the file's raw difference is in the details. A horizon on
+    which the standalone body tilts beyond ``MAX_COMPARED_TILT`` is not compared: there the MJCF
+    body meets the floor, which the thesis model does not have (counted in the details).
     """
     out = []
     rng = np.random.default_rng(seed)
     for variant, imd, integrator, form in FORMS:
         m, cases = random_states(variant, rng, 3)
-        worst, worst_ball, worst_raw = 0.0, 0.0, 0.0
+        damper = variant == "imd" and imd == "damper"
+        worst, worst_ball, worst_raw, compared, skipped = 0.0, 0.0, 0.0, 0, 0
         for x0, tau in cases:
             tau = tau * 0.25
             theta0 = quat.swing_twist(x0[6:10])[0]
@@ -254,35 +277,46 @@ def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> lis
                 theta, ball, h_exact = _open_loop(
                     twin, variant, imd, integrator, None, x0, tau, h, form
                 )
-                theta_ref, ball_ref = _reference(m, x0, tau, h_exact)
+                theta_ref, ball_ref, tilt_max = _reference(m, x0, tau, h_exact)
+                if tilt_max > MAX_COMPARED_TILT:
+                    skipped += 1
+                    continue
+                compared += 1
                 change = np.linalg.norm(theta_ref - theta0) + 1e-9
                 worst_raw = max(worst_raw, np.linalg.norm(theta - theta_ref) / change)
-                if integrator is None and variant == "imd":
-                    # two-step Richardson on dt, dt/2, dt/4: removes the O(dt) and O(dt²) terms
-                    dt = 1e-3
-                    t2, b2, _ = _open_loop(twin, variant, imd, integrator, dt / 2, x0, tau, h, form)
-                    t4, b4, _ = _open_loop(twin, variant, imd, integrator, dt / 4, x0, tau, h, form)
-                    theta = (8 * t4 - 6 * t2 + theta) / 3
-                    ball = (8 * b4 - 6 * b2 + ball) / 3
+                if damper:
+                    runs = [
+                        _open_loop(twin, variant, imd, integrator, None, x0, tau, h, form, k)
+                        for k in DAMPER_KV_SCALES
+                    ]
+                    theta = (8 * runs[2][0] - 6 * runs[1][0] + runs[0][0]) / 3
+                    ball = (8 * runs[2][1] - 6 * runs[1][1] + runs[0][1]) / 3
                 worst = max(worst, np.linalg.norm(theta - theta_ref) / change)
                 worst_ball = max(worst_ball, np.linalg.norm(ball - ball_ref))
-        extrapolated = integrator is None and variant == "imd"
         label = f"{variant} ({form}, {imd}, {integrator or 'file integrator'})"
+        details = {
+            "max_ball_position_error_m": worst_ball,
+            "horizons_s": list(horizons),
+            "compared": compared,
+            "not_compared_body_at_floor": skipped,
+        }
+        if damper:
+            details["raw_error_over_change_at_file_kv"] = worst_raw
+            details["kv_scales"] = list(DAMPER_KV_SCALES)
+        tolerance = 10 * (1 - D_MIN)
         out.append(
             check(
                 f"horizon_{variant}_{imd}" + ("" if form == "tree" else "_freebody"),
                 3,
                 f"open-loop tilt after 0.1–0.5 s, {label}"
-                + (", Richardson-extrapolated" if extrapolated else ""),
+                + (", extrapolated to kv → ∞" if damper else ""),
                 worst,
-                10 * (1 - D_MIN),
+                tolerance,
                 "tilt error / tilt change; what may remain is the contact softness, O(1 − d_min) "
-                "relative, ×10 for its accumulation over the horizon",
-                {
-                    "max_ball_position_error_m": worst_ball,
-                    "horizons_s": list(horizons),
-                    "raw_error_over_change_at_1ms": worst_raw,
-                },
+                "relative, ×10 for its accumulation over the horizon"
+                + ("; the damper's 1/kv compliance extrapolated away" if damper else ""),
+                details,
+                passed=bool(worst <= tolerance and compared >= len(horizons)),
             )
         )
     return out
@@ -295,7 +329,7 @@ def stage5_convergence(twin: Twin, timesteps=(4e-3, 2e-3, 1e-3, 5e-4), horizon=0
         m = SpatialModel(BallbotParams.thesis(), variant)
         x0 = m.consistent_state(quat.from_axis_angle([1.0, 0.6, 0.0], np.radians(5.0)), (0, 0, 0.5))
         tau = np.zeros(3)
-        theta_ref, _ = _reference(m, x0, tau, horizon)
+        theta_ref, _, _ = _reference(m, x0, tau, horizon)
         errors = []
         for dt in timesteps:
             theta, _, _ = _open_loop(twin, variant, imd, "implicitfast", dt, x0, tau, horizon)

@@ -112,15 +112,15 @@ def scenarios(p: Plan) -> list[Scenario]:
                     keep_trajectory=variant == "ball_yaw",
                 )
             )
-        if "mujoco" in p.engines and variant == "ball_yaw":
+        if "mujoco" in p.engines:
             out.append(
                 Scenario(
-                    "fig4_3/ball_yaw/mujoco-freebody",
+                    f"fig4_3/{variant}/mujoco-freebody",
                     engine="mujoco",
-                    variant="ball_yaw",
+                    variant=variant,
                     mujoco_form="freebody",
                     duration=60.0 if p.level != "quick" else 30.0,
-                    keep_trajectory=True,
+                    keep_trajectory=variant == "ball_yaw",
                 )
             )
         if "mujoco" in p.engines and variant == "imd":
@@ -281,8 +281,9 @@ def closed_loop_checks(results: dict) -> list[dict]:
         (
             "imd",
             "mujoco",
-            0.03,
-            "the shipped damper under implicitfast is first order (stage 5): ∝ dt, 3 % allowed at 1 ms",
+            10 * (1 - D_MIN),
+            "the shipped IMD file (damper, RK4 at 1 ms): the contact softness as for ball_yaw; the "
+            "damper's slip, τ_bz / kv, averages out over a steady period (mean τ_bz = 0)",
         ),
         (
             "imd",
@@ -296,6 +297,13 @@ def closed_loop_checks(results: dict) -> list[dict]:
             10 * 4.5e-3,
             "free-body form under RK4: its softness κ ≈ 4.5e-3 (the joint equality adds to the "
             "contact; stage 2), ×10 for the closed loop",
+        ),
+        (
+            "imd",
+            "mujoco-freebody",
+            10 * 4.5e-3,
+            "free-body IMD file (damper, RK4): the free-body softness as for ball_yaw, the damper's "
+            "slip averaging out as in the tree file",
         ),
     ]
     for variant, engine, tol, why in pairs:
@@ -542,6 +550,7 @@ def forms_table(results: dict, checks: list[dict], trajectories: dict) -> dict:
         ),
         ("tree IMD, frictionloss + RK4", "instant_imd_", "fig4_3/imd/mujoco-frictionloss"),
         ("tree IMD, damper (ballbot_imd.xml)", None, "fig4_3/imd/mujoco"),
+        ("free-body IMD, damper (ballbot_freebody_imd.xml)", None, "fig4_3/imd/mujoco-freebody"),
     ):
         inst = [
             c

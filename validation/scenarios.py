@@ -11,6 +11,7 @@ stream them to disk.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -36,7 +37,7 @@ from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 from ballbot.model.trajectory import Trajectory
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2  # 2: the MuJoCo results also depend on the MJCF files and MuJoCo's version
 SERIES_RATE = 10.0  # Hz of the time series kept in a result (plots)
 
 
@@ -66,6 +67,7 @@ class Scenario:
     mujoco_imd: str = "damper"
     mujoco_timestep: float | None = None
     mujoco_form: str = "tree"
+    mujoco_option_set: str = "scene"  # "defaults": MuJoCo's options instead of the scene file's
     keep_trajectory: bool = False  # store the .npz beside the cached result
 
     def key(self) -> str:
@@ -73,6 +75,8 @@ class Scenario:
         d = asdict(self)
         d.pop("name")
         d.pop("keep_trajectory")
+        if self.engine == "mujoco":  # an edited XML file or another MuJoCo gives other results
+            d["twin"] = _twin_digest()
         blob = json.dumps({"v": CACHE_VERSION, **d}, sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
@@ -82,6 +86,19 @@ class Scenario:
     @property
     def ballbot_params(self) -> BallbotParams:
         return BallbotParams.from_mapping({**BallbotParams.thesis().to_dict(), **self.params})
+
+
+@functools.cache
+def _twin_digest() -> str:
+    """Hash of the shipped MJCF files and the MuJoCo version."""
+    import mujoco
+
+    from ballbot.mjcf import xml_path
+
+    h = hashlib.sha256(mujoco.__version__.encode())
+    for path in sorted(xml_path().parent.glob("*.xml")):
+        h.update(path.name.encode() + path.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def make_simulator(s: Scenario):
@@ -101,6 +118,7 @@ def make_simulator(s: Scenario):
             integrator=s.mujoco_integrator,
             imd=s.mujoco_imd,
             form=s.mujoco_form,
+            option_set=s.mujoco_option_set,
             sample_rate=s.sample_rate,
         )
         return MuJoCoSimulator(params, s.variant, controller, reference, options)
