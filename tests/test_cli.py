@@ -132,3 +132,24 @@ def test_console_script(tmp_path):
     )
     assert res.returncode == 2 and "invalid choice" in res.stderr and "Traceback" not in res.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_option_set_is_a_mujoco_flag(tmp_path, capsys):
+    out = tmp_path / "run"
+    flags = ["--engine", "standalone", "--option-set", "defaults"]
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", *flags, *FAST, "--out", str(out)])
+    assert info.value.code == 2
+    assert "--option-set do(es) not apply to --engine standalone" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_option_set_defaults_runs_on_mujoco(tmp_path):
+    """MuJoCo's own physics options instead of the scene file's, recorded in summary.json."""
+    out = tmp_path / "run"
+    flags = ["--engine", "mujoco", "--option-set", "defaults", "--variant", "ball_yaw"]
+    fast = ["--t-setup", "1", "--settle", "1", "--period", "2", "--duration", "4", "--quiet"]
+    assert main(["simulate", *flags, "--controller", "pd", *fast, "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["engine"] == "mujoco"
+    assert summary["options"]["option_set"] == "defaults"

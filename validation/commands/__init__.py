@@ -1,0 +1,16 @@
+"""The ``ballbot`` subcommands, one module each (``ballbot.validation.cli`` assembles them).
+
+Each command module has ``add_parser(subparsers)``, which registers its subcommand with its flags
+and ``func=run``, and ``run(args) -> int``, which returns the exit status or raises
+:class:`~ballbot.validation.commands.common.UsageError`.
+
+- ``common``: what several commands share: ``UsageError``/``EXIT_USAGE``, the number types for
+  argparse, ``Progress``, ``load_params``, the ``--jobs``/``--scheduler`` checks and pool.
+- ``simulate``: ``ballbot simulate``, one closed-loop scenario on either engine.
+- ``mjcf``: ``ballbot mjcf``, export the MJCF twin for a parameter set.
+- ``validate``: ``ballbot validate``, the staged cross-checks and the report.
+- ``sweep``: ``ballbot sweep``, the amplitude x period grids.
+- ``bench``: ``ballbot bench``, performance on this machine.
+- ``view``: ``ballbot view``, open a saved ``.rrd`` in the Rerun viewer.
+- ``rrd``: ``ballbot rrd``, saved trajectories to one Rerun recording.
+"""

@@ -1,0 +1,50 @@
+"""``ballbot bench``: model cost vs ``mj_step``, closed-loop real-time factors, sweep throughput
+(``ballbot.validation.bench`` does the work; imported when the command runs)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .common import UsageError
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    bench = subparsers.add_parser(
+        "bench",
+        help="measure model cost vs mj_step, closed-loop real-time factors, sweep throughput",
+        description="Performance in one run on this machine: the standalone derivative vs "
+        "mj_step on the same states, the Fig 4.3 closed loop on each engine and controller, and "
+        "sweep throughput for the default report's grids.",
+    )
+    bench.add_argument(
+        "--json", type=Path, default=None, metavar="FILE", help="also write the results as JSON"
+    )
+    bench.add_argument("--quick", action="store_true", help="shorter runs (a smoke test)")
+    bench.add_argument(
+        "--grid",
+        choices=("sample", "default", "full"),
+        default="sample",
+        help="sweep throughput over 4 runs per engine of the default grid (sample, default), the "
+        "whole default grid, or the full thesis grids at 1° × 1 s on both engines (full)",
+    )
+    bench.add_argument(
+        "--jobs", type=int, default=None, help="sweep processes (default: all cores)"
+    )
+    bench.set_defaults(func=run)
+    return bench
+
+
+def run(args) -> int:
+    from ballbot.validation.bench import bench, table, write_json
+
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.json is not None and args.json.is_dir():
+        raise UsageError(f"--json {args.json} is a folder; give a file name")
+    result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid)
+    print(table(result))
+    if args.json is not None:
+        write_json(result, args.json)
+        print(f"wrote {args.json}")
+    return 0

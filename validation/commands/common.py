@@ -1,0 +1,104 @@
+"""What several ``ballbot`` commands share: usage errors, argparse number types, progress output,
+the parameter set from ``--params``/``--damping``, and the ``--jobs``/``--scheduler`` pool."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from ballbot.model import BallbotParams
+
+EXIT_USAGE = 2
+ENGINES = ("standalone", "mujoco")
+
+
+class UsageError(Exception):
+    """Bad input from the user: printed as ``ballbot: error: …`` with exit status 2."""
+
+
+def _number(kind: str, minimum: float | None = None, strict: bool = True):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{kind} must be finite, got {text!r}")
+        if minimum is not None and (value <= minimum if strict else value < minimum):
+            relation = ">" if strict else ">="
+            raise argparse.ArgumentTypeError(f"{kind} must be {relation} {minimum:g}, got {text}")
+        return value
+
+    return parse
+
+
+positive = _number("value", 0.0)
+non_negative = _number("value", 0.0, strict=False)
+
+
+def require_folder(flag: str, path: Path | None) -> None:
+    """Reject a ``path`` given for ``flag`` that exists and is not a folder (None: not given)."""
+    if path is not None and path.exists() and not path.is_dir():
+        raise UsageError(f"{flag} {path} exists and is not a folder")
+
+
+class Progress:
+    """Progress on stderr: a rewriting line on a terminal, a line per 10 % otherwise."""
+
+    def __init__(self, label: str, enabled: bool = True) -> None:
+        self.label = label
+        self.enabled = enabled
+        self.tty = sys.stderr.isatty()
+        self.next_mark = 0.1
+        self.t0 = time.perf_counter()
+
+    def __call__(self, done: float, total: float) -> None:
+        if not self.enabled:
+            return
+        frac = done / total if total > 0 else 1.0
+        elapsed = time.perf_counter() - self.t0
+        line = f"{self.label}: {done:7.2f}/{total:g} s simulated ({100 * frac:5.1f} %), {elapsed:.1f} s"
+        if self.tty:
+            sys.stderr.write("\r" + line + ("\n" if frac >= 1.0 else ""))
+            sys.stderr.flush()
+        elif frac >= self.next_mark - 1e-9:
+            sys.stderr.write(line + "\n")
+            while self.next_mark <= frac + 1e-9:
+                self.next_mark += 0.1
+
+
+def load_params(args) -> BallbotParams:
+    params = BallbotParams.from_toml(args.params) if args.params else BallbotParams.thesis()
+    if args.damping is not None:
+        params = BallbotParams.from_mapping({**params.to_dict(), "D_v": args.damping})
+    return params
+
+
+def _executor_flags(args) -> None:
+    """--jobs and --scheduler: well-formed, and not both (the cluster has its own workers)."""
+    from ballbot.validation.scenarios import SchedulerError, parse_scheduler
+
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.scheduler is not None:
+        if args.jobs is not None:
+            raise UsageError(
+                "--jobs applies to local processes; with --scheduler the cluster's "
+                "workers run the scenarios"
+            )
+        try:
+            parse_scheduler(args.scheduler)
+        except SchedulerError as exc:
+            raise UsageError(str(exc)) from None
+
+
+def _open_pool(args):
+    from ballbot.validation.scenarios import SchedulerError, open_pool
+
+    try:
+        return open_pool(args.jobs, args.scheduler)
+    except SchedulerError as exc:
+        raise UsageError(str(exc)) from None

@@ -1,0 +1,58 @@
+"""``ballbot mjcf``: export the MJCF twin (robot and scene files) for a parameter set."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ballbot.mjcf import FORMS, MJCF_VARIANTS, export
+from ballbot.model import ParameterError
+from ballbot.validation.staging import StagedOutput
+
+from .common import UsageError, load_params, non_negative, require_folder
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    exp = subparsers.add_parser(
+        "mjcf",
+        help="export the MJCF twin for a parameter set (standalone XML for other projects)",
+        description="Write DIR/ballbot.xml (or ballbot_imd.xml), the robot edited to the given "
+        "parameters, and its scene file with floor and light.",
+    )
+    exp.add_argument("--variant", choices=MJCF_VARIANTS, default="ball_yaw")
+    exp.add_argument(
+        "--params",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="parameter file (default: thesis Table 3.3)",
+    )
+    exp.add_argument(
+        "--damping",
+        type=non_negative,
+        default=None,
+        metavar="D_v",
+        help="ball-ground viscous damping D_v, N m s/rad",
+    )
+    exp.add_argument(
+        "--form",
+        choices=FORMS,
+        default="tree",
+        help="tree (default) or freebody (two free bodies + equality constraint)",
+    )
+    exp.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    exp.set_defaults(func=run)
+    return exp
+
+
+def run(args) -> int:
+    try:
+        params = load_params(args)
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
+    require_folder("--out", args.out)
+    with StagedOutput(args.out) as stage:
+        written = export(params, args.variant, stage, form=args.form)
+    for path in written:
+        print(f"wrote {args.out / path.name}")
+    return 0

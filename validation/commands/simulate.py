@@ -1,0 +1,467 @@
+"""``ballbot simulate``: one closed-loop scenario on the standalone model or the MuJoCo twin.
+
+Writes ``trajectory.npz``, ``summary.json`` and PNG plots into ``--out``. Bad flags or files end
+with a message naming the problem and exit status 2, before anything is written; a run that falls
+or diverges writes its (complete) record with the failure recorded and exits with status 2 as well.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ballbot.mjcf import (
+    FORMS,
+    IMD_FORMS,
+    INTEGRATORS,
+    MJCF_VARIANTS,
+    OPTION_SETS,
+    MuJoCoOptions,
+    MuJoCoSimulator,
+)
+from ballbot.model import VARIANTS, ParameterError, SpatialModel
+from ballbot.model.analysis import steady_metrics_for
+from ballbot.model.controllers import (
+    CONTROLLERS,
+    DEFAULT_GAINS,
+    TILT_RATES,
+    Gains,
+    make_controller,
+)
+from ballbot.model.references import REFERENCES, make_reference
+from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
+from ballbot.model.spatial import RESIDUAL_NAMES
+from ballbot.validation import plots
+from ballbot.validation.staging import StagedOutput
+from ballbot.viz.stream import LiveSession
+
+from .common import (
+    ENGINES,
+    EXIT_USAGE,
+    Progress,
+    UsageError,
+    _number,
+    load_params,
+    non_negative,
+    positive,
+    require_folder,
+)
+
+STANDALONE_ONLY = ("rtol", "atol", "max_step", "reset_interval")
+MUJOCO_ONLY = ("timestep", "integrator", "option_set", "imd", "form")
+
+# Constraint residuals proper (thesis constraints 1–4); the quaternion norm is bookkeeping.
+CONSTRAINT_RESIDUALS = tuple(n for n in RESIDUAL_NAMES if n != "quaternion_norm")
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    sim = subparsers.add_parser(
+        "simulate",
+        help="run one closed-loop scenario and write trajectory, summary and plots",
+        description="Run one closed-loop scenario (thesis §3.3, §4.3) and write "
+        "DIR/trajectory.npz, DIR/summary.json and PNG plots.",
+    )
+    sim.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="standalone",
+        help="simulator (default: standalone thesis model)",
+    )
+    sim.add_argument(
+        "--variant",
+        choices=VARIANTS,
+        default="ball_yaw",
+        help="3D model variant, thesis §3.2 (default: ball_yaw)",
+    )
+    sim.add_argument(
+        "--controller",
+        choices=CONTROLLERS,
+        default="id3d",
+        help="attitude controller, thesis §4.1 (default: id3d)",
+    )
+    sim.add_argument(
+        "--reference",
+        choices=REFERENCES,
+        default="circle",
+        help="attitude reference (default: circle, thesis (4.6)-(4.7))",
+    )
+    sim.add_argument(
+        "--amplitude",
+        type=non_negative,
+        default=10.0,
+        metavar="DEG",
+        help="reference amplitude A_max in degrees (default 10)",
+    )
+    sim.add_argument(
+        "--period",
+        type=positive,
+        default=5.0,
+        metavar="S",
+        help="reference period t_cycle in seconds (default 5)",
+    )
+    sim.add_argument(
+        "--t-setup",
+        type=non_negative,
+        default=10.0,
+        metavar="S",
+        help="spiral-out duration in seconds (default 10)",
+    )
+    sim.add_argument(
+        "--heading",
+        type=_number("heading"),
+        default=0.0,
+        metavar="DEG",
+        help="direction of travel for --reference line, degrees from x (default 0)",
+    )
+    sim.add_argument(
+        "--duration",
+        type=positive,
+        default=60.0,
+        metavar="S",
+        help="simulated time in seconds (default 60)",
+    )
+    sim.add_argument(
+        "--kp",
+        type=non_negative,
+        default=None,
+        help="tilt P gain (pd, id3d: N m/rad; id25: 1/s²); default per controller: "
+        + ", ".join(f"{k} {g.kp:g}" for k, g in DEFAULT_GAINS.items()),
+    )
+    sim.add_argument(
+        "--kd",
+        type=non_negative,
+        default=None,
+        help="tilt D gain (pd, id3d: N m s/rad; id25: 1/s); default per controller: "
+        + ", ".join(f"{k} {g.kd:g}" for k, g in DEFAULT_GAINS.items()),
+    )
+    sim.add_argument(
+        "--kp-yaw",
+        type=non_negative,
+        default=100.0,
+        help="yaw P gain, N m/rad (default 100; not used by the IMD)",
+    )
+    sim.add_argument(
+        "--kd-yaw",
+        type=non_negative,
+        default=50.0,
+        help="yaw D gain, N m s/rad (default 50; not used by the IMD)",
+    )
+    sim.add_argument(
+        "--feedforward",
+        action="store_true",
+        help="add reference acceleration feed-forward (id25, id3d; off in the thesis)",
+    )
+    sim.add_argument(
+        "--tilt-rate",
+        choices=TILT_RATES,
+        default="world",
+        help="tilt rate in the D term: world = ω_b,xy (thesis/DESIGN §4, default), "
+        "swing = exact rate of the swing angles (differs when the body yaws, e.g. the IMD)",
+    )
+    sim.add_argument(
+        "--damping",
+        type=non_negative,
+        default=None,
+        metavar="D_v",
+        help="ball-ground viscous damping D_v, N m s/rad (default 0.5, erratum E6)",
+    )
+    sim.add_argument(
+        "--params",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="parameter file (keys: m_b, I_b, m_r, I_r, l, r, D_v, g)",
+    )
+    sim.add_argument(
+        "--settle",
+        type=non_negative,
+        default=10.0,
+        metavar="S",
+        help="time after t_setup before the steady window starts (default 10)",
+    )
+    sim.add_argument(
+        "--rtol", type=positive, default=None, help="integrator rtol (standalone; default 1e-5)"
+    )
+    sim.add_argument(
+        "--atol", type=positive, default=None, help="integrator atol (standalone; default 1e-8)"
+    )
+    sim.add_argument(
+        "--max-step",
+        type=positive,
+        default=None,
+        metavar="S",
+        help="largest integrator step (standalone; default 0.1 s)",
+    )
+    sim.add_argument(
+        "--reset-interval",
+        type=non_negative,
+        default=None,
+        metavar="S",
+        help="reset to the constraint manifold every S seconds (standalone; default 1; 0 = never)",
+    )
+    sim.add_argument(
+        "--sample-rate",
+        type=positive,
+        default=100.0,
+        metavar="HZ",
+        help="output samples per second (default 100)",
+    )
+    sim.add_argument(
+        "--fall-tilt",
+        type=positive,
+        default=60.0,
+        metavar="DEG",
+        help="tilt that ends the run as a fall (default 60)",
+    )
+    sim.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    sim.add_argument(
+        "--timestep",
+        type=positive,
+        default=None,
+        metavar="S",
+        help="MuJoCo time step (engine mujoco; default: the XML file's, 0.001)",
+    )
+    sim.add_argument(
+        "--integrator",
+        choices=tuple(INTEGRATORS),
+        default=None,
+        help="MuJoCo integrator (engine mujoco; default: the scene file's, RK4)",
+    )
+    sim.add_argument(
+        "--option-set",
+        choices=OPTION_SETS,
+        default=None,
+        help="MuJoCo physics options (engine mujoco): scene (the scene file's, default) or "
+        "defaults (MuJoCo's own, what MjSpec.attach into a scene without options gives)",
+    )
+    sim.add_argument(
+        "--imd",
+        choices=IMD_FORMS,
+        default=None,
+        help="MuJoCo form of the IMD constraint (engine mujoco, variant imd): damper (the XML "
+        "file's, default) or frictionloss (a hard dof constraint set from Python)",
+    )
+    sim.add_argument(
+        "--form",
+        choices=FORMS,
+        default=None,
+        help="MuJoCo formulation (engine mujoco): tree (ball joint at the ball centre, default) or "
+        "freebody (two free bodies joined by an equality constraint, as the thesis derives it)",
+    )
+    sim.add_argument(
+        "--rrd",
+        type=Path,
+        default=None,
+        metavar="FILE.rrd",
+        help="save the run as a Rerun recording (3D scene, plots, blueprint)",
+    )
+    live = sim.add_mutually_exclusive_group()
+    live.add_argument(
+        "--spawn",
+        action="store_true",
+        help="stream the run live to a local Rerun viewer while it simulates",
+    )
+    live.add_argument(
+        "--connect",
+        default=None,
+        metavar="URL",
+        help="stream the run live to a running viewer/server "
+        "(e.g. rerun+http://127.0.0.1:9876/proxy)",
+    )
+    live.add_argument(
+        "--serve",
+        action="store_true",
+        help="serve the run (gRPC + web viewer on 127.0.0.1) for a browser; keeps "
+        "serving after the run until Ctrl-C",
+    )
+    sim.add_argument("--quiet", action="store_true", help="no progress output")
+    sim.set_defaults(func=run)
+    return sim
+
+
+def _engine_flags(args) -> None:
+    """Reject flags of the other engine instead of silently ignoring them."""
+    other = MUJOCO_ONLY if args.engine == "standalone" else STANDALONE_ONLY
+    given = [name for name in other if getattr(args, name) is not None]
+    if given:
+        flags = ", ".join("--" + name.replace("_", "-") for name in given)
+        raise UsageError(f"{flags} do(es) not apply to --engine {args.engine}")
+    if args.engine == "mujoco" and args.variant not in MJCF_VARIANTS:
+        raise UsageError(
+            f"--engine mujoco models the variants {', '.join(MJCF_VARIANTS)}, not {args.variant} "
+            "(a contact holds the ball's yaw; the unconstrained/damped variants leave it free)"
+        )
+    if args.imd is not None and args.variant != "imd":
+        raise UsageError("--imd applies to --variant imd only")
+
+
+def make_simulator(args, params, model, controller, reference):
+    """The chosen engine's simulator; raises UsageError for invalid engine options."""
+    try:
+        if args.engine == "standalone":
+            options = SimulationOptions(
+                rtol=1e-5 if args.rtol is None else args.rtol,
+                atol=1e-8 if args.atol is None else args.atol,
+                max_step=0.1 if args.max_step is None else args.max_step,
+                reset_interval=1.0 if args.reset_interval is None else args.reset_interval,
+                sample_rate=args.sample_rate,
+                fall_tilt_deg=args.fall_tilt,
+            )
+            return StandaloneSimulator(model, controller, reference, options)
+        options = MuJoCoOptions(
+            timestep=args.timestep,
+            integrator=args.integrator,
+            option_set=args.option_set or "scene",
+            imd=args.imd or "damper",
+            form=args.form or "tree",
+            sample_rate=args.sample_rate,
+            fall_tilt_deg=args.fall_tilt,
+        )
+        return MuJoCoSimulator(params, args.variant, controller, reference, options)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def run(args) -> int:
+    _engine_flags(args)
+    try:
+        params = load_params(args)
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
+    default = DEFAULT_GAINS[args.controller]
+    gains = Gains(
+        kp=default.kp if args.kp is None else args.kp,
+        kd=default.kd if args.kd is None else args.kd,
+        kp_yaw=args.kp_yaw,
+        kd_yaw=args.kd_yaw,
+    )
+    if args.reference == "circle" and args.duration < args.t_setup + args.settle + args.period:
+        raise UsageError(
+            f"--duration {args.duration:g} s leaves no whole period of {args.period:g} s after "
+            f"--t-setup {args.t_setup:g} s + --settle {args.settle:g} s for the steady window"
+        )
+    try:
+        model = SpatialModel(params, args.variant)
+        controller = make_controller(
+            args.controller, model, gains, feedforward=args.feedforward, tilt_rate=args.tilt_rate
+        )
+        reference = make_reference(
+            args.reference,
+            math.radians(args.amplitude),
+            args.period,
+            args.t_setup,
+            math.radians(args.heading),
+        )
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    require_folder("--out", args.out)
+
+    if args.rrd is not None and args.rrd.is_dir():
+        raise UsageError(f"--rrd {args.rrd} is a folder; give a file name such as run.rrd")
+    label = f"{args.engine} {args.variant}/{args.controller}"
+    sim = make_simulator(args, params, model, controller, reference)
+    session = LiveSession(
+        args.rrd, args.spawn, args.connect, args.serve, prefix=args.engine, recording_name=label
+    )
+    with session:
+        traj = sim.run(
+            args.duration,
+            progress=Progress(label, not args.quiet),
+            on_samples=session.on_samples if session.active else None,
+        )
+        session.finish(traj)
+    traj.metadata["command"] = ["ballbot", *args.argv]
+    summary = make_summary(traj, args)
+
+    with StagedOutput(args.out) as stage:
+        traj.save(stage / "trajectory.npz")
+        (stage / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        window = summary["steady"]["window"] if summary["steady"] else None
+        for name, make in plots.FIGURES.items():
+            plots.save(make(traj, window), stage / name)
+
+    if traj.status != "ok":
+        print(
+            f"ballbot: error: run ended early ({traj.status}): {traj.metadata['reason']}; "
+            f"the partial record is in {args.out}",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    if not args.quiet:
+        s = summary["steady"]
+        if s:
+            print(
+                f"steady ({s['window']['t_start']:.2f}-{s['window']['t_end']:.2f} s): "
+                f"speed {s['speed_mps']:.4f} m/s, radius {s['radius_m']:.4f} m, "
+                f"yaw rate {s['yaw_rate_radps']:.4g} rad/s, attitude error rms "
+                f"{summary['attitude_error_deg']['rms_steady']:.4g} deg"
+            )
+        print(f"wrote {args.out}/trajectory.npz, summary.json, {', '.join(plots.FIGURES)}")
+    return 0
+
+
+def make_summary(traj, args) -> dict:
+    """``summary.json`` content: status, steady figures with their window, errors, residuals."""
+    steady = None
+    note = ""
+    period = args.period if args.reference == "circle" else None
+    if traj.ok:
+        try:
+            m = steady_metrics_for(traj, args.reference, args.period, args.t_setup, args.settle)
+            steady = {
+                "speed_mps": m.speed_mps,
+                "radius_m": m.radius_m,
+                "radius_fit_m": m.radius_fit_m,
+                "yaw_rate_radps": m.yaw_rate_radps,
+                "window": {**m.window.__dict__},
+                "window_rule": "whole reference periods ending at the last sample, starting no "
+                "earlier than t_setup + settle"
+                if period
+                else "[start + settle, end]",
+            }
+            errors = {
+                "rms_steady": m.attitude_error_rms_deg,
+                "max_steady": m.attitude_error_max_deg,
+            }
+        except ValueError as exc:
+            note = str(exc)
+            errors = {"rms_steady": None, "max_steady": None}
+    else:
+        note = f"run ended early: {traj.metadata.get('reason', '')}"
+        errors = {"rms_steady": None, "max_steady": None}
+    err_all = np.degrees(np.linalg.norm(traj.attitude_error, axis=1))
+    errors["max_overall"] = float(err_all.max()) if len(err_all) else None
+    residuals = {name: float(traj.residual(name).max()) for name in traj.residual_names}
+    meta = traj.metadata
+    return {
+        "status": traj.status,
+        "reason": meta.get("reason", ""),
+        "engine": meta.get("engine"),
+        "variant": meta.get("variant"),
+        "controller": meta.get("controller"),
+        "reference": meta.get("reference"),
+        "parameters": meta.get("parameters"),
+        "duration_s": meta.get("duration"),
+        "t_end_s": meta.get("t_end"),
+        "steady": steady,
+        "steady_note": note,
+        "attitude_error_deg": errors,
+        "max_constraint_residual": max(
+            (residuals[n] for n in CONSTRAINT_RESIDUALS if n in residuals), default=None
+        ),
+        "residuals_max": residuals,
+        "max_torque_Nm": float(np.nanmax(np.abs(traj.tau_b))) if len(traj) else None,
+        "max_ball_speed_mps": float(np.linalg.norm(traj.v_r[:, :2], axis=1).max())
+        if len(traj)
+        else None,
+        "wall_time_s": meta.get("wall_time_s"),
+        "n_function_evaluations": meta.get("n_function_evaluations"),
+        "options": meta.get("options"),
+        "versions": meta.get("versions"),
+        "command": meta.get("command"),
+    }

@@ -1,0 +1,96 @@
+"""``ballbot sweep``: the amplitude x period grids, locally or on a Dask cluster
+(``ballbot.validation.sweep`` does the work; imported when the command runs)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .common import ENGINES, _executor_flags, _open_pool, require_folder
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    sw = subparsers.add_parser(
+        "sweep",
+        help="run the amplitude x period grids (Figs 4.12-4.14), locally or on a Dask cluster",
+        description="The sweep/... scenarios of the validation (3D ID circles over amplitude x "
+        "period), one JSON line per finished run in DIR/results.jsonl, DIR/summary.json at the "
+        "end (counts, wall time, runs per minute, the grids of steady speed, radius, yaw rate, "
+        "attitude error). Results are cached: the same command resumes an interrupted sweep. "
+        "Failed runs are recorded, not fatal.",
+    )
+    sw.add_argument(
+        "--grid",
+        choices=("thesis", "default", "quick"),
+        default="default",
+        help="thesis: 1 deg x 1 s over the thesis's ranges (ball_yaw A 3-15 deg, T 2-10 s; imd "
+        "A 1-10 deg, T 5-20 s); default: the report's coarser grid; quick: 2 x 2 (default: "
+        "default)",
+    )
+    sw.add_argument("--engine", choices=("both", *ENGINES), default="both")
+    sw.add_argument("--variant", choices=("ball_yaw", "imd", "both"), default="both")
+    sw.add_argument(
+        "--jobs", type=int, default=None, help="local worker processes (default: all cores)"
+    )
+    sw.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="run on the Dask cluster at ADDR (tcp://HOST:PORT) instead of local processes; "
+        "the workers need this package installed; needs the 'dask' extra",
+    )
+    sw.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="scenario result cache (default DIR/cache; shared with ballbot validate's)",
+    )
+    sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=run)
+    return sw
+
+
+def run(args) -> int:
+    from ballbot.validation.sweep import run_sweep, sweep_scenarios
+
+    require_folder("--out", args.out)
+    require_folder("--cache", args.cache)
+    _executor_flags(args)
+    engines = ENGINES if args.engine == "both" else (args.engine,)
+    variants = ("ball_yaw", "imd") if args.variant == "both" else (args.variant,)
+    scenarios = sweep_scenarios(args.grid, engines, variants)
+    cache = args.cache or (args.out / "cache")
+    meta = {
+        "command": ["ballbot", *args.argv],
+        "grid": args.grid,
+        "engines": list(engines),
+        "variants": list(variants),
+    }
+    with _open_pool(args) as pool:  # connect before anything is written
+        try:
+            s = run_sweep(
+                scenarios, args.out, cache, pool, f"sweep ({args.grid})", args.quiet, meta
+            )
+        except KeyboardInterrupt:
+            print(
+                f"ballbot: interrupted; {args.out}/results.jsonl holds the finished runs and the "
+                f"cache {cache} keeps them: run the same command to resume",
+                file=sys.stderr,
+            )
+            return 130
+    rate = f", {s['runs_per_minute']:.1f} runs/min" if s["runs_per_minute"] else ""
+    print(
+        f"{s['runs']} runs ({s['failed']} failed, {s['cached']} from the cache) in "
+        f"{s['wall_time_s']:.1f} s{rate} on {_where(s['executor'])}; "
+        f"wrote {args.out}/results.jsonl, summary.json"
+    )
+    return 0
+
+
+def _where(executor: dict) -> str:
+    if executor["backend"] == "dask":
+        return f"{executor['scheduler']} ({executor['workers']} workers)"
+    return f"{executor['jobs']} local process{'es' if executor['jobs'] != 1 else ''}"

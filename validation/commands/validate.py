@@ -1,0 +1,78 @@
+"""``ballbot validate``: the staged standalone-vs-MuJoCo checks, the thesis's experiments and the
+report (``ballbot.validation.validate`` does the work; imported when the command runs)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .common import ENGINES, _executor_flags, _open_pool, require_folder
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    val = subparsers.add_parser(
+        "validate",
+        help="cross-check standalone vs MuJoCo, reproduce the thesis's experiments, write reports",
+        description="Staged checks (state mapping, instantaneous dynamics, open-loop horizons, "
+        "closed-loop scenarios, convergence) and the thesis's experiments; writes DIR/report.html, "
+        "report.md, metrics.json, figures/ and fig4_3.rrd. Exit status 1 when a check fails.",
+    )
+    level = val.add_mutually_exclusive_group()
+    level.add_argument("--quick", action="store_true", help="short runs, a 2x2 grid (under 3 min)")
+    level.add_argument(
+        "--full",
+        action="store_true",
+        help="the thesis grids at 1 deg x 1 s on both engines (about an hour)",
+    )
+    val.add_argument(
+        "--engine",
+        choices=("both", *ENGINES),
+        default="both",
+        help="engines for the scenarios (default both; the cross-checks need mujoco)",
+    )
+    val.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    val.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="run the scenarios on the Dask cluster at ADDR (tcp://HOST:PORT) instead of local "
+        "processes; needs the 'dask' extra",
+    )
+    val.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="scenario result cache (default DIR/cache; an interrupted run resumes)",
+    )
+    val.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    val.add_argument("--quiet", action="store_true", help="no progress bar")
+    val.set_defaults(func=run)
+    return val
+
+
+def run(args) -> int:
+    from ballbot.validation.validate import validate
+
+    require_folder("--out", args.out)
+    _executor_flags(args)
+    level = "quick" if args.quick else ("full" if args.full else "default")
+    engines = ("standalone", "mujoco") if args.engine == "both" else (args.engine,)
+    with _open_pool(args) as pool:  # connect first: a bad scheduler fails before any work
+        m = validate(
+            args.out,
+            level,
+            engines,
+            args.jobs,
+            args.cache,
+            ["ballbot", *args.argv],
+            quiet=args.quiet,
+            pool=pool,
+        )
+    s = m["summary"]
+    print(
+        f"{'all checks passed' if s['passed'] else 'FAILED: ' + ', '.join(s['checks_failed'])}; "
+        f"{s['checks']} checks, {s['scenarios']} scenarios ({len(s['scenarios_failed'])} ended early); "
+        f"wrote {args.out}/report.html, report.md, metrics.json"
+    )
+    return 0 if s["passed"] else 1
