@@ -51,8 +51,9 @@
         </default>
         <default class="ballbot_body_collision">
           <!-- the body and the strut meet the ground only in a fall: ordinary friction, with a
-               little rolling friction so that a fallen robot comes to rest -->
-          <geom condim="6" friction="1 0.005 0.005"/>
+               little rolling friction so that a fallen robot comes to rest; a 1 mm margin so
+               that a robot lying on its body rests on the contact's margin, not in the floor -->
+          <geom condim="6" friction="1 0.005 0.005" margin="0.001"/>
         </default>
       </default>
     </default>

@@ -51,3 +51,6 @@ FILES = {
 }
 MJCF_VARIANTS = ("ball_yaw", "imd")
 FORMS = ("tree", "freebody")
+
+# MJX scenes (Menagerie convention: scene_mjx.xml per variant, MJX-tuned options)
+MJX_SCENES: tuple[str, ...] = ()

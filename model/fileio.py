@@ -26,3 +26,21 @@ def atomic_target(path: str | Path) -> Iterator[Path]:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def strict_json(obj, indent: int | None = 1) -> str:
+    """``obj`` as strict JSON: non-finite floats (NaN, ±inf, which ``json`` would write as the
+    non-standard NaN/Infinity) become null."""
+    import json
+    import math
+
+    def clean(value):
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items()}
+        if isinstance(value, list | tuple):
+            return [clean(v) for v in value]
+        return value
+
+    return json.dumps(clean(obj), indent=indent, allow_nan=False) + "\n"

@@ -1,5 +1,6 @@
 """The ``ballbot`` command: ``ballbot COMMAND …``, one subcommand per module of
-:mod:`ballbot.validation.commands` (simulate, mjcf, validate, sweep, bench, view, rrd).
+:mod:`ballbot.validation.commands` (simulate, mjcf, render, accuracy, validate, sweep,
+bench, view, rrd).
 
 This module assembles the parser and runs the chosen command: bad input ends with
 ``ballbot: error: …`` and exit status 2 (argparse's own errors too), Ctrl-C with status 130.
@@ -14,13 +15,13 @@ import sys
 
 from ballbot.model.simulation import PACKAGE_VERSION
 
-from .commands import bench, mjcf, rrd, simulate, sweep, validate, view
+from .commands import accuracy, bench, mjcf, render, rrd, simulate, sweep, validate, view
 from .commands.common import EXIT_USAGE, UsageError
 
 __all__ = ["EXIT_USAGE", "UsageError", "build_parser", "main"]
 
 #: the subcommands in the order ``ballbot --help`` lists them
-COMMANDS = (simulate, mjcf, validate, sweep, bench, view, rrd)
+COMMANDS = (simulate, mjcf, render, accuracy, validate, sweep, bench, view, rrd)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,6 +8,8 @@ and ``func=run``, and ``run(args) -> int``, which returns the exit status or rai
   argparse, ``Progress``, ``load_params``, the ``--jobs``/``--scheduler`` checks and pool.
 - ``simulate``: ``ballbot simulate``, one closed-loop scenario on either engine.
 - ``mjcf``: ``ballbot mjcf``, export the MJCF twin for a parameter set.
+- ``render``: ``ballbot render``, offscreen pictures of the shipped scenes.
+- ``accuracy``: ``ballbot accuracy``, the twin under integrator × time step × option set.
 - ``validate``: ``ballbot validate``, the staged cross-checks and the report.
 - ``sweep``: ``ballbot sweep``, the amplitude x period grids.
 - ``bench``: ``ballbot bench``, performance on this machine.

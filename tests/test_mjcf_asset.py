@@ -1,0 +1,218 @@
+"""The MJCF files as a product of their own (Menagerie's model test, and more), tested the way a
+plain MuJoCo user meets them: ``mujoco`` only, no ``ballbot`` import, files read from mjcf/.
+
+* every file compiles and runs 5 s of random controls, and a passive fall, with no warning, NaN
+  or launch, under Euler, implicitfast and RK4 at 1, 2 and 5 ms, with the scene's options and
+  with MuJoCo's defaults (an <include> into a scene without options, and MjSpec.attach);
+* after the fall the robot lies on its body, comes to rest, and penetrates the floor by no more
+  than its collision margin;
+* the files change nothing in a scene that includes them, and two robots attach into one scene;
+* the README's attach snippet runs as printed.
+"""
+
+import itertools
+import math
+import re
+import textwrap
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+MJCF = Path(__file__).resolve().parents[1] / "mjcf"
+ROBOTS = ("ballbot.xml", "ballbot_imd.xml", "ballbot_freebody.xml", "ballbot_freebody_imd.xml")
+SCENES = {r: r.replace("ballbot", "scene") for r in ROBOTS}
+INTEGRATORS = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+TIMESTEPS = (1e-3, 2e-3, 5e-3)
+# "scene": the scene file with its options; "include"/"attach": the robot file in a scene that
+# sets no options (MuJoCo's defaults: what <include> and MjSpec.attach give the robot)
+SETTINGS = ("scene", "include", "attach")
+FLOOR = '<geom name="user_floor" type="plane" size="0 0 0.05"/>'
+
+# Launch: a body leaving the ground or flying off. During a fall the ball hops by up to ~3.5 cm
+# (measured) and lying on its body the robot holds the ball 1.4 cm up; 0.1 m is far beyond both.
+LAUNCH_HEIGHT = 0.1  # m above the ball's start
+LAUNCH_SPEED = 10.0  # m/s, any body's linear speed (a fall reaches ~4 m/s at the body's top)
+
+
+def model_for(robot: str, setting: str, integrator: str | None = None, timestep=None):
+    if setting == "scene":
+        spec = mujoco.MjSpec.from_file(str(MJCF / SCENES[robot]))
+    elif setting == "include":
+        spec = mujoco.MjSpec.from_string(
+            f'<mujoco><include file="{MJCF / robot}"/><worldbody>{FLOOR}</worldbody></mujoco>'
+        )
+    else:
+        spec = mujoco.MjSpec.from_string(f"<mujoco><worldbody>{FLOOR}</worldbody></mujoco>")
+        spec.attach(mujoco.MjSpec.from_file(str(MJCF / robot)), frame=spec.worldbody.add_frame())
+    model = spec.compile()
+    if integrator is not None:
+        model.opt.integrator = INTEGRATORS[integrator]
+    if timestep is not None:
+        model.opt.timestep = timestep
+    return model
+
+
+def warnings_of(data) -> list[str]:
+    n = int(mujoco.mjtWarning.mjNWARNING)
+    return [mujoco.mjtWarning(i).name for i in range(n) if data.warning[i].number > 0]
+
+
+def _ids(model, suffix):
+    return [i for i in range(model.nbody) if model.body(i).name.endswith(suffix)]
+
+
+def run(model, kind: str, seconds: float = 5.0, seed: int = 0):
+    """``random``: ±5 N m on every actuator, redrawn every 10 ms; ``fall``: zero control from
+    upright with a 0.3 rad/s tilt rate. Returns (data, max height gain of the ball, max body
+    speed)."""
+    data = mujoco.MjData(model)
+    if model.nkey:
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+    robot, ball = _ids(model, "robot")[0], _ids(model, "ball")[0]
+    if kind == "fall":
+        # the robot's angular velocity about x: robot_rot's first dof, or the free joint's 4th
+        joint = model.body_jntadr[robot]
+        dof = model.jnt_dofadr[joint] + (3 if model.jnt_type[joint] == 0 else 0)
+        data.qvel[dof] = 0.3
+    mujoco.mj_forward(model, data)
+    z0 = data.xpos[ball][2]
+    rng = np.random.default_rng(seed)
+    hold = max(1, round(0.01 / model.opt.timestep))
+    lift, speed = 0.0, 0.0
+    for i in range(round(seconds / model.opt.timestep)):
+        if kind == "random" and i % hold == 0:
+            data.ctrl[:] = rng.uniform(-5.0, 5.0, size=model.nu)
+        mujoco.mj_step(model, data)
+        lift = max(lift, data.xpos[ball][2] - z0)
+        speed = max(speed, float(np.max(np.linalg.norm(data.cvel[1:, 3:], axis=1))))
+    return data, lift, speed
+
+
+CASES = list(itertools.product(ROBOTS, SETTINGS, INTEGRATORS, TIMESTEPS))
+
+
+@pytest.mark.parametrize(("robot", "setting", "integrator", "dt"), CASES)
+def test_random_controls_and_a_passive_fall(robot, setting, integrator, dt):
+    """5 s of random controls and an 8 s passive fall: no warning, NaN or launch. After the fall
+    the robot lies on its body (tilt ≈ 90°), all its speeds are below 1e-3, and no robot geom is
+    deeper in the floor than its contact margin (the body's 1 mm; measured at rest: at most
+    1.9e-6 m of it used)."""
+    model = model_for(robot, setting, integrator, dt)
+    for kind, seconds in (("random", 5.0), ("fall", 8.0)):
+        data, lift, speed = run(model, kind, seconds)
+        assert warnings_of(data) == [], kind
+        assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)), kind
+        assert lift < LAUNCH_HEIGHT, (kind, lift)
+        assert speed < LAUNCH_SPEED, (kind, speed)
+    robot_id = _ids(model, "robot")[0]
+    tilt = math.degrees(math.acos(np.clip(data.xmat[robot_id][8], -1.0, 1.0)))
+    assert 80.0 < tilt < 100.0
+    assert np.max(np.abs(data.qvel)) < 1e-3
+    ball_id = _ids(model, "ball")[0]
+    ours = {g for g in range(model.ngeom) if model.geom_bodyid[g] in (robot_id, ball_id)}
+    touching = [c for c in data.contact[: data.ncon] if {c.geom1, c.geom2} & ours]
+    assert touching, "the fallen robot should rest on the floor"
+    for c in touching:
+        geom = c.geom1 if c.geom1 in ours else c.geom2
+        assert -c.dist <= model.geom_margin[geom] + 1e-12
+
+
+def test_a_dropped_robot_lands_without_launching():
+    """Dropped from 0.3 m under MuJoCo's defaults and the scene's options alike."""
+    for setting in ("scene", "include"):
+        for robot in ROBOTS:
+            model = model_for(robot, setting)
+            data = mujoco.MjData(model)
+            ball = _ids(model, "ball")[0]
+            # every vertical translational qpos of the robot up by 0.3 m (slide z or free joints)
+            for j in range(model.njnt):
+                if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+                    data.qpos[model.jnt_qposadr[j] + 2] += 0.3
+                elif model.joint(j).name == "ball_z":
+                    data.qpos[model.jnt_qposadr[j]] += 0.3
+            for _ in range(round(2.0 / model.opt.timestep)):
+                mujoco.mj_step(model, data)
+            assert warnings_of(data) == [] and np.all(np.isfinite(data.qpos))
+            assert abs(data.xpos[ball][2] - 0.106) < 1e-3  # back on the floor
+
+
+# -- a foreign scene -----------------------------------------------------------------------------
+
+FOREIGN = """
+<mujoco model="someone else's scene">
+  <asset><material name="body" rgba="1 0 0 1"/><texture name="ball" type="2d" builtin="flat"
+    width="8" height="8" rgb1="1 1 1"/></asset>
+  <default><default class="visual"><geom rgba="0 1 0 1"/></default></default>
+  <worldbody>
+    {floor}
+    <body name="crate" pos="2 0 0.5" euler="0 0 90"><freejoint/>
+      <geom class="visual" type="box" size="0.1 0.2 0.3" material="body"/></body>
+  </worldbody>
+  <include file="{robot}"/>
+</mujoco>
+"""
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_included_into_a_foreign_scene_it_changes_nothing(robot):
+    """The user's own 'body' material, 'ball' texture and 'visual' class, a body without an
+    inertial (inertia from its geom) and an Euler angle in degrees (MJCF's default unit) all keep
+    their meaning."""
+    text = FOREIGN.format(floor=FLOOR, robot=MJCF / robot)
+    model = mujoco.MjModel.from_xml_string(text)
+    crate = model.body("crate")
+    assert crate.mass[0] == pytest.approx(1000.0 * 0.2 * 0.4 * 0.6)  # default density, its geom
+    assert np.allclose(crate.quat, [math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)])
+    assert model.opt.timestep == 0.002 and model.opt.integrator == 0  # the user's: defaults
+    data = mujoco.MjData(model)
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    assert warnings_of(data) == []
+
+
+def test_two_robots_attach_into_one_scene_with_prefixes():
+    scene = mujoco.MjSpec.from_string(f"<mujoco><worldbody>{FLOOR}</worldbody></mujoco>")
+    for i, robot in enumerate(("ballbot.xml", "ballbot_imd.xml")):
+        frame = scene.worldbody.add_frame(pos=[0.0, 1.5 * i, 0.0])
+        scene.attach(mujoco.MjSpec.from_file(str(MJCF / robot)), frame=frame, prefix=f"bb{i}/")
+    model = scene.compile()
+    names = [model.actuator(i).name for i in range(model.nu)]
+    assert names == ["bb0/tau_x", "bb0/tau_y", "bb0/tau_z", "bb1/tau_x", "bb1/tau_y",
+                     "bb1/imd_damper"]  # fmt: skip
+    data = mujoco.MjData(model)
+    for _ in range(1000):
+        mujoco.mj_step(model, data)
+    assert warnings_of(data) == []
+    for i in range(2):  # both upright on the floor, each at its own place
+        ball = model.body(f"bb{i}/ball").id
+        assert data.xpos[ball] == pytest.approx([0.0, 1.5 * i, 0.106], abs=1e-6)
+    # without a prefix the second copy's names clash, and MuJoCo says so
+    scene = mujoco.MjSpec.from_string(f"<mujoco><worldbody>{FLOOR}</worldbody></mujoco>")
+    with pytest.raises(ValueError, match="repeated name"):
+        for _ in range(2):
+            robot = mujoco.MjSpec.from_file(str(MJCF / "ballbot.xml"))
+            scene.attach(robot, frame=scene.worldbody.add_frame())
+        scene.compile()
+
+
+def _readme_snippet(marker: str) -> str:
+    text = (MJCF / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    found = [b for b in blocks if marker in b]
+    assert len(found) == 1, f"README.md has no single python block with {marker!r}"
+    return textwrap.dedent(found[0])
+
+
+def test_the_readme_attach_snippet_runs_as_printed(monkeypatch):
+    monkeypatch.chdir(MJCF)
+    namespace: dict = {}
+    exec(compile(_readme_snippet("scene.attach("), "README.md", "exec"), namespace)
+    model = namespace["model"]
+    assert model.opt.integrator == INTEGRATORS["RK4"] and model.opt.cone == 1
+    assert model.nu == 6 and model.body("imd/robot").id > 0

@@ -1,0 +1,60 @@
+"""``ballbot render`` and ``ballbot accuracy`` from the user's side."""
+
+import json
+
+import matplotlib.image
+import numpy as np
+import pytest
+
+from ballbot.mjcf.render import render_scenes, view_names
+from ballbot.validation.cli import main
+
+
+def test_render_draws_the_scene_offscreen(tmp_path):
+    """EGL (or OSMesa) in a child process: a non-uniform picture with the sky above the robot."""
+    (path,) = render_scenes(tmp_path, ["scene"], 96, 72)
+    image = matplotlib.image.imread(path)
+    assert image.shape[:2] == (72, 96)
+    assert image[..., :3].std() > 0.05  # not one flat colour
+    assert set(view_names()) >= {"scene", "scene_imd", "collision", "fallen"}
+
+
+def test_render_command_refuses_bad_input_without_writing(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "pics"
+    with pytest.raises(SystemExit) as info:
+        main(["render", "--out", str(out), "no_such_view"])
+    assert info.value.code == 2 and "unknown view no_such_view" in capsys.readouterr().err
+    monkeypatch.setenv("MUJOCO_GL", "glx")  # no display here: no OpenGL for offscreen work
+    with pytest.raises(SystemExit) as info:
+        main(["render", "--out", str(out), "scene"])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "no headless OpenGL" in err and "libegl1" in err
+    assert not out.exists()
+    out.mkdir()
+    (out / "scene.png").mkdir()  # not a regular file: left alone
+    with pytest.raises(SystemExit) as info:
+        main(["render", "--out", str(out), "scene"])
+    assert info.value.code == 2 and "not a regular file" in capsys.readouterr().err
+
+
+def test_accuracy_command_writes_its_table(tmp_path):
+    """One integrator and time step: the standalone run and the twin with the scene's options
+    and with MuJoCo's defaults (a short circle: T = 1 s, 21 s)."""
+    out = tmp_path / "acc"
+    args = ["accuracy", "--variant", "ball_yaw", "--integrator", "RK4", "--timestep", "0.002"]
+    args += ["--period", "1", "--duration", "21", "--quiet", "--out", str(out)]
+    assert main(args) == 0
+    table = json.loads((out / "accuracy.json").read_text())
+    rows = table["rows"]
+    assert [(r["option_set"], r["integrator"], r["timestep_s"]) for r in rows] == [
+        ("scene", "RK4", 0.002),
+        ("defaults", "RK4", 0.002),
+    ]
+    # a fast 1 s circle at 2 ms, where MuJoCo raises the contact's 2 ms solref time constant to
+    # 2 dt: the softer rolling contact costs 3.6e-3 in steady speed (measured), 1e-2 allowed
+    for r in rows:
+        assert r["status"] == "ok" and abs(r["speed_rel"]) < 1e-2
+        assert r["slip_mps"] < 1e-4 and r["imd_violation_radps"] is None
+    assert np.isfinite(rows[0]["ball_yaw_radps"])
+    md = (out / "accuracy.md").read_text()
+    assert md.count("| ball_yaw |") == 2 and "RK4" in md

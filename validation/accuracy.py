@@ -1,0 +1,177 @@
+"""The MJCF twin under the settings people use: integrator × time step × option set, each run
+against the standalone thesis model on one thesis scenario (mjcf/README.md's accuracy table).
+
+``option_set`` ``scene`` is the scene file's options (RK4 at 1 ms, elliptic cone, impratio 100,
+noslip); ``defaults`` is MuJoCo's own (Euler at 2 ms, pyramidal cone, impratio 1, no noslip),
+which is what a robot file included into, or attached to, a scene without options gets. The
+integrator and time step are then set on top, so the ``defaults`` rows show what each integrator
+does with MuJoCo's contact settings.
+
+Figures per run (maxima over the run; steady figures over the steady window):
+slip speed of the contact point (constraint 2), ball yaw rate (constraint 3), IMD violation
+(constraint 4), penetration, and the steady speed, radius and yaw rate against the standalone
+run of the same scenario (relative; the ball-yaw body's yaw rate, zero by symmetry, absolute).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .scenarios import Scenario, run_all
+
+INTEGRATORS = ("Euler", "implicitfast", "RK4")
+TIMESTEPS = (1e-3, 2e-3, 5e-3)
+OPTION_SETS = ("scene", "defaults")
+VARIANTS = ("ball_yaw", "imd")
+
+
+def accuracy_scenarios(
+    variants=VARIANTS,
+    amplitude_deg: float = 10.0,
+    period: float = 5.0,
+    duration: float = 60.0,
+    integrators=INTEGRATORS,
+    timesteps=TIMESTEPS,
+) -> list[Scenario]:
+    """The standalone reference and every MuJoCo setting, per variant (3D ID 1000/200/100/50)."""
+    out = []
+    for variant in variants:
+        base = Scenario(
+            f"accuracy/{variant}/standalone",
+            variant=variant,
+            amplitude_deg=amplitude_deg,
+            period=period,
+            duration=duration,
+        )
+        out.append(base)
+        for option_set in OPTION_SETS:
+            for integrator in integrators:
+                for dt in timesteps:
+                    out.append(
+                        base.with_(
+                            name=f"accuracy/{variant}/{option_set}/{integrator}/{dt * 1e3:g}ms",
+                            engine="mujoco",
+                            mujoco_integrator=integrator,
+                            mujoco_timestep=dt,
+                            mujoco_option_set=option_set,
+                        )
+                    )
+    return out
+
+
+def _relative(value, reference):
+    if value is None or reference is None or reference == 0:
+        return None
+    return (value - reference) / abs(reference)
+
+
+def accuracy_rows(results: dict[str, dict], variants=VARIANTS) -> list[dict]:
+    """One row per MuJoCo setting: status, constraint quality and the steady differences."""
+    rows = []
+    for variant in variants:
+        ref = results[f"accuracy/{variant}/standalone"].get("steady")
+        for name, r in results.items():
+            parts = name.split("/")
+            if parts[1] != variant or parts[2] == "standalone":
+                continue
+            steady = r.get("steady") if r.get("status") == "ok" else None
+            q = r.get("residuals_max", {})
+            row = {
+                "variant": variant,
+                "option_set": parts[2],
+                "integrator": parts[3],
+                "timestep_s": float(parts[4].removesuffix("ms")) * 1e-3,
+                "status": r.get("status"),
+                "reason": r.get("reason", ""),
+                "slip_mps": q.get("slip_speed"),
+                "ball_yaw_radps": q.get("ball_yaw_rate"),
+                "imd_violation_radps": q.get("imd_rate") if variant == "imd" else None,
+                "penetration_m": q.get("penetration"),
+                "speed_rel": None,
+                "radius_rel": None,
+                "yaw_rate_diff": None,
+                "wall_time_s": r.get("wall_time_s"),
+            }
+            if steady and ref:
+                row["speed_rel"] = _relative(steady["speed_mps"], ref["speed_mps"])
+                row["radius_rel"] = _relative(steady["radius_m"], ref["radius_m"])
+                if variant == "imd":
+                    row["yaw_rate_diff"] = _relative(
+                        steady["yaw_rate_radps"], ref["yaw_rate_radps"]
+                    )
+                else:  # zero by symmetry: the absolute difference (rad/s)
+                    row["yaw_rate_diff"] = steady["yaw_rate_radps"] - ref["yaw_rate_radps"]
+            rows.append(row)
+    return rows
+
+
+def run_accuracy(
+    cache_dir,
+    variants=VARIANTS,
+    amplitude_deg: float = 10.0,
+    period: float = 5.0,
+    duration: float = 60.0,
+    jobs: int | None = None,
+    quiet: bool = False,
+    pool=None,
+    integrators=INTEGRATORS,
+    timesteps=TIMESTEPS,
+) -> dict:
+    """Run the matrix (cached per scenario, on ``jobs`` processes) and return the table."""
+    scenarios = accuracy_scenarios(
+        variants, amplitude_deg, period, duration, integrators, timesteps
+    )
+    results = run_all(scenarios, cache_dir, jobs, "accuracy", quiet, pool=pool)
+    refs = {v: results[f"accuracy/{v}/standalone"].get("steady") for v in variants}
+    return {
+        "scenario": {
+            "reference": "circle with spiral-out (thesis (4.6)-(4.7))",
+            "amplitude_deg": amplitude_deg,
+            "period_s": period,
+            "t_setup_s": scenarios[0].t_setup,
+            "duration_s": duration,
+            "controller": "id3d 1000/200/100/50",
+            "D_v": scenarios[0].ballbot_params.D_v,
+        },
+        "standalone": refs,
+        "rows": accuracy_rows(results, variants),
+    }
+
+
+def _fmt(value, kind) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    if kind == "pct":
+        return f"{100 * value:+.3g} %"
+    return f"{value:.2g}"
+
+
+def markdown(table: dict) -> str:
+    """The table as Markdown (mjcf/README.md quotes it)."""
+    s = table["scenario"]
+    lines = [
+        f"Scenario: A = {s['amplitude_deg']:g}°, T = {s['period_s']:g} s, {s['controller']}, "
+        f"D_v {s['D_v']:g}, {s['duration_s']:g} s; steady figures against the standalone model.",
+        "",
+        "| variant | options | integrator | dt | status | slip (m/s) | ball yaw (rad/s) "
+        "| IMD violation (rad/s) | speed | radius | yaw rate |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in table["rows"]:
+        yaw = (
+            _fmt(r["yaw_rate_diff"], "pct")
+            if r["variant"] == "imd"
+            else (
+                _fmt(r["yaw_rate_diff"], "abs") + " rad/s"
+                if r["yaw_rate_diff"] is not None
+                else "–"
+            )
+        )
+        status = r["status"] if r["status"] == "ok" else f"**{r['status']}**"
+        lines.append(
+            f"| {r['variant']} | {r['option_set']} | {r['integrator']} | "
+            f"{r['timestep_s'] * 1e3:g} ms | {status} | {_fmt(r['slip_mps'], 'abs')} | "
+            f"{_fmt(r['ball_yaw_radps'], 'abs')} | {_fmt(r['imd_violation_radps'], 'abs')} | "
+            f"{_fmt(r['speed_rel'], 'pct')} | {_fmt(r['radius_rel'], 'pct')} | {yaw} |"
+        )
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,86 @@
+"""``ballbot accuracy``: the MJCF twin under integrator × time step × option set against the
+standalone model on one thesis scenario (``ballbot.validation.accuracy`` does the work)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ballbot.model.fileio import strict_json
+from ballbot.validation.accuracy import INTEGRATORS, TIMESTEPS, markdown, run_accuracy
+from ballbot.validation.staging import StagedOutput
+
+from .common import UsageError, non_negative, positive, require_folder
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "accuracy",
+        help="the MJCF twin under Euler/implicitfast/RK4 x 1/2/5 ms x scene/MuJoCo-default options",
+        description="Run one thesis scenario (default Fig 4.3: A = 10 deg, T = 5 s, 3D ID, "
+        "60 s) on the standalone model and on the MJCF twin under every integrator, time step "
+        "and option set (the scene file's, or MuJoCo's defaults as <include> and MjSpec.attach "
+        "give them); write DIR/accuracy.json and DIR/accuracy.md (mjcf/README.md quotes it). "
+        "Results are cached (--cache), so an interrupted run resumes.",
+    )
+    p.add_argument("--variant", choices=("ball_yaw", "imd", "both"), default="both")
+    p.add_argument("--amplitude", type=non_negative, default=10.0, metavar="DEG")
+    p.add_argument("--period", type=positive, default=5.0, metavar="S")
+    p.add_argument("--duration", type=positive, default=60.0, metavar="S")
+    p.add_argument(
+        "--integrator",
+        action="append",
+        choices=INTEGRATORS,
+        default=None,
+        help="only these integrators (repeat the flag; default: all three)",
+    )
+    p.add_argument(
+        "--timestep",
+        action="append",
+        type=positive,
+        default=None,
+        metavar="S",
+        help="only these time steps (repeat the flag; default: 0.001, 0.002 and 0.005)",
+    )
+    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
+    p.add_argument(
+        "--cache", type=Path, default=None, metavar="DIR", help="result cache (default DIR/cache)"
+    )
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> int:
+    if args.jobs is not None and args.jobs < 1:
+        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.duration < 10.0 + 10.0 + args.period:
+        raise UsageError(
+            f"--duration {args.duration:g} s leaves no whole period of {args.period:g} s after "
+            "the 10 s spiral-out and 10 s of settling for the steady window"
+        )
+    require_folder("--out", args.out)
+    require_folder("--cache", args.cache)
+    variants = ("ball_yaw", "imd") if args.variant == "both" else (args.variant,)
+    table = run_accuracy(
+        args.cache or args.out / "cache",
+        variants,
+        args.amplitude,
+        args.period,
+        args.duration,
+        args.jobs,
+        args.quiet,
+        integrators=tuple(dict.fromkeys(args.integrator or INTEGRATORS)),
+        timesteps=tuple(dict.fromkeys(args.timestep or TIMESTEPS)),
+    )
+    table["command"] = ["ballbot", *args.argv]
+    with StagedOutput(args.out) as stage:
+        (stage / "accuracy.json").write_text(strict_json(table))
+        (stage / "accuracy.md").write_text(markdown(table))
+    failed = [r for r in table["rows"] if r["status"] != "ok"]
+    print(
+        f"{len(table['rows'])} settings, {len(failed)} ended early; "
+        f"wrote {args.out}/accuracy.json, accuracy.md"
+    )
+    return 0
