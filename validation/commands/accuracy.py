@@ -4,13 +4,19 @@ standalone model on one thesis scenario (``ballbot.validation.accuracy`` does th
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ballbot.model.fileio import strict_json
 from ballbot.validation.accuracy import INTEGRATORS, TIMESTEPS, markdown, run_accuracy
 from ballbot.validation.staging import StagedOutput
 
-from .common import UsageError, non_negative, positive, require_folder
+from .common import (
+    UsageError,
+    _open_pool,
+    add_scenario_flags,
+    check_scenario_flags,
+    non_negative,
+    positive,
+)
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -42,38 +48,32 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         metavar="S",
         help="only these time steps (repeat the flag; default: 0.001, 0.002 and 0.005)",
     )
-    p.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
-    p.add_argument(
-        "--cache", type=Path, default=None, metavar="DIR", help="result cache (default DIR/cache)"
-    )
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_scenario_flags(p)
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> int:
-    if args.jobs is not None and args.jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
     if args.duration < 10.0 + 10.0 + args.period:
         raise UsageError(
             f"--duration {args.duration:g} s leaves no whole period of {args.period:g} s after "
             "the 10 s spiral-out and 10 s of settling for the steady window"
         )
-    require_folder("--out", args.out)
-    require_folder("--cache", args.cache)
+    check_scenario_flags(args)
     variants = ("ball_yaw", "imd") if args.variant == "both" else (args.variant,)
-    table = run_accuracy(
-        args.cache or args.out / "cache",
-        variants,
-        args.amplitude,
-        args.period,
-        args.duration,
-        args.jobs,
-        args.quiet,
-        integrators=tuple(dict.fromkeys(args.integrator or INTEGRATORS)),
-        timesteps=tuple(dict.fromkeys(args.timestep or TIMESTEPS)),
-    )
+    with _open_pool(args) as pool:  # connect first: a bad scheduler fails before any work
+        table = run_accuracy(
+            args.cache or args.out / "cache",
+            variants,
+            args.amplitude,
+            args.period,
+            args.duration,
+            args.jobs,
+            args.quiet,
+            pool=pool,
+            integrators=tuple(dict.fromkeys(args.integrator or INTEGRATORS)),
+            timesteps=tuple(dict.fromkeys(args.timestep or TIMESTEPS)),
+        )
     table["command"] = ["ballbot", *args.argv]
     with StagedOutput(args.out) as stage:
         (stage / "accuracy.json").write_text(strict_json(table))

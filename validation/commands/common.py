@@ -77,6 +77,38 @@ def load_params(args) -> BallbotParams:
     return params
 
 
+def add_scenario_flags(parser: argparse.ArgumentParser) -> None:
+    """The flags of the commands that run many scenarios (validate, sweep, accuracy): where they
+    run, their result cache, the output folder and the progress bar."""
+    parser.add_argument(
+        "--jobs", type=int, default=None, help="local worker processes (default: all cores)"
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDR",
+        help="run the scenarios on the Dask cluster at ADDR (tcp://HOST:PORT) instead of local "
+        "processes; the workers need this package installed; needs the 'dask' extra",
+    )
+    parser.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="scenario result cache (default DIR/cache; validate, sweep and accuracy can share "
+        "one; an interrupted run resumes)",
+    )
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def check_scenario_flags(args) -> None:
+    """The checks of :func:`add_scenario_flags`' flags, before anything runs or is written."""
+    require_folder("--out", args.out)
+    require_folder("--cache", args.cache)
+    _executor_flags(args)
+
+
 def _executor_flags(args) -> None:
     """--jobs and --scheduler: well-formed, and not both (the cluster has its own workers)."""
     from ballbot.validation.scenarios import SchedulerError, parse_scheduler

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from .common import ENGINES, _executor_flags, _open_pool, require_folder
+from .common import ENGINES, _open_pool, add_scenario_flags, check_scenario_flags
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -30,25 +29,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sw.add_argument("--engine", choices=("both", *ENGINES), default="both")
     sw.add_argument("--variant", choices=("ball_yaw", "imd", "both"), default="both")
-    sw.add_argument(
-        "--jobs", type=int, default=None, help="local worker processes (default: all cores)"
-    )
-    sw.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDR",
-        help="run on the Dask cluster at ADDR (tcp://HOST:PORT) instead of local processes; "
-        "the workers need this package installed; needs the 'dask' extra",
-    )
-    sw.add_argument(
-        "--cache",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="scenario result cache (default DIR/cache; shared with ballbot validate's)",
-    )
-    sw.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_scenario_flags(sw)
     sw.set_defaults(func=run)
     return sw
 
@@ -56,9 +37,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args) -> int:
     from ballbot.validation.sweep import run_sweep, sweep_scenarios
 
-    require_folder("--out", args.out)
-    require_folder("--cache", args.cache)
-    _executor_flags(args)
+    check_scenario_flags(args)
     engines = ENGINES if args.engine == "both" else (args.engine,)
     variants = ("ball_yaw", "imd") if args.variant == "both" else (args.variant,)
     scenarios = sweep_scenarios(args.grid, engines, variants)

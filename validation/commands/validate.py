@@ -4,9 +4,8 @@ report (``ballbot.validation.validate`` does the work; imported when the command
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from .common import ENGINES, _executor_flags, _open_pool, require_folder
+from .common import ENGINES, _open_pool, add_scenario_flags, check_scenario_flags
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -30,23 +29,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default="both",
         help="engines for the scenarios (default both; the cross-checks need mujoco)",
     )
-    val.add_argument("--jobs", type=int, default=None, help="worker processes (default: all cores)")
-    val.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDR",
-        help="run the scenarios on the Dask cluster at ADDR (tcp://HOST:PORT) instead of local "
-        "processes; needs the 'dask' extra",
-    )
-    val.add_argument(
-        "--cache",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="scenario result cache (default DIR/cache; an interrupted run resumes)",
-    )
-    val.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    val.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_scenario_flags(val)
     val.set_defaults(func=run)
     return val
 
@@ -54,8 +37,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args) -> int:
     from ballbot.validation.validate import validate
 
-    require_folder("--out", args.out)
-    _executor_flags(args)
+    check_scenario_flags(args)
     level = "quick" if args.quick else ("full" if args.full else "default")
     engines = ("standalone", "mujoco") if args.engine == "both" else (args.engine,)
     with _open_pool(args) as pool:  # connect first: a bad scheduler fails before any work
