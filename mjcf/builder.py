@@ -34,10 +34,11 @@ INTEGRATORS = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
 }
 IMD_FORMS = ("damper", "frictionloss")
-# Physics options: the scene file's (what the model is accurate with), or MuJoCo's defaults —
-# what a scene without an <option> gives the included robot file, and what MjSpec.attach keeps
-# when the parent scene sets none (mjcf/README.md, "Options").
-OPTION_SETS = ("scene", "defaults")
+# Physics options: the scene file's (what the model is accurate with), MuJoCo's defaults — what a
+# scene without an <option> gives the included robot file, and what MjSpec.attach keeps when the
+# parent scene sets none (mjcf/README.md, "Options") — or the MJX scene's (scene*_mjx.xml: options
+# and contact pairs for float32 MJX and MuJoCo Warp).
+OPTION_SETS = ("scene", "defaults", "mjx")
 DEFAULT_IMD_FRICTIONLOSS = 1e4  # N m: far above any τ_bz the controllers ask for
 
 
@@ -68,6 +69,8 @@ def _check(params, variant, integrator, imd, form="tree", option_set="scene"):
         raise TwinError(
             f"unknown option set {option_set!r}; choose one of {', '.join(OPTION_SETS)}"
         )
+    if option_set == "mjx" and form != "tree":
+        raise TwinError("the MJX scenes exist for the tree form only")
     xml_path(variant, form=form)  # validates the variant and form
     if integrator is not None and integrator not in INTEGRATORS:
         raise TwinError(
@@ -91,7 +94,12 @@ def build_spec(
     ``option_set="defaults"`` replaces the scene file's ``<option>`` by MuJoCo's defaults (then
     ``timestep`` and ``integrator`` apply on top, and the gravity of ``params``)."""
     _check(params, variant, integrator, "damper", form, option_set)
-    spec = mujoco.MjSpec.from_file(str(xml_path(variant, scene, form)))
+    path = xml_path(variant, scene, form)
+    if option_set == "mjx":
+        if not scene:
+            raise TwinError("the MJX option set is a scene's (scene=True)")
+        path = path.parent / N.MJX_FILES[variant]
+    spec = mujoco.MjSpec.from_file(str(path))
     if option_set == "defaults":
         spec.option = mujoco.MjSpec().option
     if timestep is not None:

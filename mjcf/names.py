@@ -52,5 +52,8 @@ FILES = {
 MJCF_VARIANTS = ("ball_yaw", "imd")
 FORMS = ("tree", "freebody")
 
-# MJX scenes (Menagerie convention: scene_mjx.xml per variant, MJX-tuned options)
-MJX_SCENES: tuple[str, ...] = ()
+# MJX scenes (Menagerie convention: scene_mjx.xml per variant): the same robot files, options and
+# contact pairs for float32 MJX and MuJoCo Warp; tree form only
+MJX_FILES = {"ball_yaw": "scene_mjx.xml", "imd": "scene_imd_mjx.xml"}
+MJX_SCENES = tuple(f.removesuffix(".xml") for f in MJX_FILES.values())
+BALL_PAIR = "ballbot_floor_ball"  # MJX scenes: the ball–floor contact as an explicit pair

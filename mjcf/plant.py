@@ -279,10 +279,10 @@ class MuJoCoSimulator:
             if log is not None:
                 log[i] = u
             s0 = time.perf_counter()
-            mujoco.mj_step(m, d)
+            self._step()
             step_time += time.perf_counter() - s0
             # warning counters are cumulative: looking once per sample catches every one
-            if (i + 1) % every == 0 and (reason := _warning_reason(d)):
+            if (i + 1) % every == 0 and (reason := self._step_failure()):
                 status = "non_finite"
                 break
             if (i + 1) % report_every == 0:
@@ -290,6 +290,14 @@ class MuJoCoSimulator:
                 if progress is not None:
                     progress((i + 1) * dt, duration)
         return status, reason, i, step_time, control_time
+
+    def _step(self) -> None:
+        """One physics step of ``self.data`` (the Python loop's; MJX overrides it)."""
+        mujoco.mj_step(self.model, self.data)
+
+    def _step_failure(self) -> str:
+        """Why the run must end after the steps so far ("" when it need not)."""
+        return _warning_reason(self.data)
 
     def _loop_compiled(self, buf, n_steps, every, report_every, duration, flush, progress, log):
         """The same loop in C (:func:`ballbot.model.fast`), one call per simulated second."""

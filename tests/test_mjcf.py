@@ -28,6 +28,7 @@ from ballbot.model import quaternion as quat
 from ballbot.model.controllers import Gains, make_controller
 from ballbot.model.references import CircleReference
 from ballbot.model.simulation import simulate
+from ballbot.model.trajectory import Trajectory
 from ballbot.validation.checks import random_states, softness
 
 D_MIN = 0.9999
@@ -609,3 +610,30 @@ def test_freebody_mapping_dynamics_and_closed_loop():
     assert np.linalg.norm(tree.p_r[-1] - free.p_r[-1]) < 1e-5  # measured 3e-7 m
     with pytest.raises(TwinError, match="tree form only"):
         build_model(None, "imd", imd="frictionloss", form="freebody")
+
+
+# -- MJX -----------------------------------------------------------------------------------------
+
+
+def test_mjx_engine_follows_the_cpu_twin_on_the_mjx_scene(tmp_path):
+    """``simulate --engine mjx`` (float32 MJX, jitted mjx.step) against ``--engine mujoco
+    --option-set mjx`` (float64 CPU, the same scene and options): the same closed loop for 0.5 s
+    of the line manoeuvre (Fig 3.3's reference). float32 round-off (~1e-7 relative) in a loop
+    that tilts the body by 0.19 rad: measured 5.2e-7 rad apart, 1e-4 rad allowed."""
+    from ballbot.validation.cli import main
+
+    flags = ["--variant", "imd", "--controller", "pd", "--reference", "line", "--period", "2"]
+    flags += ["--duration", "0.5", "--sample-rate", "20", "--quiet"]
+    runs = {}
+    for engine in ("mjx", "mujoco"):
+        extra = ["--option-set", "mjx"] if engine == "mujoco" else []
+        out = tmp_path / engine
+        code = main(["simulate", "--engine", engine, *extra, *flags, "--out", str(out)])
+        assert code == 0, engine
+        runs[engine] = Trajectory.load(out / "trajectory.npz")
+    mjx, cpu = runs["mjx"], runs["mujoco"]
+    assert mjx.metadata["engine"] == "mjx" and mjx.metadata["mjx"]["dtype"] == "float32"
+    assert mjx.metadata["options"]["option_set"] == "mjx"
+    assert len(mjx) == len(cpu) == 11
+    assert np.max(np.abs(mjx.attitude - cpu.attitude)) < 1e-4
+    assert np.max(np.abs(mjx.attitude)) > 1e-3  # it did move

@@ -75,7 +75,7 @@ class Scenario:
         d = asdict(self)
         d.pop("name")
         d.pop("keep_trajectory")
-        if self.engine == "mujoco":  # an edited XML file or another MuJoCo gives other results
+        if self.engine != "standalone":  # an edited XML file or another MuJoCo gives others
             d["twin"] = _twin_digest()
         blob = json.dumps({"v": CACHE_VERSION, **d}, sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
@@ -110,7 +110,7 @@ def make_simulator(s: Scenario):
     if s.engine == "standalone":
         options = SimulationOptions(sample_rate=s.sample_rate)
         return StandaloneSimulator(model, controller, reference, options)
-    if s.engine == "mujoco":
+    if s.engine in ("mujoco", "mjx"):
         from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
 
         options = MuJoCoOptions(
@@ -121,6 +121,10 @@ def make_simulator(s: Scenario):
             option_set=s.mujoco_option_set,
             sample_rate=s.sample_rate,
         )
+        if s.engine == "mjx":
+            from ballbot.mjcf.mjx import MJXSimulator
+
+            return MJXSimulator(params, s.variant, controller, reference, options)
         return MuJoCoSimulator(params, s.variant, controller, reference, options)
     raise ValueError(f"unknown engine {s.engine!r}")
 

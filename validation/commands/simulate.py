@@ -68,9 +68,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--engine",
-        choices=ENGINES,
+        choices=(*ENGINES, "mjx"),
         default="standalone",
-        help="simulator (default: standalone thesis model)",
+        help="simulator (default: standalone thesis model); mujoco: the MJCF twin; mjx: the twin "
+        "stepped by MJX in float32 with the MJX scene's options (slow on a CPU: ~7 ms per 1 ms "
+        "step; needs the 'mjx' extra)",
     )
     sim.add_argument(
         "--variant",
@@ -236,8 +238,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--option-set",
         choices=OPTION_SETS,
         default=None,
-        help="MuJoCo physics options (engine mujoco): scene (the scene file's, default) or "
-        "defaults (MuJoCo's own, what MjSpec.attach into a scene without options gives)",
+        help="MuJoCo physics options (engines mujoco, mjx): scene (the scene file's; mujoco's "
+        "default), defaults (MuJoCo's own, what MjSpec.attach into a scene without options "
+        "gives) or mjx (the MJX scene's; mjx's default)",
     )
     sim.add_argument(
         "--imd",
@@ -291,9 +294,9 @@ def _engine_flags(args) -> None:
     if given:
         flags = ", ".join("--" + name.replace("_", "-") for name in given)
         raise UsageError(f"{flags} do(es) not apply to --engine {args.engine}")
-    if args.engine == "mujoco" and args.variant not in MJCF_VARIANTS:
+    if args.engine != "standalone" and args.variant not in MJCF_VARIANTS:
         raise UsageError(
-            f"--engine mujoco models the variants {', '.join(MJCF_VARIANTS)}, not {args.variant} "
+            f"--engine {args.engine} models the variants {', '.join(MJCF_VARIANTS)}, not {args.variant} "
             "(a contact holds the ball's yaw; the unconstrained/damped variants leave it free)"
         )
     if args.imd is not None and args.variant != "imd":
@@ -313,15 +316,23 @@ def make_simulator(args, params, model, controller, reference):
                 fall_tilt_deg=args.fall_tilt,
             )
             return StandaloneSimulator(model, controller, reference, options)
+        mjx = args.engine == "mjx"
         options = MuJoCoOptions(
             timestep=args.timestep,
             integrator=args.integrator,
-            option_set=args.option_set or "scene",
+            option_set=args.option_set or ("mjx" if mjx else "scene"),
             imd=args.imd or "damper",
             form=args.form or "tree",
             sample_rate=args.sample_rate,
             fall_tilt_deg=args.fall_tilt,
         )
+        if mjx:
+            from ballbot.mjcf.mjx import MJXSimulator
+
+            try:
+                return MJXSimulator(params, args.variant, controller, reference, options)
+            except ImportError as exc:  # the 'mjx' extra is not installed
+                raise UsageError(str(exc)) from None
         return MuJoCoSimulator(params, args.variant, controller, reference, options)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
