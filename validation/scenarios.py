@@ -16,6 +16,7 @@ import hashlib
 import itertools
 import json
 import math
+import multiprocessing
 import os
 import socket
 import sys
@@ -354,7 +355,11 @@ class LocalPool(_Pool):
             return
         if not todo:
             return
-        with ProcessPoolExecutor(max_workers=min(self.jobs, len(todo))) as pool:
+        # forkserver, not fork: the caller may have started threads (JAX, for the MJX engine, or
+        # a BLAS), and a forked copy of a multithreaded process can deadlock
+        context = multiprocessing.get_context("forkserver")
+        workers = min(self.jobs, len(todo))
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
             yield from self._windowed(
                 todo,
                 lambda s: pool.submit(_compute, s),
