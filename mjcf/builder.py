@@ -8,10 +8,11 @@ projects.
 Two forms of the IMD constraint 4 (relative yaw about body z held at zero):
 
 * ``imd="damper"`` (the XML file's, portable): a ``general`` actuator with bias −kv·qvel_z on the
-  z axis of the robot's ball joint; violation ≈ τ_bz / kv; needs ``implicitfast``.
+  z axis of the robot's ball joint, kv = 5 N m s/rad (stable under every integrator to 5 ms);
+  it slips by τ_bz / kv, which averages out on a steady circle (mjcf/README.md).
 * ``imd="frictionloss"`` (Python only, set after compile): a dry-friction constraint on that one
   dof, solved with the contacts (MJCF's ``frictionloss`` on a ball joint acts on all three axes,
-  so it cannot be written in the file). Exact to the contact softness; works with RK4.
+  so it cannot be written in the file). Exact to the contact softness, also in transients.
 """
 
 from __future__ import annotations

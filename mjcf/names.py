@@ -31,7 +31,7 @@ DEFAULT_CLASSES = (
 SENSORS = ("body_quat", "body_gyro", "ball_pos", "ball_linvel")
 FLOOR_GEOM = "floor"  # scene files
 MOTORS = ("tau_x", "tau_y", "tau_z")  # body-frame torques on ROBOT_JOINT
-IMD_DAMPER = "imd_damper"  # IMD: stiff damper on ROBOT_JOINT's z axis (constraint 4)
+IMD_DAMPER = "imd_damper"  # IMD: the damper on ROBOT_JOINT's z axis (constraint 4)
 HOME_KEY = "home"  # scene files: upright at rest at the static penetration
 
 # free-body form (two free bodies + an equality connect; mjcf/ballbot_freebody*.xml)
