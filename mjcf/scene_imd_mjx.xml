@@ -50,11 +50,13 @@
     <!-- rolling without slip + no ball yaw: sliding 2, torsional 1 m (as ballbot_imd.xml) -->
     <pair name="ballbot_floor_ball" geom1="floor" geom2="ballbot_ball" condim="4" friction="2 2 1 0 0"
           solref="0.002 1" solimp="0.99 0.99 0.001 0.5 2"/>
-    <!-- fallen robot: friction as ballbot_imd.xml, MuJoCo's default softness -->
+    <!-- fallen robot: friction and the 1 mm margin as ballbot_imd.xml, MuJoCo's default softness -->
     <pair name="ballbot_floor_body" geom1="floor" geom2="ballbot_body_collision" condim="6"
-          friction="1 1 0.005 0.005 0.005" solref="0.02 1" solimp="0.9 0.95 0.001 0.5 2"/>
+          friction="1 1 0.005 0.005 0.005" solref="0.02 1" solimp="0.9 0.95 0.001 0.5 2"
+          margin="0.001"/>
     <pair name="ballbot_floor_strut" geom1="floor" geom2="ballbot_strut_collision" condim="6"
-          friction="1 1 0.005 0.005 0.005" solref="0.02 1" solimp="0.9 0.95 0.001 0.5 2"/>
+          friction="1 1 0.005 0.005 0.005" solref="0.02 1" solimp="0.9 0.95 0.001 0.5 2"
+          margin="0.001"/>
   </contact>
 
   <keyframe>

@@ -108,14 +108,11 @@ def test_random_controls_and_a_passive_fall(robot, setting, integrator, dt):
 
 @pytest.mark.parametrize("scene", ("scene_mjx.xml", "scene_imd_mjx.xml"))
 def test_the_mjx_scenes_behave_alike_on_the_cpu(scene):
-    """The MJX scenes (their own options and contact pairs) in CPU MuJoCo: the same tests, but
-    their body pairs have MuJoCo's default softness (solref 20 ms, no margin): the fallen robot
-    sinks 0.24 mm into the floor (measured), 1 mm allowed."""
-    _random_controls_and_a_fall(mujoco.MjModel.from_xml_path(str(MJCF / scene)), depth=1e-3)
+    """The MJX scenes (their own options and contact pairs) in CPU MuJoCo: the same tests."""
+    _random_controls_and_a_fall(mujoco.MjModel.from_xml_path(str(MJCF / scene)))
 
 
-def _random_controls_and_a_fall(model, depth=0.0):
-    """``depth``: how far below its contact's margin a resting geom may be (m)."""
+def _random_controls_and_a_fall(model):
     for kind, seconds in (("random", 5.0), ("fall", 8.0)):
         data, lift, speed = run(model, kind, seconds)
         assert warnings_of(data) == [], kind
@@ -131,7 +128,7 @@ def _random_controls_and_a_fall(model, depth=0.0):
     touching = [c for c in data.contact[: data.ncon] if {c.geom1, c.geom2} & ours]
     assert touching, "the fallen robot should rest on the floor"
     for c in touching:
-        assert -c.dist <= c.includemargin + depth + 1e-12
+        assert -c.dist <= c.includemargin + 1e-12  # the contact's own (geom or pair) margin
 
 
 def test_a_dropped_robot_lands_without_launching():
