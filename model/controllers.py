@@ -19,6 +19,7 @@ drives any plant, standalone or MuJoCo.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -132,6 +133,10 @@ class PDController(_AttitudeController):
     """Pure PD attitude control, thesis §4.1.1."""
 
     name = "pd"
+    #: this class's controller number in the compiled core (model/_core.c, model/fast.py); a
+    #: subclass does not inherit it (fast.controller_spec reads the class's own attribute), so it
+    #: runs the Python loop
+    core_kind: ClassVar[int] = 0
 
     def torque(self, meas: Measurement, ref: ReferenceSample) -> np.ndarray:
         _, e, e_dot, psi = self.errors(meas, ref)
@@ -145,6 +150,10 @@ class ID25Controller(_AttitudeController):
     """Inverse dynamics on the decoupled 2.5D model, thesis §4.1.2."""
 
     name = "id25"
+    #: this class's controller number in the compiled core (model/_core.c, model/fast.py); a
+    #: subclass does not inherit it (fast.controller_spec reads the class's own attribute), so it
+    #: runs the Python loop
+    core_kind: ClassVar[int] = 1
 
     def __init__(
         self,
@@ -179,6 +188,10 @@ class ID3DController(_AttitudeController):
     """Inverse dynamics on the 3D model, thesis §4.1.3, (4.2)–(4.5)."""
 
     name = "id3d"
+    #: this class's controller number in the compiled core (model/_core.c, model/fast.py); a
+    #: subclass does not inherit it (fast.controller_spec reads the class's own attribute), so it
+    #: runs the Python loop
+    core_kind: ClassVar[int] = 2
 
     def __init__(
         self,

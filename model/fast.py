@@ -136,11 +136,21 @@ def model_spec(model) -> np.ndarray:
     )
 
 
-def controller_spec(controller) -> np.ndarray | None:
-    """Spec of a thesis controller, or None for any other controller class."""
-    from .controllers import ID3DController, ID25Controller, PDController
+def _own_kind(obj) -> int | None:
+    """``core_kind`` as declared by the object's class itself (not inherited), or None."""
+    kind = vars(type(obj)).get("core_kind")
+    return kind if isinstance(kind, int) else None
 
-    kind = {PDController: 0, ID25Controller: 1, ID3DController: 2}.get(type(controller))
+
+def controller_spec(controller) -> np.ndarray | None:
+    """Spec of a thesis controller, or None for any other controller class.
+
+    A thesis controller class declares its number in the core as ``core_kind`` (0 pd, 1 id25,
+    2 id3d); only the class's own attribute counts, so a subclass, which may override
+    ``torque``, runs the Python loop. Read this way, this module needs no import of the
+    controllers (which import the model, which imports this module).
+    """
+    kind = _own_kind(controller)
     if kind is None:
         return None
     g = controller.gains
@@ -169,15 +179,14 @@ def controller_spec(controller) -> np.ndarray | None:
 
 
 def reference_spec(reference) -> np.ndarray | None:
-    """Spec of a thesis reference, or None for any other reference class."""
-    from .references import CircleReference, LineReference, UprightReference
-
-    t = type(reference)
-    if t is CircleReference:
+    """Spec of a thesis reference (``core_kind`` 0 circle, 1 line, 2 upright, declared by the
+    class itself as for the controllers), or None for any other reference class."""
+    kind = _own_kind(reference)
+    if kind == 0:
         return np.array([0, reference.amplitude, reference.period, reference.t_setup, 0.0], float)
-    if t is LineReference:
+    if kind == 1:
         return np.array([1, reference.amplitude, reference.period, 0.0, reference.heading], float)
-    if t is UprightReference:
+    if kind == 2:
         return np.array([2, 0.0, 1.0, 0.0, 0.0], float)
     return None
 

@@ -7,6 +7,7 @@ A reference maps time t (s) to a :class:`ReferenceSample`: the swing attitude θ
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -46,6 +47,8 @@ class CircleReference:
     period: float
     t_setup: float = 10.0
     name: str = "circle"
+    #: reference number in the compiled core (read from this class only: see fast.reference_spec)
+    core_kind: ClassVar[int] = 0
 
     def __post_init__(self) -> None:
         _check_shape(self.amplitude, self.period)
@@ -84,6 +87,8 @@ class LineReference:
     period: float
     heading: float = 0.0
     name: str = "line"
+    #: reference number in the compiled core (read from this class only: see fast.reference_spec)
+    core_kind: ClassVar[int] = 1
 
     def __post_init__(self) -> None:
         _check_shape(self.amplitude, self.period)
@@ -112,6 +117,8 @@ class UprightReference:
     """Hold upright, heading 0."""
 
     name: str = "upright"
+    #: reference number in the compiled core (read from this class only: see fast.reference_spec)
+    core_kind: ClassVar[int] = 2
 
     def __call__(self, t: float) -> ReferenceSample:
         zero = np.zeros(2)
