@@ -3,16 +3,36 @@
 The steady window consists of whole reference periods that end at the last sample and start no
 earlier than ``t_setup + settle`` (after the spiral-out and its transient). For references
 without a period the window is simply [t_setup + settle, end].
+
+A circle run's window is also *tested* for being steady (:func:`steadiness`): the least-squares
+circle through the path must agree with the mean radius of curvature, and the speed and yaw
+rate must not drift between periods. A run that fails the test is "not steady": its steady
+figures are still computed, but the validation harness does not compare them across engines.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from .trajectory import Trajectory
+
+# The steadiness test (thesis §4.3: "steady state" = the ball on a closed circle at constant
+# speed). Thresholds, measured on the default report's 141 circle runs (both engines, every
+# form): a steady run's fitted and mean radius agree within 2.5 % (worst: the IMD at A = 1°,
+# T = 15 s, whose two-period window still holds a decaying transient; 0.1 % is typical), its
+# per-period speeds within 1.0 % and its per-period yaw rates within 0.8 % of the mean. Runs that
+# are not steady miss by far more: a drifting circle (D_v = 0: its centre moves 0.94 m per
+# period) has fitted 2.46 m against mean 1.69 m (46 %); the IMD under 2.5D ID at A = 15°
+# (standalone) 63 %, with speed drifting 3.7 % and yaw rate 4 % between periods. The thresholds
+# sit at twice the worst steady run.
+STEADY_RADIUS_FIT = 0.05  # |R_fit − R_mean| / R_mean
+STEADY_SPEED_DRIFT = 0.02  # (max − min) / mean of the per-period mean speeds
+STEADY_YAW_DRIFT = 0.02  # (max − min) of the per-period yaw rates / |mean yaw rate| ...
+STEADY_YAW_FLOOR = 1e-3  # ... or this absolute floor (rad/s) for a body that does not yaw
 
 
 @dataclass(frozen=True)
@@ -33,6 +53,9 @@ class SteadyMetrics:
         radius_fit_m: radius of the least-squares circle through the ball path (m).
         yaw_rate_radps: mean body yaw rate, (ψ(t_end) − ψ(t_start)) / (t_end − t_start) (rad/s).
         attitude_error_rms_deg, attitude_error_max_deg: |θ_ref − θ| over the window (deg).
+        steady: the verdict of :func:`steadiness` (None: not tested, the reference has no
+            period); not_steady_reason says why a run is not steady ("" when it is).
+        radius_fit_relative, speed_drift_relative, yaw_rate_drift_radps: the tested figures.
     """
 
     speed_mps: float
@@ -42,6 +65,11 @@ class SteadyMetrics:
     attitude_error_rms_deg: float
     attitude_error_max_deg: float
     window: SteadyWindow
+    steady: bool | None = None
+    not_steady_reason: str = ""
+    radius_fit_relative: float | None = None
+    speed_drift_relative: float | None = None
+    yaw_rate_drift_radps: float | None = None
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -96,6 +124,7 @@ def steady_metrics(
     ts = t[sel]
     yaw_rate = float((traj.yaw[sel][-1] - traj.yaw[sel][0]) / (ts[-1] - ts[0]))
     err = np.degrees(np.linalg.norm(traj.attitude_error[sel], axis=1))
+    test = steadiness(traj, win, radius, radius_fit) if win.periods else {}
     return SteadyMetrics(
         speed_mps=float(speed.mean()),
         radius_m=radius,
@@ -104,7 +133,50 @@ def steady_metrics(
         attitude_error_rms_deg=float(np.sqrt(np.mean(err**2))),
         attitude_error_max_deg=float(err.max()),
         window=win,
+        **test,
     )
+
+
+def steadiness(traj: Trajectory, win: SteadyWindow, radius: float, radius_fit: float) -> dict:
+    """Is the periodic window steady? The fitted against the mean radius, and the per-period
+    mean speed and yaw rate (a one-period window is split in halves), against the thresholds
+    ``STEADY_*`` of this module. Returns the :class:`SteadyMetrics` fields of the test."""
+    t = traj.times
+    edges = np.linspace(win.t_start, win.t_end, max(win.periods, 2) + 1)
+    speed = np.linalg.norm(traj.v_r[:, :2], axis=1)
+    speeds, yaw_rates = [], []
+    for a, b in itertools.pairwise(edges):
+        sel = (t >= a - 1e-9) & (t <= b + 1e-9)
+        ts, ys = t[sel], traj.yaw[sel]
+        speeds.append(float(speed[sel].mean()))
+        yaw_rates.append(float((ys[-1] - ys[0]) / (ts[-1] - ts[0])))
+    mean_speed = float(np.mean(speeds))
+    fit = abs(radius_fit - radius) / radius if math.isfinite(radius) and radius > 0 else math.inf
+    speed_drift = (max(speeds) - min(speeds)) / mean_speed if mean_speed > 0 else math.inf
+    yaw_drift = max(yaw_rates) - min(yaw_rates)
+    yaw_allowed = max(STEADY_YAW_DRIFT * abs(float(np.mean(yaw_rates))), STEADY_YAW_FLOOR)
+    reasons = []
+    if not fit <= STEADY_RADIUS_FIT:
+        reasons.append(
+            f"the fitted circle's radius {radius_fit:.3g} m differs from the mean radius of "
+            f"curvature {radius:.3g} m by {fit:.1%} (> {STEADY_RADIUS_FIT:.0%}): the path is not "
+            "a closed circle"
+        )
+    if not speed_drift <= STEADY_SPEED_DRIFT:
+        reasons.append(
+            f"the speed varies by {speed_drift:.1%} between periods (> {STEADY_SPEED_DRIFT:.0%})"
+        )
+    if not yaw_drift <= yaw_allowed:
+        reasons.append(
+            f"the yaw rate varies by {yaw_drift:.3g} rad/s between periods (> {yaw_allowed:.3g})"
+        )
+    return {
+        "steady": not reasons,
+        "not_steady_reason": "; ".join(reasons),
+        "radius_fit_relative": fit,
+        "speed_drift_relative": speed_drift,
+        "yaw_rate_drift_radps": yaw_drift,
+    }
 
 
 def steady_metrics_for(

@@ -64,6 +64,7 @@ def check(cid, stage, name, measured, tolerance, reason, details=None, passed=No
         "measured": measured,
         "tolerance": float(tolerance),
         "passed": ok and np.isfinite(measured),
+        "verdict": "passed" if ok and np.isfinite(measured) else "failed",
         "reason": reason,
         "details": details or {},
     }

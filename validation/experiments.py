@@ -22,7 +22,6 @@ from ballbot.model.planar import PlanarModel
 from ballbot.model.references import LineReference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 
-from .checks import D_MIN, check
 from .scenarios import Scenario
 
 LEVELS = ("quick", "default", "full")
@@ -69,7 +68,7 @@ def plan(level: str, engines: tuple[str, ...] = ("standalone", "mujoco")) -> Pla
             {"ball_yaw": PD_GAINS["ball_yaw"][:2], "imd": PD_GAINS["imd"][:2]},
             (10.0,),
             {"ball_yaw": ((6.0, 12.0), (3.0, 6.0)), "imd": ((4.0, 8.0), (5.0, 10.0))},
-            ("standalone",),
+            engines,
             (0.0, 0.5),
         )
     if level == "default":
@@ -97,8 +96,16 @@ def _mujoco_kw(engine: str, variant: str) -> dict:
     return {} if engine == "standalone" else {"engine": "mujoco"}
 
 
-def scenarios(p: Plan) -> list[Scenario]:
-    """Every closed-loop scenario of the plan (names are unique and readable)."""
+def scenarios(p: Plan, twin_params: dict | None = None) -> list[Scenario]:
+    """Every closed-loop scenario of the plan (names are unique and readable); ``twin_params``
+    overrides parameters in the MJCF twin only (a deliberately wrong twin)."""
+    out = _scenarios(p)
+    if twin_params:
+        out = [s if s.engine == "standalone" else s.with_(twin_params=twin_params) for s in out]
+    return out
+
+
+def _scenarios(p: Plan) -> list[Scenario]:
     out: list[Scenario] = []
     # Fig 4.3: spiral-out to a circle, A = 10°, T = 5 s, 3D ID, 60 s (the headline, kept whole)
     for variant in ("ball_yaw", "imd"):
@@ -151,11 +158,11 @@ def scenarios(p: Plan) -> list[Scenario]:
     for variant in ("ball_yaw", "imd"):
         for ctrl, (kp, kd) in ID_GAINS.items():
             for A in p.amplitudes:
-                for engine in p.engines if p.level != "quick" else ("standalone",):
+                engines = p.engines if p.level != "quick" else ("standalone",)
+                for engine, kw in _sweep_forms(variant, engines):
                     out.append(
                         Scenario(
                             f"tracking/{variant}/{ctrl}/A{A:g}/{engine}",
-                            engine=engine,
                             variant=variant,
                             controller=ctrl,
                             kp=kp,
@@ -163,6 +170,7 @@ def scenarios(p: Plan) -> list[Scenario]:
                             amplitude_deg=A,
                             duration=p.duration,
                             sample_rate=50.0,
+                            **kw,
                         )
                     )
     # Figs 4.12–4.14: yaw rate, radius and speed vs amplitude and period (3D ID)
@@ -195,28 +203,46 @@ def grid_scenarios(grid: dict, engines: tuple[str, ...]) -> list[Scenario]:
     periods)): 3D ID circles, each long enough for the steady window (Figs 4.12–4.14)."""
     out = []
     for variant, (amps, periods) in grid.items():
-        for engine in engines:
+        for engine, kw in _sweep_forms(variant, engines):
             for A in amps:
                 for T in periods:
                     out.append(
                         Scenario(
                             f"sweep/{variant}/{engine}/A{A:g}/T{T:g}",
-                            engine=engine,
                             variant=variant,
                             amplitude_deg=A,
                             period=T,
                             duration=20.0 + 2 * T,
                             sample_rate=20.0,
+                            **kw,
                         )
                     )
     return out
 
 
+def _sweep_forms(variant: str, engines: tuple[str, ...]):
+    """(label, Scenario fields) of the forms a sweep or tracking run uses: each engine, and for
+    the IMD on MuJoCo both forms: the shipped file (damper) and the hard frictionloss IMD under
+    RK4."""
+    for engine in engines:
+        yield engine, {"engine": engine}
+        if engine == "mujoco" and variant == "imd":
+            yield (
+                "mujoco-frictionloss",
+                {
+                    "engine": "mujoco",
+                    "mujoco_imd": "frictionloss",
+                    "mujoco_integrator": "RK4",
+                },
+            )
+
+
 # -- Fig 3.3: 2D vs 3D on an accelerate-then-stop line ------------------------------------------
 
 
-def fig3_3(engines=("standalone", "mujoco"), rtol: float = 1e-5) -> dict:
-    """Pure PD (1000, 50) on a line along +x (A = 8°, T = 4 s), 3D engines vs the planar model."""
+def fig3_3(engines=("standalone", "mujoco"), rtol: float = 1e-5, twin_params=None) -> dict:
+    """Pure PD (1000, 50) on a line along +x (A = 8°, T = 4 s), 3D engines vs the planar model
+    (``twin_params``: MJCF-only overrides, as for :func:`scenarios`)."""
     p = BallbotParams.thesis()
     gains = Gains(1000.0, 50.0)
     ref = LineReference(math.radians(8.0), 4.0)
@@ -234,7 +260,10 @@ def fig3_3(engines=("standalone", "mujoco"), rtol: float = 1e-5) -> dict:
         else:
             from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
 
-            sim = MuJoCoSimulator(p, "ball_yaw", controller, ref, MuJoCoOptions(sample_rate=50.0))
+            twin = BallbotParams.from_mapping({**p.to_dict(), **(twin_params or {})})
+            sim = MuJoCoSimulator(
+                twin, "ball_yaw", controller, ref, MuJoCoOptions(sample_rate=50.0)
+            )
         runs[engine] = sim.run(duration)
     times = runs[engines[0]].times
     plane = PlanarModel(p)
@@ -265,74 +294,6 @@ def fig3_3(engines=("standalone", "mujoco"), rtol: float = 1e-5) -> dict:
 def _steady(results, name):
     r = results.get(name)
     return r["steady"] if r and r.get("status") == "ok" and r.get("steady") else None
-
-
-def closed_loop_checks(results: dict) -> list[dict]:
-    """Stage 4: MuJoCo vs standalone on the Fig 4.3 scenario (steady speed, radius, yaw rate,
-    attitude error)."""
-    out = []
-    pairs = [
-        (
-            "ball_yaw",
-            "mujoco",
-            10 * (1 - D_MIN),
-            "RK4 at 1 ms: the contact softness, 1e-4 relative, accumulated in the closed loop (×10)",
-        ),
-        (
-            "imd",
-            "mujoco",
-            10 * (1 - D_MIN),
-            "the shipped IMD file (damper, RK4 at 1 ms): the contact softness as for ball_yaw; the "
-            "damper's slip, τ_bz / kv, averages out over a steady period (mean τ_bz = 0)",
-        ),
-        (
-            "imd",
-            "mujoco-frictionloss",
-            10 * (1 - D_MIN),
-            "the hard IMD form under RK4: the contact softness as for ball_yaw",
-        ),
-        (
-            "ball_yaw",
-            "mujoco-freebody",
-            10 * 4.5e-3,
-            "free-body form under RK4: its softness κ ≈ 4.5e-3 (the joint equality adds to the "
-            "contact; stage 2), ×10 for the closed loop",
-        ),
-        (
-            "imd",
-            "mujoco-freebody",
-            10 * 4.5e-3,
-            "free-body IMD file (damper, RK4): the free-body softness as for ball_yaw, the damper's "
-            "slip averaging out as in the tree file",
-        ),
-    ]
-    for variant, engine, tol, why in pairs:
-        a, b = (
-            _steady(results, f"fig4_3/{variant}/standalone"),
-            _steady(results, f"fig4_3/{variant}/{engine}"),
-        )
-        if a is None or b is None:
-            continue
-        rel = {k: abs(b[k] - a[k]) / abs(a[k]) for k in ("speed_mps", "radius_m")}
-        yaw_ref = max(abs(a["yaw_rate_radps"]), 0.1)  # ball_yaw: both ~0; compare against 0.1 rad/s
-        rel["yaw_rate"] = abs(b["yaw_rate_radps"] - a["yaw_rate_radps"]) / yaw_ref
-        # the error is a small difference of two ~A-sized attitudes: compare it against A
-        amplitude = results[f"fig4_3/{variant}/standalone"]["scenario"]["amplitude_deg"]
-        err = abs(b["attitude_error_rms_deg"] - a["attitude_error_rms_deg"]) / amplitude
-        rel["attitude_error_rms"] = err
-        for key, value in rel.items():
-            out.append(
-                check(
-                    f"closed_loop_{variant}_{engine}_{key}",
-                    4,
-                    f"Fig 4.3 {key.replace('_', ' ')}, {variant}: {engine} vs standalone",
-                    value,
-                    tol,
-                    why + "; measured: relative difference",
-                    {"standalone": a, engine: b},
-                )
-            )
-    return out
 
 
 def steady_speed(results: dict) -> dict:

@@ -169,6 +169,53 @@ def figures(
                 fig,
             )
 
+    # the sweeps' cross-engine differences, per MuJoCo form
+    for (variant, form), cells in _sweep_differences(checks).items():
+        amps = sorted({a for a, _ in cells})
+        periods = sorted({t for _, t in cells})
+        quantities = [q for q in ("speed", "radius", "yaw_rate", "attitude_error_rms")]
+        fig, axes = plt.subplots(1, 4, figsize=(16, 3.8))
+        for ax, q in zip(axes, quantities, strict=True):
+            grid = np.array(
+                [[cells.get((a, t), {}).get(q, (math.nan, 1.0))[0] for t in periods] for a in amps]
+            )
+            tol = max((v[1] for c in cells.values() for k, v in c.items() if k == q), default=1.0)
+            im = ax.imshow(
+                grid,
+                origin="lower",
+                aspect="auto",
+                cmap="RdBu_r",
+                vmin=-tol,
+                vmax=tol,
+                extent=_extent(periods, amps),
+            )
+            unit = (
+                "rad/s"
+                if q == "yaw_rate" and variant == "ball_yaw"
+                else ("/ A" if q == "attitude_error_rms" else "relative")
+            )
+            fig.colorbar(im, ax=ax, label=f"MuJoCo − standalone ({unit})")
+            ax.set(
+                xlabel="period T (s)",
+                ylabel="amplitude A (deg)",
+                title=f"{q.replace('_', ' ')} (colour limits ± tolerance)",
+            )
+            if len(amps) * len(periods) <= 40:
+                for i, a_ in enumerate(amps):
+                    for j, t_ in enumerate(periods):
+                        if not math.isnan(grid[i, j]):
+                            ax.text(
+                                t_, a_, f"{grid[i, j]:.1e}", ha="center", va="center", fontsize=6
+                            )
+        fig.suptitle(f"{variant}, {form} − standalone: 3D ID sweep, steady state")
+        add(
+            f"sweep_diff_{variant}_{form}.png",
+            f"The sweep's cross-engine differences, {variant}, {form}: each quantity's signed "
+            "difference to the standalone model at every grid point, colours scaled to ± the "
+            "check's tolerance (white: not compared).",
+            fig,
+        )
+
     # steady speed vs D_v
     rows = [r for r in speed["rows"] if r["engine"] == "standalone"]
     if rows:
@@ -211,6 +258,23 @@ def figures(
         ax.legend(fontsize=8)
         add("convergence.png", "Stage 5: the MuJoCo–standalone difference shrinks ∝ dt.", fig)
     return made
+
+
+def _sweep_differences(checks: list[dict]) -> dict:
+    """(variant, form) -> (A, T) -> quantity -> (signed difference, tolerance), from the
+    sweep pair checks (their case names end in A{A}/T{T})."""
+    out: dict = {}
+    for c in checks:
+        d = c.get("details", {})
+        if d.get("family") != "sweep" or "signed" not in d or d["quantity"] == "trajectory":
+            continue
+        parts = d["case"].split("/")
+        key = (float(parts[-2][1:]), float(parts[-1][1:]))
+        out.setdefault((parts[1], d["form"]), {}).setdefault(key, {})[d["quantity"]] = (
+            d["signed"],
+            c["tolerance"],
+        )
+    return out
 
 
 def _extent(periods, amps):
@@ -321,19 +385,42 @@ def _jsonable(obj):
     return obj
 
 
-def metrics(provenance, checks, results, claims_table, speed, fig33, grids, forms=None) -> dict:
+def summary(checks: list[dict], results: dict, claims_table: list[dict]) -> dict:
+    """The counts the reports open with: checks passed, failed and not steady, the thesis's
+    claims by verdict, the runs that ended early."""
     failed = [c["id"] for c in checks if not c["passed"]]
-    runs_failed = [n for n, r in results.items() if r.get("status") != "ok"]
+    not_steady = [c["id"] for c in checks if c.get("verdict") == "not steady"]
+    tally: dict[str, int] = {}
+    for c in claims_table:
+        tally[c["verdict"]] = tally.get(c["verdict"], 0) + 1
+    return {
+        "passed": not failed,
+        "checks": len(checks),
+        "checks_passed": len(checks) - len(failed) - len(not_steady),
+        "checks_failed": failed,
+        "checks_not_steady": not_steady,
+        "claims": tally,
+        "scenarios": len(results),
+        "scenarios_failed": [n for n, r in results.items() if r.get("status") != "ok"],
+    }
+
+
+def headline(s: dict) -> str:
+    """The first line of every report and of the command's output."""
+    claims = ", ".join(f"{n} {verdict}" for verdict, n in sorted(s["claims"].items()))
+    return (
+        f"{'PASSED' if s['passed'] else 'FAILED'}: {s['checks_passed']} checks passed, "
+        f"{len(s['checks_failed'])} failed, {len(s['checks_not_steady'])} not steady "
+        f"(of {s['checks']}); thesis claims: {claims or 'none evaluated'}; {s['scenarios']} "
+        f"scenarios, {len(s['scenarios_failed'])} ended early"
+    )
+
+
+def metrics(provenance, checks, results, claims_table, speed, fig33, grids, forms=None) -> dict:
     return _jsonable(
         {
             "schema_version": SCHEMA_VERSION,
-            "summary": {
-                "passed": not failed,
-                "checks": len(checks),
-                "checks_failed": failed,
-                "scenarios": len(results),
-                "scenarios_failed": runs_failed,
-            },
+            "summary": summary(checks, results, claims_table),
             "provenance": provenance,
             "checks": checks,
             "scenarios": scenario_rows(results),
@@ -357,17 +444,95 @@ def _fmt(v):
     return str(v)
 
 
+def _verdict(c: dict) -> str:
+    if c.get("verdict") == "not steady":
+        return "NOT STEADY"
+    return "PASS" if c["passed"] else "**FAIL**"
+
+
+def _is_pair(c: dict) -> bool:
+    return c["id"].startswith("pair/")
+
+
+def _attention(m: dict) -> list[list[str]]:
+    """The failed and the not-steady checks, with their numbers (the reports' top)."""
+    return [
+        [c["id"], _verdict(c), _fmt(c["measured"]), _fmt(c["tolerance"]), c["reason"]]
+        for c in m["checks"]
+        if not c["passed"] or c.get("verdict") == "not steady"
+    ]
+
+
+def pair_rows(checks: list[dict]) -> list[list[str]]:
+    """One row per cross-engine pair: its verdict and each quantity's difference/tolerance."""
+    by_pair: dict[tuple[str, str], dict] = {}
+    for c in checks:
+        d = c.get("details", {})
+        if c["stage"] != 4 or "case" not in d:
+            continue
+        by_pair.setdefault((d["case"], d["form"]), {})[d["quantity"]] = c
+    rows = []
+    for (case, form), qs in by_pair.items():
+        verdict = (
+            "NOT STEADY"
+            if "steady" in qs
+            else ("PASS" if all(c["passed"] for c in qs.values()) else "**FAIL**")
+        )
+        if any(not c["passed"] for c in qs.values()):
+            verdict = "**FAIL**"
+
+        quantities = ("speed", "radius", "yaw_rate", "attitude_error_rms", "trajectory")
+        rows.append([case, form, verdict, *(_cell(qs.get(q)) for q in quantities)])
+    return rows
+
+
+def _cell(c: dict | None) -> str:
+    if c is None:
+        return "–"
+    return f"{_fmt(c['measured'])} / {_fmt(c['tolerance'])}" + ("" if c["passed"] else " FAIL")
+
+
+def worst_rows(checks: list[dict]) -> list[list[str]]:
+    """Per variant and MuJoCo form, the sweep grid point where each quantity differs most."""
+    worst: dict[tuple[str, str, str], dict] = {}
+    for c in checks:
+        d = c.get("details", {})
+        if d.get("family") != "sweep" or c["measured"] is None or "signed" not in d:
+            continue
+        key = (d["case"].split("/")[1], d["form"], d["quantity"])
+        if key not in worst or c["measured"] / c["tolerance"] > (
+            worst[key]["measured"] / worst[key]["tolerance"]
+        ):
+            worst[key] = c
+    rows = []
+    for (variant, form, q), c in sorted(worst.items()):
+        d = c["details"]
+        rows.append(
+            [
+                variant,
+                form,
+                q.replace("_", " "),
+                "/".join(d["case"].split("/")[2:]),
+                f"{d['signed']:+.3g}",
+                _fmt(c["tolerance"]),
+                "PASS" if c["passed"] else "**FAIL**",
+            ]
+        )
+    return rows
+
+
 def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
     checks = [
         [
             c["id"],
             str(c["stage"]),
-            "PASS" if c["passed"] else "**FAIL**",
+            _verdict(c),
             _fmt(c["measured"]),
             _fmt(c["tolerance"]),
             c["reason"],
         ]
         for c in m["checks"]
+        if not _is_pair(c)
     ]
     claims_rows = [[c["claim"], c["source"], c["verdict"], c["evidence"]] for c in m["claims"]]
     speed = m["steady_speed"]
@@ -442,9 +607,28 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
         )
     return [
         (
-            "Checks",
+            "Checks (stages 1–5; the Fig 4.3 closed loop)",
             ["id", "stage", "result", "measured", "tolerance", "reason for the tolerance"],
             checks,
+        ),
+        (
+            "Cross-engine pairs: every scenario run on more than one engine or form",
+            [
+                "case",
+                "form",
+                "verdict",
+                "speed (rel.)",
+                "radius (rel.)",
+                "yaw rate",
+                "error rms / A",
+                "tilt, first 10 s / A",
+            ],
+            pair_rows(m["checks"]),
+        ),
+        (
+            "Sweeps: the worst grid point of each quantity, per MuJoCo form",
+            ["variant", "form", "quantity", "grid point", "difference", "tolerance", "result"],
+            worst_rows(m["checks"]),
         ),
         (
             "The thesis's claims",
@@ -495,26 +679,45 @@ with the time step), each against a tolerance derived from the physics, and the 
 experiments are reproduced as named scenarios."""
 
 
+PAIRS_NOTE = """Cross-engine pairs (stage 4): every scenario that ran on more than one engine or
+MuJoCo form is compared with its standalone run, each quantity as "difference / tolerance".
+Speed and radius: relative difference; yaw rate: relative, except the ball-yaw body's (zero by
+symmetry: absolute, rad/s, against a 1e-6 rad/s noise floor); error rms: difference / A.
+Tolerances: 1e-3 for the tree forms (the contact softness 1e-4, ×10 in the closed loop), 4.5e-2
+for the free-body forms (their softness κ ≈ 4.5e-3), plus, for the error of a yawing body, the
+control's zero-order hold |ψ̇| dt / 2. Steady state is tested first (fitted vs mean radius within
+5 %, per-period speed and yaw rate within 2 %); a pair with a run that is not steady is
+compared on its tilt over the first 10 s instead, relative to A."""
+
+
+def _attention_table():
+    return ["check", "verdict", "measured", "tolerance", "reason"]
+
+
 def markdown(m: dict, figs: list[tuple[str, str]]) -> str:
     s = m["summary"]
     p = m["provenance"]
     lines = [
         "# Ballbot validation report",
         "",
-        INTRO,
+        f"**{headline(s)}.**",
         "",
-        f"**Result: {'all checks passed' if s['passed'] else 'FAILED: ' + ', '.join(s['checks_failed'])}** "
-        f"({s['checks']} checks, {s['scenarios']} scenarios, {len(s['scenarios_failed'])} runs ended early).",
+        INTRO,
         "",
         f"Level `{p['level']}`, engines {', '.join(p['engines'])}, git {p['git_revision']}, "
         f"{p['wall_time_s']:.0f} s wall on {p['machine']['cpus']} cores. "
         f"Command: `{' '.join(p['command'])}`.",
         "",
     ]
-    for title, header, rows in _tables(m):
+    attention = _attention(m)
+    tables = _tables(m)
+    if attention:
+        tables.insert(0, ("Failed and not-steady checks", _attention_table(), attention))
+    for title, header, rows in tables:
+        lines += [f"## {title}", ""]
+        if title.startswith("Cross-engine"):
+            lines += [PAIRS_NOTE, ""]
         lines += [
-            f"## {title}",
-            "",
             "| " + " | ".join(header) + " |",
             "|" + "|".join(" --- " for _ in header) + "|",
         ]
@@ -528,7 +731,7 @@ def markdown(m: dict, figs: list[tuple[str, str]]) -> str:
 
 CSS = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #ccc;padding:3px 6px;
-vertical-align:top}th{background:#f2f2f2}.pass{color:#176117}.fail{color:#b00;font-weight:bold}
+vertical-align:top}th{background:#f2f2f2}.pass{color:#176117}.fail{color:#b00;font-weight:bold}.ns{color:#a60;font-weight:bold}
 figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:0.9em;color:#555}"""
 
 
@@ -538,29 +741,34 @@ def html_report(m: dict, figs: list[tuple[str, str]], fig_dir) -> str:
     out = [
         "<!doctype html><html><head><meta charset='utf-8'><title>Ballbot validation report</title>",
         f"<style>{CSS}</style></head><body><h1>Ballbot validation report</h1>",
+        f"<p class='{'pass' if s['passed'] else 'fail'}'>{html.escape(headline(s))}.</p>",
         f"<p>{html.escape(INTRO)}</p>",
-        f"<p class='{'pass' if s['passed'] else 'fail'}'>"
-        + (
-            "All checks passed"
-            if s["passed"]
-            else "FAILED: " + html.escape(", ".join(s["checks_failed"]))
-        )
-        + f" — {s['checks']} checks, {s['scenarios']} scenarios, "
-        f"{len(s['scenarios_failed'])} runs ended early.</p>",
         f"<p>Level <code>{p['level']}</code>, engines {', '.join(p['engines'])}, git "
         f"<code>{html.escape(p['git_revision'])}</code>, {p['wall_time_s']:.0f} s wall. Command: "
         f"<code>{html.escape(' '.join(p['command']))}</code>.</p>",
     ]
-    for title, header, rows in _tables(m):
-        out.append(
-            f"<h2>{html.escape(title)}</h2><table><tr>"
-            + "".join(f"<th>{html.escape(h)}</th>" for h in header)
-            + "</tr>"
-        )
+    attention = _attention(m)
+    tables = _tables(m)
+    if attention:
+        tables.insert(0, ("Failed and not-steady checks", _attention_table(), attention))
+    for title, header, rows in tables:
+        if title.startswith("Cross-engine"):
+            out.append(f"<h2>{html.escape(title)}</h2><p>{html.escape(PAIRS_NOTE)}</p><table><tr>")
+        else:
+            out.append(f"<h2>{html.escape(title)}</h2><table><tr>")
+        out.append("" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>")
         for row in rows:
             cells = []
             for c in row:
-                cls = " class='pass'" if c == "PASS" else (" class='fail'" if "FAIL" in c else "")
+                cls = (
+                    " class='pass'"
+                    if c == "PASS"
+                    else (
+                        " class='fail'"
+                        if "FAIL" in c
+                        else (" class='ns'" if c == "NOT STEADY" else "")
+                    )
+                )
                 cells.append(f"<td{cls}>{html.escape(c.replace('**', ''))}</td>")
             out.append("<tr>" + "".join(cells) + "</tr>")
         out.append("</table>")

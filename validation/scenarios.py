@@ -38,7 +38,9 @@ from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 from ballbot.model.trajectory import Trajectory
 
-CACHE_VERSION = 2  # 2: the MuJoCo results also depend on the MJCF files and MuJoCo's version
+CACHE_VERSION = (
+    3  # 2: MuJoCo results depend on the MJCF files and MuJoCo; 3: steadiness, tilt series
+)
 SERIES_RATE = 10.0  # Hz of the time series kept in a result (plots)
 
 
@@ -63,6 +65,8 @@ class Scenario:
     duration: float = 60.0
     settle: float = 10.0
     params: dict = field(default_factory=dict)  # overrides of BallbotParams.thesis()
+    #: overrides for the MJCF twin only, on top of ``params`` (a deliberately wrong twin)
+    twin_params: dict = field(default_factory=dict)
     sample_rate: float = 100.0
     mujoco_integrator: str | None = None
     mujoco_imd: str = "damper"
@@ -114,6 +118,9 @@ def make_simulator(s: Scenario):
     if s.engine in ("mujoco", "mjx"):
         from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
 
+        if s.twin_params:
+            params = BallbotParams.from_mapping({**params.to_dict(), **s.twin_params})
+
         options = MuJoCoOptions(
             timestep=s.mujoco_timestep,
             integrator=s.mujoco_integrator,
@@ -156,6 +163,10 @@ def summarize(s: Scenario, traj: Trajectory) -> dict:
         "x": traj.p_r[::step, 0].round(6).tolist(),
         "y": traj.p_r[::step, 1].round(6).tolist(),
         "yaw_rate": traj.yaw_rate[::step].round(8).tolist(),
+        # the tilt (DESIGN §4, rad): compared across engines over the first seconds when a run
+        # is not steady (validation/pairs.py)
+        "theta_x": traj.attitude[::step, 0].round(9).tolist(),
+        "theta_y": traj.attitude[::step, 1].round(9).tolist(),
     }
     out["max_speed_mps"] = float(np.linalg.norm(traj.v_r[:, :2], axis=1).max())
     out["residuals_max"] = {n: float(np.nanmax(traj.residual(n))) for n in traj.residual_names}

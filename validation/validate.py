@@ -20,6 +20,7 @@ from ballbot.viz import save_rrd
 from . import experiments as E
 from . import report
 from .checks import Twin, run_checks
+from .pairs import fig3_3_checks, pair_checks
 from .scenarios import load_trajectory, run_all
 from .staging import StagedOutput
 
@@ -67,7 +68,7 @@ def validate(
     twin = twin or Twin()
     checks = run_checks(twin, quick=level == "quick") if "mujoco" in engines else []
     p = E.plan(level, engines)
-    scen = E.scenarios(p)
+    scen = E.scenarios(p, twin.params)
     results = run_all(
         scen,
         cache,
@@ -77,8 +78,8 @@ def validate(
         scheduler=scheduler,
         pool=pool,
     )
-    fig33 = E.fig3_3(engines)
-    checks += E.closed_loop_checks(results)
+    fig33 = E.fig3_3(engines, twin_params=twin.params)
+    checks += pair_checks(results) + fig3_3_checks(fig33)
     speed = E.steady_speed(results)
     by_name = {s.name: s for s in scen}
     headline = {}

@@ -4,6 +4,7 @@ report (``ballbot.validation.validate`` does the work; imported when the command
 from __future__ import annotations
 
 import argparse
+import sys
 
 from .common import ENGINES, _open_pool, add_scenario_flags, check_scenario_flags
 
@@ -51,10 +52,13 @@ def run(args) -> int:
             quiet=args.quiet,
             pool=pool,
         )
+    from ballbot.validation.report import headline
+
     s = m["summary"]
-    print(
-        f"{'all checks passed' if s['passed'] else 'FAILED: ' + ', '.join(s['checks_failed'])}; "
-        f"{s['checks']} checks, {s['scenarios']} scenarios ({len(s['scenarios_failed'])} ended early); "
-        f"wrote {args.out}/report.html, report.md, metrics.json"
-    )
+    print(headline(s))
+    for c in m["checks"]:
+        if not c["passed"]:
+            measured = "not finite" if c["measured"] is None else f"{c['measured']:.3g}"
+            print(f"  FAILED {c['id']}: {measured} > {c['tolerance']:.3g}", file=sys.stderr)
+    print(f"wrote {args.out}/report.html, report.md, metrics.json")
     return 0 if s["passed"] else 1
