@@ -134,7 +134,10 @@ def test_dask_workers_run_the_compiled_mujoco_loop(scheduler, tmp_path):
     assert remote["series"] == local["series"]  # the simulation is deterministic: exactly
     # the steady-window fit goes through BLAS, whose thread count may differ between processes
     for key, value in local["steady"].items():
-        assert remote["steady"][key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+        if isinstance(value, (bool, str, dict)):  # the steadiness verdict and the window
+            assert remote["steady"][key] == value, key
+        else:
+            assert remote["steady"][key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
 
 
 def test_kept_trajectory_travels_back_from_the_workers(scheduler, tmp_path):

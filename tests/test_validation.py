@@ -91,6 +91,7 @@ def test_schema_rejects_malformed_metrics():
         "measured": 1.0,
         "tolerance": 2.0,
         "passed": True,
+        "verdict": "passed",
         "reason": "r",
         "details": {},
     }
@@ -98,6 +99,7 @@ def test_schema_rejects_malformed_metrics():
     assert report.validate_against_schema([good_check], sch) == []
     assert report.validate_against_schema([{**good_check, "stage": 7}], sch)
     assert report.validate_against_schema([{**good_check, "passed": "yes"}], sch)
+    assert report.validate_against_schema([{**good_check, "verdict": "fine"}], sch)
 
 
 def test_validate_quick_writes_complete_reports(tmp_path):
@@ -109,7 +111,16 @@ def test_validate_quick_writes_complete_reports(tmp_path):
     assert report.validate_against_schema(m) == []
     assert m["summary"]["passed"] and {c["stage"] for c in m["checks"]} == {1, 2, 3, 4, 5}
     for c in m["checks"]:
-        assert c["reason"] and c["tolerance"] > 0
+        assert c["reason"] and (c["tolerance"] > 0 or c["verdict"] == "not steady")
+    # every sweep grid point ran on both engines and both MuJoCo IMD forms, and is checked
+    s = m["summary"]
+    assert s["checks_passed"] + len(s["checks_failed"]) + len(s["checks_not_steady"]) == s["checks"]
+    assert sum(s["claims"].values()) == len(m["claims"])
+    pairs = {(c["details"]["case"], c["details"]["form"]) for c in m["checks"] if c["stage"] == 4}
+    for case in ("sweep/imd/A4/T5", "sweep/imd/A8/T10"):
+        assert {(case, "mujoco"), (case, "mujoco-frictionloss")} <= pairs
+    assert ("sweep/ball_yaw/A6/T3", "mujoco") in pairs and ("fig3_3", "mujoco") in pairs
+    assert report.headline(s) in (out / "report.md").read_text()
     assert m["provenance"]["level"] == "quick" and m["provenance"]["command"][:2] == [
         "ballbot",
         "validate",
@@ -145,19 +156,22 @@ def test_validate_exit_status_and_bad_input(tmp_path, capsys, monkeypatch):
     import ballbot.validation.validate as V
 
     def failing(*args, **kw):
+        checks = [
+            {"id": "instant_ball_yaw_F_r", "passed": False, "measured": 0.2, "tolerance": 0.1},
+            {"id": "pair/x/mujoco/steady", "passed": True, "verdict": "not steady"},
+        ]
         return {
-            "summary": {
-                "passed": False,
-                "checks_failed": ["instant_ball_yaw_F_r"],
-                "checks": 1,
-                "scenarios": 0,
-                "scenarios_failed": [],
-            }
+            "summary": report.summary(checks, {}, [{"verdict": "confirmed"}]),
+            "checks": checks,
         }
 
     monkeypatch.setattr(V, "validate", failing)
     assert main(["validate", "--quick", "--out", str(tmp_path / "o")]) == 1
-    assert "FAILED: instant_ball_yaw_F_r" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert captured.out.startswith(
+        "FAILED: 0 checks passed, 1 failed, 1 not steady (of 2); thesis claims: 1 confirmed"
+    )
+    assert "FAILED instant_ball_yaw_F_r: 0.2 > 0.1" in captured.err
     with pytest.raises(SystemExit) as info:
         main(["validate", "--jobs", "0", "--out", str(tmp_path / "o")])
     assert info.value.code == 2
@@ -204,7 +218,8 @@ def test_bench_writes_its_measurements(tmp_path):
             assert r["bare_mj_step_us"] > 0 and r["loop_over_bare_mj_step"] > 0
     sweep = result["sweep"]
     assert sweep["sampled_runs"] == 2 and not sweep["failed"]
-    assert sweep["full_grid_runs"] == 2 * (13 * 9 + 10 * 16)  # thesis grids, both engines
+    # the thesis grids on both engines, and the IMD grid once more in its second MuJoCo form
+    assert sweep["full_grid_runs"] == 2 * (13 * 9 + 10 * 16) + 10 * 16
     assert "ratio" in B.table(result) and "bare mj_step" in B.table(result)
     B.write_json(result, tmp_path / "bench.json")
     assert (

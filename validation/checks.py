@@ -63,7 +63,7 @@ def check(cid, stage, name, measured, tolerance, reason, details=None, passed=No
         "name": name,
         "measured": measured,
         "tolerance": float(tolerance),
-        "passed": ok and np.isfinite(measured),
+        "passed": bool(ok and np.isfinite(measured)),
         "verdict": "passed" if ok and np.isfinite(measured) else "failed",
         "reason": reason,
         "details": details or {},

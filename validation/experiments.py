@@ -159,7 +159,7 @@ def _scenarios(p: Plan) -> list[Scenario]:
         for ctrl, (kp, kd) in ID_GAINS.items():
             for A in p.amplitudes:
                 engines = p.engines if p.level != "quick" else ("standalone",)
-                for engine, kw in _sweep_forms(variant, engines):
+                for engine, kw in sweep_forms(variant, engines):
                     out.append(
                         Scenario(
                             f"tracking/{variant}/{ctrl}/A{A:g}/{engine}",
@@ -203,7 +203,7 @@ def grid_scenarios(grid: dict, engines: tuple[str, ...]) -> list[Scenario]:
     periods)): 3D ID circles, each long enough for the steady window (Figs 4.12–4.14)."""
     out = []
     for variant, (amps, periods) in grid.items():
-        for engine, kw in _sweep_forms(variant, engines):
+        for engine, kw in sweep_forms(variant, engines):
             for A in amps:
                 for T in periods:
                     out.append(
@@ -220,7 +220,7 @@ def grid_scenarios(grid: dict, engines: tuple[str, ...]) -> list[Scenario]:
     return out
 
 
-def _sweep_forms(variant: str, engines: tuple[str, ...]):
+def sweep_forms(variant: str, engines: tuple[str, ...]):
     """(label, Scenario fields) of the forms a sweep or tracking run uses: each engine, and for
     the IMD on MuJoCo both forms: the shipped file (damper) and the hard frictionloss IMD under
     RK4."""
@@ -327,6 +327,8 @@ def steady_speed(results: dict) -> dict:
                 "radius_m": s["radius_m"],
                 "speed_simulated_mps": s["speed_mps"],
                 "speed_from_relation_mps": 2 * math.pi * s["radius_m"] / T,
+                "steady": s.get("steady"),
+                "not_steady_reason": s.get("not_steady_reason", ""),
             }
         )
     return {
@@ -365,7 +367,13 @@ def claims(
     """The thesis's claims and what this project measures for each."""
     out = []
 
-    def add(claim, source, verdict, evidence):
+    def add(claim, source, verdict, evidence, runs=()):
+        """``runs``: the scenarios the evidence rests on; those not steady are named."""
+        unsteady = [n for n in runs if (_steady(results, n) or {}).get("steady") is False]
+        if unsteady:
+            evidence += "; not steady (figures over the window, not a steady state): " + ", ".join(
+                unsteady
+            )
         out.append({"claim": claim, "source": source, "verdict": verdict, "evidence": evidence})
 
     d = fig33.get("standalone_max_difference_rad")
@@ -433,6 +441,7 @@ def claims(
                 f"rms: 3D ID {a3:.3g}°, 2.5D ID {a25:.3g}° — both large; the cause measured here is the "
                 "world-frame tilt rate in the D term of a yawing body (with --tilt-rate swing 3D ID "
                 "tracks to 0.17°, tests)",
+                runs=[f"tracking/imd/{c}/A{A:g}/standalone" for c in ("id3d", "id25")],
             )
     b3 = _err(results, "tracking/ball_yaw/id3d/A10/standalone")
     b25 = _err(results, "tracking/ball_yaw/id25/A10/standalone")

@@ -544,10 +544,11 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
             _fmt(r["radius_m"]),
             f"{r['speed_simulated_mps']:.4f}",
             f"{r['speed_from_relation_mps']:.4f}",
+            "yes" if r.get("steady") else f"NO: {r.get('not_steady_reason', '')}",
         ]
         for r in speed["rows"]
     ]
-    speed_rows.append(["thesis", "?", "MATLAB", "–", "1.832", "1.838"])
+    speed_rows.append(["thesis", "?", "MATLAB", "–", "1.832", "1.838", "–"])
     qs = speed["quasi_static"]
     speed_rows.append(
         [
@@ -557,6 +558,7 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
             _fmt(qs["radius_m"]),
             "–",
             f"{qs['speed_mps']:.4f}",
+            "–",
         ]
     )
     forms = []
@@ -602,7 +604,14 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
                 _fmt(st.get("radius_m")),
                 _fmt(st.get("yaw_rate_radps")),
                 _fmt(s.get("wall_time_s")),
-                s["reason"][:80],
+                (
+                    s["reason"]
+                    or (
+                        "not steady: " + st["not_steady_reason"]
+                        if st.get("steady") is False
+                        else ""
+                    )
+                )[:160],
             ]
         )
     return [
@@ -637,7 +646,15 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
         ),
         (
             "Steady speed at T = 5.56 s, A = 12.33° (§4.3.5)",
-            ["case", "D_v", "engine", "radius (m)", "simulated speed (m/s)", "v = 2πR/T (m/s)"],
+            [
+                "case",
+                "D_v",
+                "engine",
+                "radius (m)",
+                "simulated speed (m/s)",
+                "v = 2πR/T (m/s)",
+                "steady",
+            ],
             speed_rows,
         ),
         (
@@ -665,7 +682,7 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
                 "radius (m)",
                 "yaw rate (rad/s)",
                 "wall (s)",
-                "reason",
+                "ended early / not steady: why",
             ],
             scen,
         ),

@@ -100,7 +100,7 @@ def run_sweep(
     computed = pool.stats["computed"]
     grids = {}
     for variant in VARIANTS:
-        for engine in ENGINES:
+        for engine, _ in E.sweep_forms(variant, ENGINES):
             if not any(name.startswith(f"sweep/{variant}/{engine}/") for name in slim):
                 continue
             entry: dict = {}

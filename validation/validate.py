@@ -99,7 +99,7 @@ def validate(
     claims_table = E.claims(results, checks, fig33, speed, residuals)
     grids = {}
     for variant in p.grid:
-        for engine in p.sweep_engines:
+        for engine, _ in E.sweep_forms(variant, p.sweep_engines):
             entry = {}
             for key in ("yaw_rate_radps", "radius_m", "speed_mps"):
                 amps, periods, grid = E.sweep_grid(results, variant, engine, key)

@@ -1,0 +1,147 @@
+"""Stage 4 over every cross-engine pair: steady state is tested before it is compared, a pair
+that is not steady is compared on its trajectory, and a wrong twin fails at the grid points."""
+
+import copy
+import math
+
+import pytest
+
+from ballbot.model.analysis import STEADY_RADIUS_FIT
+from ballbot.validation.experiments import grid_scenarios
+from ballbot.validation.pairs import BALL_YAW_YAW_FLOOR, groups, pair_checks, tolerance
+from ballbot.validation.scenarios import Scenario, run_all, run_scenario
+
+
+def _steady_speed_case(dv):
+    return Scenario(
+        f"speed/Dv{dv:g}/standalone", amplitude_deg=12.33, period=5.56, params={"D_v": dv}
+    )
+
+
+def test_a_drifting_circle_is_not_steady_and_a_closed_one_is():
+    """D_v = 0 (erratum E6): constant speed and yaw rate, but the circle's centre drifts
+    0.94 m per period, so the fitted radius misses the mean radius of curvature by ~46 %.
+    With the thesis's D_v = 0.5 the path closes: the two radii agree to 5e-5."""
+    drifting = run_scenario(_steady_speed_case(0.0))["steady"]
+    assert drifting["steady"] is False
+    assert drifting["radius_fit_relative"] > 5 * STEADY_RADIUS_FIT
+    assert "not a closed circle" in drifting["not_steady_reason"]
+    assert drifting["speed_drift_relative"] < 1e-6  # the test is on the path, not the speed
+    closed = run_scenario(_steady_speed_case(0.5))["steady"]
+    assert closed["steady"] is True and closed["not_steady_reason"] == ""
+    assert closed["radius_fit_relative"] < 1e-3 and closed["speed_drift_relative"] < 0.01
+
+
+def _fake(name, engine="standalone", variant="imd", **steady):
+    base = {
+        "speed_mps": 2.0,
+        "radius_m": 1.0,
+        "yaw_rate_radps": -2.0,
+        "attitude_error_rms_deg": 4.0,
+        "steady": True,
+        "not_steady_reason": "",
+    }
+    t = [0.1 * i for i in range(201)]
+    return {
+        "status": "ok",
+        "scenario": {
+            "name": name,
+            "engine": engine,
+            "variant": variant,
+            "amplitude_deg": 10.0,
+            "mujoco_form": "tree",
+            "mujoco_imd": "damper",
+            "mujoco_timestep": None,
+        },
+        "steady": {**base, **steady},
+        "series": {"t": t, "theta_x": [0.0] * len(t), "theta_y": [0.0] * len(t)},
+    }
+
+
+def _results(*rs):
+    return {r["scenario"]["name"]: r for r in rs}
+
+
+def test_pairs_are_grouped_by_case_and_compared_quantity_by_quantity():
+    res = _results(
+        _fake("sweep/imd/standalone/A10/T5"),
+        _fake("sweep/imd/mujoco/A10/T5", "mujoco", speed_mps=2.0 * 1.0005, radius_m=1.01),
+        _fake("tracking/imd/pd_1/A10/standalone"),  # single engine: no pair
+    )
+    assert set(groups(res)) == {"sweep/imd/A10/T5"}
+    checks = {c["details"]["quantity"]: c for c in pair_checks(res)}
+    assert set(checks) == {"speed", "radius", "yaw_rate", "attitude_error_rms"}
+    assert checks["speed"]["passed"] and math.isclose(checks["speed"]["measured"], 5e-4)
+    assert not checks["radius"]["passed"] and checks["radius"]["verdict"] == "failed"
+    assert checks["radius"]["details"]["signed"] == pytest.approx(0.01)
+
+
+def test_the_ball_yaw_bodys_yaw_rate_is_compared_in_absolute_terms():
+    zero = {"yaw_rate_radps": 1e-9}
+    res = _results(
+        _fake("fig4_3/ball_yaw/standalone", variant="ball_yaw", **zero),
+        _fake("fig4_3/ball_yaw/mujoco", "mujoco", variant="ball_yaw", yaw_rate_radps=5e-9),
+    )
+    (yaw,) = [c for c in pair_checks(res) if c["details"]["quantity"] == "yaw_rate"]
+    assert yaw["id"] == "closed_loop_ball_yaw_mujoco_yaw_rate"  # stage 4's ids kept
+    assert yaw["passed"] and yaw["measured"] == pytest.approx(4e-9)  # relative would be 4
+    assert yaw["tolerance"] == BALL_YAW_YAW_FLOOR
+    res["fig4_3/ball_yaw/mujoco"]["steady"]["yaw_rate_radps"] = 2e-6
+    (yaw,) = [c for c in pair_checks(res) if c["details"]["quantity"] == "yaw_rate"]
+    assert not yaw["passed"]
+
+
+def test_a_pair_that_is_not_steady_is_compared_on_its_trajectory():
+    a = _fake("tracking/imd/id25/A15/standalone", steady=False, not_steady_reason="drifts")
+    b = _fake("tracking/imd/id25/A15/mujoco", "mujoco")
+    checks = pair_checks(_results(a, b))
+    verdicts = {c["details"]["quantity"]: c for c in checks}
+    assert set(verdicts) == {"steady", "trajectory"}  # the steady figures are not compared
+    assert verdicts["steady"]["verdict"] == "not steady"
+    assert "standalone: drifts" in verdicts["steady"]["reason"]
+    assert verdicts["trajectory"]["passed"]  # identical tilt series
+    b = copy.deepcopy(b)
+    b["series"]["theta_x"][50] = 0.01 * math.radians(10)  # 1 % of A at t = 5 s
+    (traj,) = [c for c in pair_checks(_results(a, b)) if c["details"]["quantity"] == "trajectory"]
+    assert not traj["passed"] and traj["measured"] == pytest.approx(0.01)
+    b["series"]["theta_x"][50] = 0.0
+    b["series"]["theta_x"][150] = 1.0  # after the 10 s horizon: not compared
+    (traj,) = [c for c in pair_checks(_results(a, b)) if c["details"]["quantity"] == "trajectory"]
+    assert traj["passed"]
+
+
+def test_a_run_that_ends_early_against_one_that_does_not_fails():
+    b = _fake("sweep/imd/mujoco/A10/T5", "mujoco")
+    b.update(status="fell", t_end=3.0, reason="tilt beyond 60°", steady=None)
+    (c,) = pair_checks(_results(_fake("sweep/imd/standalone/A10/T5"), b))
+    assert not c["passed"] and "fell at 3 s" in c["reason"]
+
+
+def test_tolerances_follow_the_form():
+    sc = {"variant": "imd", "mujoco_form": "tree", "mujoco_imd": "damper", "mujoco_timestep": 2e-3}
+    assert tolerance(sc, "speed", -4.0)[0] == pytest.approx(1e-3)
+    tol, why = tolerance(sc, "attitude_error_rms", -4.0)
+    assert tol == pytest.approx(1e-3 + 4.0 * 2e-3 / 2) and "zero-order hold" in why
+    assert tolerance({**sc, "mujoco_form": "freebody"}, "radius", -4.0)[0] == pytest.approx(4.5e-2)
+
+
+def test_a_twin_with_a_one_percent_longer_body_fails_at_every_grid_point():
+    """Teeth for the per-grid-point checks: l 1 % off in the MJCF only (the standalone side keeps
+    Table 3.3). Every sweep point of both variants and both MuJoCo IMD forms must fail on its
+    steady speed and radius; the correct twin passes at the same points."""
+    grid = {"ball_yaw": ((10.0,), (4.0,)), "imd": ((8.0,), (5.0,))}
+    scen = grid_scenarios(grid, ("standalone", "mujoco"))
+    wrong = [
+        s if s.engine == "standalone" else s.with_(twin_params={"l": 0.69 * 1.01}) for s in scen
+    ]
+    for scenarios, should_pass in ((wrong, False), (scen, True)):
+        checks = pair_checks(run_all(scenarios, None, jobs=2, quiet=True))
+        pairs = {(c["details"]["case"], c["details"]["form"]) for c in checks}
+        assert pairs == {
+            ("sweep/ball_yaw/A10/T4", "mujoco"),
+            ("sweep/imd/A8/T5", "mujoco"),
+            ("sweep/imd/A8/T5", "mujoco-frictionloss"),
+        }
+        for c in checks:
+            if c["details"]["quantity"] in ("speed", "radius"):
+                assert c["passed"] is should_pass, (c["id"], c["measured"], c["tolerance"])
