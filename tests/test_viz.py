@@ -250,3 +250,23 @@ def test_view_and_rrd_commands_reject_bad_files(tmp_path, capsys):
             main(argv)
         assert info.value.code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "o.rrd").exists()
+
+
+def test_yaw_is_logged_continuous_across_the_live_parts(tmp_path):
+    """A yawing IMD run on MuJoCo arrives in one part per simulated second, each part's ψ
+    unwrapped on its own; the recording holds one continuous (unwrapped) ψ, the one in
+    trajectory.npz, with no 2π jump at the part boundaries."""
+    from ballbot.model.trajectory import Trajectory
+    from ballbot.validation.cli import main
+
+    out, rrd = tmp_path / "run", tmp_path / "run.rrd"
+    args = ["simulate", "--engine", "mujoco", "--variant", "imd", "--t-setup", "2"]
+    args += ["--settle", "2", "--period", "2", "--duration", "12", "--out", str(out)]
+    assert main([*args, "--rrd", str(rrd)]) == 0
+    traj = Trajectory.load(out / "trajectory.npz")
+    assert traj.yaw.min() < -4 * np.pi  # it turns more than twice: parts start beyond ±π
+    _, chunks = read(rrd)
+    yaw, _ = column(chunks, "/mujoco/plots/yaw", "Scalars:scalars")
+    assert len(yaw) == len(traj)
+    assert np.max(np.abs(np.diff(yaw))) < 0.1  # continuous: no jump between samples
+    assert np.allclose(yaw, traj.yaw, atol=1e-5)  # float32 of the same unwrapped angle

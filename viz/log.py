@@ -23,6 +23,7 @@ Entity layout under a run's ``prefix``::
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections import deque
 from pathlib import Path
@@ -64,8 +65,10 @@ PLOTS = {
             [_deg(t.attitude_error), _deg(np.linalg.norm(t.attitude_error, axis=1))]
         ),
     ),
-    "yaw": ("yaw ψ (rad)", ["ψ"], lambda t: t.yaw[:, None]),
-    "yaw_rate": ("yaw rate ψ̇ (rad/s)", ["ψ̇"], lambda t: t.yaw_rate[:, None]),
+    # ψ continuous (unwrapped) across the whole run, as in trajectory.npz: RunLogger.append
+    # carries the 2π turns over from one part to the next
+    "yaw": ("yaw ψ, unwrapped (rad)", ["yaw (unwrapped)"], lambda t: t.yaw[:, None]),
+    "yaw_rate": ("yaw rate (rad/s)", ["yaw rate"], lambda t: t.yaw_rate[:, None]),
     "torque": ("input torque τ_b (N m)", ["τ_x", "τ_y", "τ_z"], lambda t: t.tau_b),
     "ball_speed": (
         "ball speed (m/s)",
@@ -157,6 +160,7 @@ class RunLogger:
         self._next_trail_time = -np.inf
         self._radius = 0.106
         self._lever = 0.69
+        self._last_yaw: float | None = None  # of the previous part: ψ continues from it
 
     def _path(self, *parts: str) -> str:
         return "/".join([self.prefix, *parts])
@@ -236,6 +240,13 @@ class RunLogger:
         n = len(traj)
         if n == 0:
             return
+        # each part's ψ is unwrapped on its own (it starts in (−π, π]): shift it by whole turns
+        # to continue the previous part (consecutive samples differ by far less than π)
+        if self._last_yaw is not None:
+            turns = np.round((self._last_yaw - traj.yaw[0]) / (2 * np.pi))
+            if turns:
+                traj = dataclasses.replace(traj, yaw=traj.yaw + 2 * np.pi * turns)
+        self._last_yaw = float(traj.yaw[-1])
         rec, w, tc = self.rec, self._path("world"), time_column(traj.times)
         rec.send_columns(
             f"{w}/ball",
