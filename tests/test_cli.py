@@ -76,7 +76,6 @@ def test_params_file_and_damping_flag(tmp_path):
         (["--duration", "abc"], "must be a number"),
         (["--period", "0"], "must be > 0"),
         (["--damping", "nan"], "must be finite"),
-        (["--duration", "5", "--t-setup", "10"], "leaves no whole period"),
     ],
 )
 def test_bad_flags_exit_2_and_write_nothing(tmp_path, capsys, flags, message):
@@ -86,6 +85,20 @@ def test_bad_flags_exit_2_and_write_nothing(tmp_path, capsys, flags, message):
     assert info.value.code == 2
     assert message in capsys.readouterr().err
     assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_a_short_run_works_and_says_why_it_has_no_steady_figures(tmp_path, capsys):
+    """A quick look (10 s, shorter than spiral-out + settle + one period): exit 0, the record
+    and the .rrd are written, and summary.json gives steady = null with the reason."""
+    out, rrd = tmp_path / "run", tmp_path / "run.rrd"
+    assert main(["simulate", "--duration", "10", "--out", str(out), "--rrd", str(rrd)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["steady"] is None
+    assert "no whole period of 5 s" in summary["steady_note"]
+    assert summary["attitude_error_deg"]["rms_steady"] is None
+    assert summary["attitude_error_deg"]["max_overall"] > 0
+    assert rrd.stat().st_size > 0 and (out / "trajectory.npz").exists()
+    assert "steady metrics unavailable: no whole period" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(

@@ -351,11 +351,6 @@ def run(args) -> int:
         kp_yaw=args.kp_yaw,
         kd_yaw=args.kd_yaw,
     )
-    if args.reference == "circle" and args.duration < args.t_setup + args.settle + args.period:
-        raise UsageError(
-            f"--duration {args.duration:g} s leaves no whole period of {args.period:g} s after "
-            f"--t-setup {args.t_setup:g} s + --settle {args.settle:g} s for the steady window"
-        )
     try:
         model = SpatialModel(params, args.variant)
         controller = make_controller(
@@ -411,7 +406,10 @@ def run(args) -> int:
                 f"speed {s['speed_mps']:.4f} m/s, radius {s['radius_m']:.4f} m, "
                 f"yaw rate {s['yaw_rate_radps']:.4g} rad/s, attitude error rms "
                 f"{summary['attitude_error_deg']['rms_steady']:.4g} deg"
+                + (f" (not steady: {s['not_steady_reason']})" if s["steady"] is False else "")
             )
+        else:
+            print(f"steady metrics unavailable: {summary['steady_note']}")
         print(f"wrote {args.out}/trajectory.npz, summary.json, {', '.join(plots.FIGURES)}")
     return 0
 
@@ -430,6 +428,12 @@ def make_summary(traj, args) -> dict:
                 "radius_fit_m": m.radius_fit_m,
                 "yaw_rate_radps": m.yaw_rate_radps,
                 "window": {**m.window.__dict__},
+                # the steadiness test of a circle run (ballbot.model.analysis.steadiness)
+                "steady": m.steady,
+                "not_steady_reason": m.not_steady_reason,
+                "radius_fit_relative": m.radius_fit_relative,
+                "speed_drift_relative": m.speed_drift_relative,
+                "yaw_rate_drift_radps": m.yaw_rate_drift_radps,
                 "window_rule": "whole reference periods ending at the last sample, starting no "
                 "earlier than t_setup + settle"
                 if period
