@@ -19,7 +19,6 @@ import math
 import multiprocessing
 import os
 import socket
-import sys
 import tempfile
 import time
 import traceback
@@ -37,6 +36,8 @@ from ballbot.model.fileio import atomic_target
 from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 from ballbot.model.trajectory import Trajectory
+
+from .progress import ProgressBar
 
 CACHE_VERSION = (
     3  # 2: MuJoCo results depend on the MJCF files and MuJoCo; 3: steadiness, tilt series
@@ -515,42 +516,3 @@ def run_all(
         bar.step(result)
     bar.close()
     return {s.name: results[s.name] for s in scenarios}
-
-
-class ProgressBar:
-    """A one-line progress bar on stderr (a line per 10 % when not a terminal)."""
-
-    def __init__(self, label: str, total: int, done: int = 0, quiet: bool = False) -> None:
-        self.label, self.total, self.done, self.failed = label, total, done, 0
-        self.quiet = quiet
-        self.tty = sys.stderr.isatty()
-        self.t0 = time.perf_counter()
-        self._last_decile = -1
-        self._draw()
-
-    def step(self, result: dict) -> None:
-        self.done += 1
-        if result.get("status") != "ok":
-            self.failed += 1
-        self._draw()
-
-    def _draw(self) -> None:
-        if self.quiet or self.total == 0:
-            return
-        frac = self.done / self.total
-        width = 30
-        bar = "#" * round(width * frac) + "-" * (width - round(width * frac))
-        line = (
-            f"{self.label}: [{bar}] {self.done}/{self.total}"
-            f"{f', {self.failed} failed' if self.failed else ''}, {time.perf_counter() - self.t0:.0f} s"
-        )
-        if self.tty:
-            sys.stderr.write("\r" + line)
-            sys.stderr.flush()
-        elif int(10 * frac) != self._last_decile:
-            self._last_decile = int(10 * frac)
-            sys.stderr.write(line + "\n")
-
-    def close(self) -> None:
-        if self.tty and not self.quiet and self.total:
-            sys.stderr.write("\n")

@@ -21,7 +21,8 @@ from ballbot.model.fileio import atomic_target
 from ballbot.model.simulation import PACKAGE_VERSION
 
 from . import experiments as E
-from .scenarios import ProgressBar, Scenario, _Pool, iter_results
+from .progress import ProgressBar
+from .scenarios import Scenario, _Pool, iter_results
 
 GRIDS = {"thesis": "full", "default": "default", "quick": "quick"}  # grid -> plan level
 VARIANTS = ("ball_yaw", "imd")

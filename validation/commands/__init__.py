@@ -5,7 +5,7 @@ and ``func=run``, and ``run(args) -> int``, which returns the exit status or rai
 :class:`~ballbot.validation.commands.common.UsageError`.
 
 - ``common``: what several commands share: ``UsageError``/``EXIT_USAGE``, the number types for
-  argparse, ``Progress``, ``load_params``, the ``--jobs``/``--scheduler`` checks and pool.
+  argparse, ``load_params``, the ``--jobs``/``--scheduler`` checks and pool.
 - ``simulate``: ``ballbot simulate``, one closed-loop scenario on either engine.
 - ``mjcf``: ``ballbot mjcf``, export the MJCF twin for a parameter set.
 - ``render``: ``ballbot render``, offscreen pictures of the shipped scenes.

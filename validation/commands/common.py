@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
-import time
 from pathlib import Path
 
 from ballbot.model import BallbotParams
@@ -43,31 +41,6 @@ def require_folder(flag: str, path: Path | None) -> None:
     """Reject a ``path`` given for ``flag`` that exists and is not a folder (None: not given)."""
     if path is not None and path.exists() and not path.is_dir():
         raise UsageError(f"{flag} {path} exists and is not a folder")
-
-
-class Progress:
-    """Progress on stderr: a rewriting line on a terminal, a line per 10 % otherwise."""
-
-    def __init__(self, label: str, enabled: bool = True) -> None:
-        self.label = label
-        self.enabled = enabled
-        self.tty = sys.stderr.isatty()
-        self.next_mark = 0.1
-        self.t0 = time.perf_counter()
-
-    def __call__(self, done: float, total: float) -> None:
-        if not self.enabled:
-            return
-        frac = done / total if total > 0 else 1.0
-        elapsed = time.perf_counter() - self.t0
-        line = f"{self.label}: {done:7.2f}/{total:g} s simulated ({100 * frac:5.1f} %), {elapsed:.1f} s"
-        if self.tty:
-            sys.stderr.write("\r" + line + ("\n" if frac >= 1.0 else ""))
-            sys.stderr.flush()
-        elif frac >= self.next_mark - 1e-9:
-            sys.stderr.write(line + "\n")
-            while self.next_mark <= frac + 1e-9:
-                self.next_mark += 0.1
 
 
 def load_params(args) -> BallbotParams:

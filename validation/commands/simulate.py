@@ -37,13 +37,13 @@ from ballbot.model.references import REFERENCES, make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 from ballbot.model.spatial import RESIDUAL_NAMES
 from ballbot.validation import plots
+from ballbot.validation.progress import Progress
 from ballbot.validation.staging import StagedOutput
 from ballbot.viz.stream import LiveSession
 
 from .common import (
     ENGINES,
     EXIT_USAGE,
-    Progress,
     UsageError,
     _number,
     load_params,
