@@ -8,285 +8,11 @@ import html
 import importlib.resources
 import json
 import math
+import re
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt
 import numpy as np
 
-from .experiments import PD_GAINS, sweep_grid
-
 SCHEMA_VERSION = 1
-
-
-# -- figures --------------------------------------------------------------------------------------
-
-
-def _save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
-def figures(
-    out_dir, results: dict, fig33: dict, checks: list[dict], trajectories: dict, speed: dict
-) -> list[tuple[str, str]]:
-    """Write every figure as PNG into ``out_dir``; returns [(file name, caption)]."""
-    made = []
-
-    def add(name, caption, fig):
-        _save(fig, out_dir / name)
-        made.append((name, caption))
-
-    # Fig 3.3
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.8))
-    t = fig33["times"]
-    a.plot(t, np.degrees(fig33["reference"]), "k--", lw=1, label="reference")
-    a.plot(t, np.degrees(fig33["planar"]), lw=2.5, alpha=0.5, label="planar (2.19)")
-    for engine in ("standalone", "mujoco"):
-        if engine in fig33:
-            a.plot(t, np.degrees(fig33[engine]), lw=1, label=f"3D, {engine}")
-            b.semilogy(t, np.abs(fig33[engine] - fig33["planar"]) + 1e-16, lw=1, label=engine)
-    a.set(xlabel="time (s)", ylabel="tilt θ_y (deg)", title="accelerate-then-stop line, PD 1000/50")
-    b.set(xlabel="time (s)", ylabel="|θ_3D − φ_2D| (rad)", title="3D vs planar")
-    a.legend(fontsize=8)
-    b.legend(fontsize=8)
-    add("fig3_3.png", "Fig 3.3: the 3D models on a straight line against the planar model.", fig)
-
-    # Fig 4.3 (both variants, both engines)
-    for variant, runs in trajectories.items():
-        fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
-        for engine, traj in runs.items():
-            sel = traj.times <= 25
-            a.plot(traj.times[sel], np.degrees(traj.attitude[sel, 0]), lw=1, label=f"θ_x {engine}")
-            a.plot(traj.times[sel], np.degrees(traj.attitude[sel, 1]), lw=1, label=f"θ_y {engine}")
-            b.plot(traj.p_r[:, 0], traj.p_r[:, 1], lw=1, label=engine)
-        ref = next(iter(runs.values()))
-        sel = ref.times <= 25
-        a.plot(ref.times[sel], np.degrees(ref.reference[sel]), "k--", lw=0.7)
-        a.set(
-            xlabel="time (s)", ylabel="attitude (deg)", title=f"{variant}: spiral-out (first 25 s)"
-        )
-        b.set(
-            xlabel="x (m)", ylabel="y (m)", title=f"{variant}: ball path in W, 60 s", aspect="equal"
-        )
-        a.legend(fontsize=7, ncol=2)
-        b.legend(fontsize=8)
-        add(
-            f"fig4_3_{variant}.png",
-            f"Fig 4.3, {variant}: attitude and ball path, A = 10°, T = 5 s, 3D ID.",
-            fig,
-        )
-
-    # Figs 4.4–4.7: PD at the thesis gain sets
-    for variant in ("ball_yaw", "imd"):
-        fig, ax = plt.subplots(figsize=(9, 3.8))
-        for kp, kd in PD_GAINS[variant]:
-            r = results.get(f"tracking/{variant}/pd_{kp}_{kd}/A10/standalone")
-            if r and r.get("series"):
-                ax.semilogy(
-                    r["series"]["t"],
-                    np.maximum(r["series"]["err_deg"], 1e-6),
-                    lw=1,
-                    label=f"{kp}/{kd}",
-                )
-        ax.set(
-            xlabel="time (s)",
-            ylabel="|θ_ref − θ| (deg)",
-            title=f"pure PD, {variant}, A = 10°, T = 5 s",
-            ylim=(1e-4, 30),
-        )
-        ax.legend(fontsize=7, ncol=3, title="Kp/Kd")
-        add(
-            f"pd_{variant}.png",
-            f"Figs 4.4–4.7: attitude error under pure PD at the thesis's gains, {variant}.",
-            fig,
-        )
-
-    # Figs 4.8–4.11: 2.5D and 3D ID, both models, both amplitudes
-    for variant in ("ball_yaw", "imd"):
-        fig, ax = plt.subplots(figsize=(9, 3.8))
-        for name, r in results.items():
-            if name.startswith(f"tracking/{variant}/id") and r.get("series"):
-                ctrl, amp, engine = name.split("/")[2:]
-                ax.semilogy(
-                    r["series"]["t"],
-                    np.maximum(r["series"]["err_deg"], 1e-6),
-                    lw=1,
-                    ls="-" if engine == "standalone" else ":",
-                    label=f"{ctrl} {amp} {engine}",
-                )
-        ax.set(
-            xlabel="time (s)",
-            ylabel="|θ_ref − θ| (deg)",
-            title=f"inverse dynamics, {variant}, T = 5 s",
-            ylim=(1e-4, 30),
-        )
-        ax.legend(fontsize=7, ncol=2)
-        add(
-            f"id_{variant}.png",
-            f"Figs 4.8–4.11: attitude error under 2.5D and 3D inverse dynamics, {variant}.",
-            fig,
-        )
-
-    # Figs 4.12–4.14: sweeps as heat maps
-    for variant in ("ball_yaw", "imd"):
-        for engine in ("standalone", "mujoco"):
-            amps, periods, _ = sweep_grid(results, variant, engine, "speed_mps")
-            if not amps:
-                continue
-            fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
-            for ax, (key, label) in zip(
-                axes,
-                (
-                    ("yaw_rate_radps", "yaw rate (rad/s)"),
-                    ("radius_m", "radius (m)"),
-                    ("speed_mps", "ball speed (m/s)"),
-                ),
-                strict=True,
-            ):
-                _, _, grid = sweep_grid(results, variant, engine, key)
-                im = ax.imshow(
-                    grid,
-                    origin="lower",
-                    aspect="auto",
-                    cmap="viridis",
-                    extent=_extent(periods, amps),
-                )
-                fig.colorbar(im, ax=ax, label=label)
-                ax.set(xlabel="period T (s)", ylabel="amplitude A (deg)", title=label)
-                for i, a_ in enumerate(amps):
-                    for j, t_ in enumerate(periods):
-                        if math.isnan(grid[i, j]):
-                            ax.text(t_, a_, "×", ha="center", va="center", color="red")
-            fig.suptitle(f"{variant}, {engine}: 3D ID, steady state")
-            add(
-                f"sweep_{variant}_{engine}.png",
-                f"Figs 4.12–4.14, {variant}, {engine}: yaw rate, radius and speed vs period and amplitude "
-                "(× = run failed).",
-                fig,
-            )
-
-    # the sweeps' cross-engine differences, per MuJoCo form
-    for (variant, form), cells in _sweep_differences(checks).items():
-        amps = sorted({a for a, _ in cells})
-        periods = sorted({t for _, t in cells})
-        quantities = [q for q in ("speed", "radius", "yaw_rate", "attitude_error_rms")]
-        fig, axes = plt.subplots(1, 4, figsize=(16, 3.8))
-        for ax, q in zip(axes, quantities, strict=True):
-            grid = np.array(
-                [[cells.get((a, t), {}).get(q, (math.nan, 1.0))[0] for t in periods] for a in amps]
-            )
-            tol = max((v[1] for c in cells.values() for k, v in c.items() if k == q), default=1.0)
-            im = ax.imshow(
-                grid,
-                origin="lower",
-                aspect="auto",
-                cmap="RdBu_r",
-                vmin=-tol,
-                vmax=tol,
-                extent=_extent(periods, amps),
-            )
-            unit = (
-                "rad/s"
-                if q == "yaw_rate" and variant == "ball_yaw"
-                else ("/ A" if q == "attitude_error_rms" else "relative")
-            )
-            fig.colorbar(im, ax=ax, label=f"MuJoCo − standalone ({unit})")
-            ax.set(
-                xlabel="period T (s)",
-                ylabel="amplitude A (deg)",
-                title=f"{q.replace('_', ' ')} (colour limits ± tolerance)",
-            )
-            if len(amps) * len(periods) <= 40:
-                for i, a_ in enumerate(amps):
-                    for j, t_ in enumerate(periods):
-                        if not math.isnan(grid[i, j]):
-                            ax.text(
-                                t_, a_, f"{grid[i, j]:.1e}", ha="center", va="center", fontsize=6
-                            )
-        fig.suptitle(f"{variant}, {form} − standalone: 3D ID sweep, steady state")
-        add(
-            f"sweep_diff_{variant}_{form}.png",
-            f"The sweep's cross-engine differences, {variant}, {form}: each quantity's signed "
-            "difference to the standalone model at every grid point, colours scaled to ± the "
-            "check's tolerance (white: not compared).",
-            fig,
-        )
-
-    # steady speed vs D_v
-    rows = [r for r in speed["rows"] if r["engine"] == "standalone"]
-    if rows:
-        rows.sort(key=lambda r: r["D_v"])
-        fig, ax = plt.subplots(figsize=(6.5, 3.8))
-        dv = [r["D_v"] for r in rows]
-        ax.plot(dv, [r["speed_simulated_mps"] for r in rows], "o-", label="simulated mean speed")
-        ax.plot(
-            dv, [r["speed_from_relation_mps"] for r in rows], "s--", label="v = 2πR/T (simulated R)"
-        )
-        ax.axhline(1.832, color="k", lw=0.8, ls=":", label="thesis simulated 1.832")
-        ax.axhline(1.838, color="r", lw=0.8, ls=":", label="thesis calculated 1.838")
-        ax.set(
-            xlabel="D_v (N m s/rad)", ylabel="steady speed (m/s)", title="T = 5.56 s, A = 12.33°"
-        )
-        ax.legend(fontsize=8)
-        add(
-            "steady_speed.png",
-            "§4.3.5: steady speed at T = 5.56 s, A = 12.33° against the damping D_v.",
-            fig,
-        )
-
-    # stage 5 convergence
-    conv = [c for c in checks if c["stage"] == 5]
-    if conv:
-        fig, ax = plt.subplots(figsize=(6.5, 3.8))
-        for c in conv:
-            d = c["details"]
-            ax.loglog(
-                d["timesteps_s"],
-                d["tilt_error_rad"],
-                "o-",
-                label=f"{c['id']} (order {d['order']:.2f})",
-            )
-        ax.set(
-            xlabel="MuJoCo time step (s)",
-            ylabel="tilt difference after 0.5 s (rad)",
-            title="MuJoCo (implicitfast) − standalone",
-        )
-        ax.legend(fontsize=8)
-        add("convergence.png", "Stage 5: the MuJoCo–standalone difference shrinks ∝ dt.", fig)
-    return made
-
-
-def _sweep_differences(checks: list[dict]) -> dict:
-    """(variant, form) -> (A, T) -> quantity -> (signed difference, tolerance), from the
-    sweep pair checks (their case names end in A{A}/T{T})."""
-    out: dict = {}
-    for c in checks:
-        d = c.get("details", {})
-        if d.get("family") != "sweep" or "signed" not in d or d["quantity"] == "trajectory":
-            continue
-        parts = d["case"].split("/")
-        key = (float(parts[-2][1:]), float(parts[-1][1:]))
-        out.setdefault((parts[1], d["form"]), {}).setdefault(key, {})[d["quantity"]] = (
-            d["signed"],
-            c["tolerance"],
-        )
-    return out
-
-
-def _extent(periods, amps):
-    def half(v):
-        return (v[1] - v[0]) / 2 if len(v) > 1 else 0.5
-
-    return (
-        periods[0] - half(periods),
-        periods[-1] + half(periods),
-        amps[0] - half(amps),
-        amps[-1] + half(amps),
-    )
 
 
 # -- metrics.json --------------------------------------------------------------------------------
@@ -521,7 +247,8 @@ def worst_rows(checks: list[dict]) -> list[list[str]]:
     return rows
 
 
-def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
+def _tables(m: dict) -> list[tuple[str, str, list[str], list[list[str]]]]:
+    """The report's sections: (key, title, header, rows), the failed checks first."""
     checks = [
         [
             c["id"],
@@ -614,13 +341,15 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
                 )[:160],
             ]
         )
-    return [
+    sections = [
         (
-            "Checks (stages 1–5; the Fig 4.3 closed loop)",
+            "checks",
+            "Checks: stages 1–5 and the Fig 4.3 closed loop",
             ["id", "stage", "result", "measured", "tolerance", "reason for the tolerance"],
             checks,
         ),
         (
+            "pairs",
             "Cross-engine pairs: every scenario run on more than one engine or form",
             [
                 "case",
@@ -635,16 +364,19 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
             pair_rows(m["checks"]),
         ),
         (
+            "sweeps",
             "Sweeps: the worst grid point of each quantity, per MuJoCo form",
             ["variant", "form", "quantity", "grid point", "difference", "tolerance", "result"],
             worst_rows(m["checks"]),
         ),
         (
+            "claims",
             "The thesis's claims",
             ["claim", "where", "verdict", "what this project measures"],
             claims_rows,
         ),
         (
+            "speed",
             "Steady speed at T = 5.56 s, A = 12.33° (§4.3.5)",
             [
                 "case",
@@ -658,6 +390,7 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
             speed_rows,
         ),
         (
+            "forms",
             "MuJoCo formulations vs the standalone model (tree, free-body, IMD forms)",
             [
                 "form",
@@ -673,7 +406,8 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
             forms,
         ),
         (
-            "Scenarios",
+            "scenarios",
+            f"Scenarios ({len(scen)} runs)",
             [
                 "scenario",
                 "status",
@@ -687,6 +421,43 @@ def _tables(m: dict) -> list[tuple[str, list[str], list[list[str]]]]:
             scen,
         ),
     ]
+    attention = _attention(m)
+    if attention:
+        sections.insert(
+            0,
+            (
+                "attention",
+                "Failed and not-steady checks",
+                ["check", "verdict", "measured", "tolerance", "reason"],
+                attention,
+            ),
+        )
+    return [
+        (key, title, *_drop_empty_columns(header, rows)) for key, title, header, rows in sections
+    ]
+
+
+def _drop_empty_columns(header: list[str], rows: list[list[str]]):
+    """Leave out a column that is empty ("–" or "") in every row."""
+    if not rows:
+        return header, rows
+    keep = [j for j in range(len(header)) if any(row[j] not in ("–", "") for row in rows)]
+    return [header[j] for j in keep], [[row[j] for j in keep] for row in rows]
+
+
+NOTES = {
+    "pairs": """Every scenario that ran on more than one engine or MuJoCo form is compared with its
+standalone run, each quantity as "difference / tolerance". Speed and radius: relative
+difference; yaw rate: relative, except the ball-yaw body's (zero by symmetry: absolute, rad/s,
+against a 1e-6 rad/s noise floor); error rms: difference / A. Tolerances: 1e-3 for the tree
+forms (the contact softness 1e-4, ×10 in the closed loop), 4.5e-2 for the free-body forms (their
+softness κ ≈ 4.5e-3), plus, for the error of a yawing body, the control's zero-order hold
+|ψ̇| dt / 2. Steady state is tested first (fitted vs mean radius within 5 %, per-period speed
+and yaw rate within 2 %); a pair with a run that is not steady is compared on its tilt over the
+first 10 s instead, relative to A.""",
+    "checks": """The headline run's recording, fig4_3.rrd (standalone as a ghost under MuJoCo),
+opens in the Rerun viewer: `.venv/bin/ballbot view fig4_3.rrd` (or `rerun fig4_3.rrd`).""",
+}
 
 
 INTRO = """Validation of the ballbot workbench against the thesis (İnal, Bilkent 2012): the
@@ -696,24 +467,10 @@ with the time step), each against a tolerance derived from the physics, and the 
 experiments are reproduced as named scenarios."""
 
 
-PAIRS_NOTE = """Cross-engine pairs (stage 4): every scenario that ran on more than one engine or
-MuJoCo form is compared with its standalone run, each quantity as "difference / tolerance".
-Speed and radius: relative difference; yaw rate: relative, except the ball-yaw body's (zero by
-symmetry: absolute, rad/s, against a 1e-6 rad/s noise floor); error rms: difference / A.
-Tolerances: 1e-3 for the tree forms (the contact softness 1e-4, ×10 in the closed loop), 4.5e-2
-for the free-body forms (their softness κ ≈ 4.5e-3), plus, for the error of a yawing body, the
-control's zero-order hold |ψ̇| dt / 2. Steady state is tested first (fitted vs mean radius within
-5 %, per-period speed and yaw rate within 2 %); a pair with a run that is not steady is
-compared on its tilt over the first 10 s instead, relative to A."""
-
-
-def _attention_table():
-    return ["check", "verdict", "measured", "tolerance", "reason"]
-
-
-def markdown(m: dict, figs: list[tuple[str, str]]) -> str:
+def markdown(m: dict, figs: list[tuple[str, str, str]]) -> str:
     s = m["summary"]
     p = m["provenance"]
+    sections = _tables(m)
     lines = [
         "# Ballbot validation report",
         "",
@@ -725,76 +482,95 @@ def markdown(m: dict, figs: list[tuple[str, str]]) -> str:
         f"{p['wall_time_s']:.0f} s wall on {p['machine']['cpus']} cores. "
         f"Command: `{' '.join(p['command'])}`.",
         "",
+        "Contents: " + " · ".join(f"[{title}](#{key})" for key, title, _, _ in sections),
+        "",
     ]
-    attention = _attention(m)
-    tables = _tables(m)
-    if attention:
-        tables.insert(0, ("Failed and not-steady checks", _attention_table(), attention))
-    for title, header, rows in tables:
-        lines += [f"## {title}", ""]
-        if title.startswith("Cross-engine"):
-            lines += [PAIRS_NOTE, ""]
+    for key, title, header, rows in sections:
+        lines += [f'<a id="{key}"></a>', "", f"## {title}", ""]
+        if key in NOTES:
+            lines += [" ".join(NOTES[key].split()), ""]
         lines += [
             "| " + " | ".join(header) + " |",
             "|" + "|".join(" --- " for _ in header) + "|",
         ]
         lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in rows]
         lines.append("")
-    lines += ["## Figures", ""]
-    for name, caption in figs:
-        lines += [f"![{caption}](figures/{name})", "", f"*{caption}*", ""]
+        for name, caption, section in figs:
+            if section == key:
+                lines += [f"![{caption}](figures/{name})", "", f"*{caption}*", ""]
     return "\n".join(lines) + "\n"
 
 
-CSS = """body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
+CSS = """nav{background:#f7f7f7;padding:0.5em 1em;font-size:0.9em}nav ol{margin:0.3em 0}
+.headline{font-size:1.15em}details{margin:1em 0}summary{cursor:pointer;color:#036}
+body{font-family:system-ui,sans-serif;max-width:1200px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:1em 0;font-size:0.85em}td,th{border:1px solid #ccc;padding:3px 6px;
 vertical-align:top}th{background:#f2f2f2}.pass{color:#176117}.fail{color:#b00;font-weight:bold}.ns{color:#a60;font-weight:bold}
 figure{margin:1.5em 0}img{max-width:100%}figcaption{font-size:0.9em;color:#555}"""
 
 
-def html_report(m: dict, figs: list[tuple[str, str]], fig_dir) -> str:
+VERDICT_CLASS = {
+    "PASS": "pass",
+    "confirmed": "pass",
+    "partly confirmed": "ns",
+    "NOT STEADY": "ns",
+    "contradicted": "fail",
+    "not reproducible": "ns",
+}
+
+
+def _cell_class(c: str) -> str:
+    if c in VERDICT_CLASS:
+        return f" class='{VERDICT_CLASS[c]}'"
+    return " class='fail'" if "FAIL" in c else ""
+
+
+def html_report(m: dict, figs: list[tuple[str, str, str]], fig_dir) -> str:
     s = m["summary"]
     p = m["provenance"]
+    sections = _tables(m)
     out = [
         "<!doctype html><html><head><meta charset='utf-8'><title>Ballbot validation report</title>",
         f"<style>{CSS}</style></head><body><h1>Ballbot validation report</h1>",
-        f"<p class='{'pass' if s['passed'] else 'fail'}'>{html.escape(headline(s))}.</p>",
+        f"<p class='headline {'pass' if s['passed'] else 'fail'}'>{html.escape(headline(s))}.</p>",
         f"<p>{html.escape(INTRO)}</p>",
         f"<p>Level <code>{p['level']}</code>, engines {', '.join(p['engines'])}, git "
         f"<code>{html.escape(p['git_revision'])}</code>, {p['wall_time_s']:.0f} s wall. Command: "
         f"<code>{html.escape(' '.join(p['command']))}</code>.</p>",
-    ]
-    attention = _attention(m)
-    tables = _tables(m)
-    if attention:
-        tables.insert(0, ("Failed and not-steady checks", _attention_table(), attention))
-    for title, header, rows in tables:
-        if title.startswith("Cross-engine"):
-            out.append(f"<h2>{html.escape(title)}</h2><p>{html.escape(PAIRS_NOTE)}</p><table><tr>")
-        else:
-            out.append(f"<h2>{html.escape(title)}</h2><table><tr>")
-        out.append("" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>")
-        for row in rows:
-            cells = []
-            for c in row:
-                cls = (
-                    " class='pass'"
-                    if c == "PASS"
-                    else (
-                        " class='fail'"
-                        if "FAIL" in c
-                        else (" class='ns'" if c == "NOT STEADY" else "")
-                    )
-                )
-                cells.append(f"<td{cls}>{html.escape(c.replace('**', ''))}</td>")
-            out.append("<tr>" + "".join(cells) + "</tr>")
-        out.append("</table>")
-    out.append("<h2>Figures</h2>")
-    for name, caption in figs:
-        data = base64.b64encode((fig_dir / name).read_bytes()).decode()
-        out.append(
-            f"<figure id='{name}'><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
-            f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+        "<nav><b>Contents</b><ol>"
+        + "".join(
+            f"<li><a href='#{key}'>{html.escape(title)}</a></li>" for key, title, _, _ in sections
         )
+        + "</ol></nav>",
+    ]
+    for key, title, header, rows in sections:
+        out.append(f"<h2 id='{key}'>{html.escape(title)}</h2>")
+        if key in NOTES:
+            text = html.escape(" ".join(NOTES[key].split()))
+            out.append("<p>" + re.sub(r"`([^`]+)`", r"<code>\1</code>", text) + "</p>")
+        table = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>"]
+        for row in rows:
+            table.append(
+                "<tr>"
+                + "".join(
+                    f"<td{_cell_class(c)}>{html.escape(c.replace('**', ''))}</td>" for c in row
+                )
+                + "</tr>"
+            )
+        table.append("</table>")
+        if key in ("scenarios", "pairs"):  # long: collapsed
+            out.append(
+                f"<details><summary>show the {len(rows)} rows</summary>{''.join(table)}</details>"
+            )
+        else:
+            out.append("".join(table))
+        for name, caption, section in figs:
+            if section == key:
+                data = base64.b64encode((fig_dir / name).read_bytes()).decode()
+                out.append(
+                    f"<figure id='{name}'><img alt='{html.escape(caption)}' "
+                    f"src='data:image/png;base64,{data}'>"
+                    f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+                )
     out.append("</body></html>")
     return "\n".join(out)

@@ -20,6 +20,7 @@ from ballbot.viz import save_rrd
 from . import experiments as E
 from . import report
 from .checks import Twin, run_checks
+from .figures import figures
 from .pairs import fig3_3_checks, pair_checks
 from .scenarios import load_trajectory, run_all
 from .staging import StagedOutput
@@ -131,7 +132,7 @@ def validate(
     with StagedOutput(out) as stage:
         fig_dir = stage / "figures"
         fig_dir.mkdir()
-        figs = report.figures(
+        figs = figures(
             fig_dir, results, fig33, checks, headline_all(results, by_name, cache, engines), speed
         )
         if len(headline["ball_yaw"]) == 2:
