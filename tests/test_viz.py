@@ -29,6 +29,7 @@ TEMPORAL = (
     "world/body/torque",
     "world/contact_force",
     "world/reference",
+    "world/path",
     *(f"plots/{k}" for k in PLOTS),
 )
 STATIC = (
@@ -38,7 +39,6 @@ STATIC = (
     "world/ball/markers",
     "world/body/axes",
     "world/body/shape_0",
-    "world/path",
     "metadata",
 )
 
@@ -102,7 +102,6 @@ def test_saved_file_has_the_scene_plots_and_blueprint(tmp_path, runs):
         assert chunks[f"/ballbot/{entity}"] and all(
             c.is_static for c in chunks[f"/ballbot/{entity}"]
         )
-    assert temporal_rows(chunks, "/ballbot/world/trail") > 0
     # exact round trips: float32 of the input, quaternions in Rerun's xyzw order
     q, table = column(chunks, "/ballbot/world/body", "Transform3D:quaternion")
     x, _ = column(chunks, "/ballbot/world/ball", "Transform3D:translation")
@@ -120,7 +119,7 @@ def test_saved_file_has_the_scene_plots_and_blueprint(tmp_path, runs):
     bp_entities = {c.entity_path for c in reader.stream(store=bp)}
     assert "/viewport" in bp_entities
     views = {e.split("/")[2] for e in bp_entities if e.startswith("/view/")}
-    assert len(views) == 1 + len(PLOTS)
+    assert len(views) == 1 + len(PLOTS) + 1  # the 3D scene, the plots, the run's metadata
 
 
 def test_comparison_file_overlays_both_engines(tmp_path, runs):
@@ -129,7 +128,16 @@ def test_comparison_file_overlays_both_engines(tmp_path, runs):
     _, chunks = read(path)
     for prefix, traj in (("standalone", sa), ("mujoco", mj)):
         for entity in TEMPORAL:
-            assert temporal_rows(chunks, f"/{prefix}/{entity}") == len(traj)
+            plot = PLOTS.get(entity.removeprefix("plots/"))
+            has = plot is None or plot[1](traj)[0]  # MuJoCo has no quaternion-norm residual
+            assert temporal_rows(chunks, f"/{prefix}/{entity}") == (len(traj) if has else 0)
+    # one colour per engine: the standalone run's series in its blue, MuJoCo's in its red
+    for prefix, rgb in (("mujoco", (214, 39, 40)),):
+        (static,) = [c for c in chunks[f"/{prefix}/plots/yaw"] if c.is_static]
+        batch = static.to_record_batch()
+        name = next(n for n in batch.schema.names if n.endswith(":colors"))
+        packed = int(np.asarray(batch.column(name).flatten())[0])
+        assert (packed >> 24, (packed >> 16) & 255, (packed >> 8) & 255) == rgb
     # the ghost is translucent, the other opaque
     for prefix, opaque in (("standalone", False), ("mujoco", True)):
         batch = next(c for c in chunks[f"/{prefix}/world/body/shape_0"]).to_record_batch()

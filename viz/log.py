@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -40,8 +39,6 @@ from .geometry import Shape, geometry_of, great_circles
 
 TIMELINE = "sim_time"
 APPLICATION_ID = "ballbot_workbench"
-TRAIL_WINDOW = 5.0  # s of path shown behind the ball
-TRAIL_RATE = 20.0  # trail rows per second
 FORCE_SCALE = 1.0 / 1000.0  # m of arrow per N (the 530 N weight → 0.53 m)
 TORQUE_SCALE = 1.0 / 20.0  # m of arrow per N m
 GHOST_ALPHA = 0.3
@@ -51,34 +48,99 @@ def _deg(a):
     return np.degrees(a)
 
 
-# name -> (title, series labels (None: the trajectory's residual names), values (N, k))
+# The constraint residuals / quality columns by unit: one view each, every value as |·| (a
+# residual's size is what matters)
+RESIDUAL_UNITS = {
+    "position (m)": ("joint_position", "ground_height", "penetration", "joint_gap"),
+    "velocity (m/s)": ("joint_velocity", "rolling", "slip_speed"),
+    "rate (rad/s)": ("ball_yaw_rate", "imd_rate"),
+    "quaternion norm − 1": ("quaternion_norm",),
+}
+
+
+def _residual_group(names: tuple[str, ...]):
+    def columns(t):
+        cols = [n for n in names if n in t.residual_names]
+        return cols, np.abs(np.column_stack([t.residual(n) for n in cols])) if cols else None
+
+    return columns
+
+
+def _fixed(labels, fn):
+    return lambda t: (labels, fn(t))
+
+
+# name -> (view title, (trajectory -> (series labels, values (N, k)))); the labels spell out
+# what a view shows, since the views hide their legends (hover a line for its name)
 PLOTS = {
     "attitude": (
-        "attitude θ vs reference (deg)",
-        ["θ_x", "θ_y", "θ_x ref", "θ_y ref"],
-        lambda t: np.column_stack([_deg(t.attitude), _deg(t.reference)]),
+        "attitude θ_x, θ_y (deg; grey: reference)",
+        _fixed(
+            ["θ_x", "θ_y", "θ_x reference", "θ_y reference"],
+            lambda t: np.column_stack([_deg(t.attitude), _deg(t.reference)]),
+        ),
     ),
     "attitude_error": (
-        "attitude error θ_ref − θ (deg)",
-        ["e_x", "e_y", "|e|"],
-        lambda t: np.column_stack(
-            [_deg(t.attitude_error), _deg(np.linalg.norm(t.attitude_error, axis=1))]
-        ),
+        "attitude error |θ_ref − θ| (deg)",
+        _fixed(["|θ_ref − θ|"], lambda t: _deg(np.linalg.norm(t.attitude_error, axis=1))[:, None]),
     ),
     # ψ continuous (unwrapped) across the whole run, as in trajectory.npz: RunLogger.append
     # carries the 2π turns over from one part to the next
-    "yaw": ("yaw ψ, unwrapped (rad)", ["yaw (unwrapped)"], lambda t: t.yaw[:, None]),
-    "yaw_rate": ("yaw rate (rad/s)", ["yaw rate"], lambda t: t.yaw_rate[:, None]),
-    "torque": ("input torque τ_b (N m)", ["τ_x", "τ_y", "τ_z"], lambda t: t.tau_b),
-    "ball_speed": (
-        "ball speed (m/s)",
-        ["|v|", "v_x", "v_y"],
-        lambda t: np.column_stack([np.linalg.norm(t.v_r[:, :2], axis=1), t.v_r[:, :2]]),
+    "yaw": ("yaw ψ, unwrapped (rad)", _fixed(["yaw (unwrapped)"], lambda t: t.yaw[:, None])),
+    "yaw_rate": ("yaw rate (rad/s)", _fixed(["yaw rate"], lambda t: t.yaw_rate[:, None])),
+    "torque": (
+        "input torque τ_x, τ_y, τ_z (N m)",
+        _fixed(["τ_x", "τ_y", "τ_z"], lambda t: t.tau_b),
     ),
-    "contact_force": ("ground reaction F_r (N)", ["F_x", "F_y", "F_z"], lambda t: t.contact_force),
-    "residuals": ("constraint residuals / quality", None, lambda t: t.residuals),
-    "energy": ("total energy (J)", ["E"], lambda t: t.energy[:, None]),
+    "ball_speed": (
+        "ball speed |v| (m/s)",
+        _fixed(["|v|"], lambda t: np.linalg.norm(t.v_r[:, :2], axis=1)[:, None]),
+    ),
+    "contact_force_xy": (
+        "ground reaction F_x, F_y (N)",
+        _fixed(["F_x", "F_y"], lambda t: t.contact_force[:, :2]),
+    ),
+    "contact_force_z": (
+        "ground reaction F_z (N)",
+        _fixed(["F_z"], lambda t: t.contact_force[:, 2:3]),
+    ),
+    **{
+        f"residuals_{i}": (f"constraint residuals: {unit}", _residual_group(names))
+        for i, (unit, names) in enumerate(RESIDUAL_UNITS.items())
+    },
+    "energy": ("total energy (J)", _fixed(["E"], lambda t: t.energy[:, None])),
 }
+#: one colour per engine or form (the report's colours, validation/figures.py); another run
+#: takes the default
+ENGINE_COLORS = {
+    "standalone": (31, 119, 180),
+    "mujoco": (214, 39, 40),
+    "mujoco-freebody": (44, 160, 44),
+    "mujoco-frictionloss": (255, 127, 14),
+    "mjx": (148, 103, 189),
+}
+DEFAULT_COLOR = (31, 119, 180)
+REFERENCE_COLOR = (120, 120, 120)
+
+
+def _probe(residual_names: tuple[str, ...]):
+    """A one-sample stand-in trajectory, to ask a plot which series a run has."""
+    from types import SimpleNamespace
+
+    one = np.zeros((1, 3))
+    return SimpleNamespace(
+        attitude=np.zeros((1, 2)),
+        reference=np.zeros((1, 2)),
+        attitude_error=np.zeros((1, 2)),
+        yaw=np.zeros(1),
+        yaw_rate=np.zeros(1),
+        tau_b=one,
+        v_r=one,
+        contact_force=one,
+        energy=np.zeros(1),
+        residual_names=tuple(residual_names),
+        residual=lambda name: np.zeros(1),
+    )
 
 
 def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
@@ -156,14 +218,32 @@ class RunLogger:
         self.label = label
         self.ghost = ghost
         self._static_done = False
-        self._trail: deque = deque()
-        self._next_trail_time = -np.inf
+        self._last_ground: np.ndarray | None = None
         self._radius = 0.106
         self._lever = 0.69
         self._last_yaw: float | None = None  # of the previous part: ψ continues from it
 
     def _path(self, *parts: str) -> str:
         return "/".join([self.prefix, *parts])
+
+    def _series_style(self, labels: list[str]) -> tuple[list[list[int]], list[float]]:
+        """One colour per engine (shades of it for a view's several series, grey for a
+        reference); the ghost run light and thin."""
+        base = np.array(ENGINE_COLORS.get(self.prefix, DEFAULT_COLOR), dtype=float)
+        own = [lab for lab in labels if "reference" not in lab]
+        colors, widths = [], []
+        k = 0
+        for lab in labels:
+            if "reference" in lab:
+                c = np.array(REFERENCE_COLOR, dtype=float)
+            else:  # darkest first, lighter for the next series of the same view
+                c = base + (255 - base) * (0.45 * k / max(len(own) - 1, 1))
+                k += 1
+            if self.ghost:
+                c = 0.45 * c + 0.55 * 200
+            colors.append([round(v) for v in c] + [255])
+            widths.append(1.0 if self.ghost else 2.0)
+        return colors, widths
 
     def _names(self, names: list[str]) -> list[str]:
         return [f"{self.label}: {n}" for n in names] if self.label else list(names)
@@ -214,17 +294,25 @@ class RunLogger:
                 ),
                 static=True,
             )
+        # the ball's path on the ground, one segment per sample, shown up to the time cursor
+        # (the blueprint gives this entity an "everything until now" time range)
         rec.log(
-            f"{w}/trail",
+            f"{w}/path",
             rr.LineStrips3D.from_fields(
                 colors=[_color([0.4, 0.4, 0.9, 1.0], self.ghost)], radii=0.004
             ),
             static=True,
         )
-        for name, (_title, labels, _fn) in PLOTS.items():
-            labels = list(residual_names) if labels is None else labels
+        probe = _probe(residual_names)
+        for name, (_title, fn) in PLOTS.items():
+            labels, _ = fn(probe)
+            if not labels:
+                continue
+            colors, widths = self._series_style(labels)
             rec.log(
-                self._path("plots", name), rr.SeriesLines(names=self._names(labels)), static=True
+                self._path("plots", name),
+                rr.SeriesLines(names=self._names(labels), colors=colors, widths=widths),
+                static=True,
             )
         rec.log(
             self._path("metadata"),
@@ -281,9 +369,12 @@ class RunLogger:
             indexes=[tc],
             columns=rr.Arrows3D.columns(origins=traj.p_r, vectors=self._lever * z_ref),
         )
-        self._append_trail(traj.times, contact)
-        for name, (_title, _labels, fn) in PLOTS.items():
-            values = np.asarray(fn(traj), dtype=np.float64).reshape(n, -1)
+        self._append_path(traj.times, contact)
+        for name, (_title, fn) in PLOTS.items():
+            labels, values = fn(traj)
+            if not labels:
+                continue
+            values = np.asarray(values, dtype=np.float64).reshape(n, -1)
             rec.send_columns(
                 self._path("plots", name),
                 indexes=[tc],
@@ -292,40 +383,25 @@ class RunLogger:
                 ),
             )
 
-    def _append_trail(self, times: np.ndarray, points: np.ndarray) -> None:
+    def _append_path(self, times: np.ndarray, points: np.ndarray) -> None:
         ground = points.copy()
         ground[:, 2] = 0.0
-        rows_t, strips = [], []
-        for t, p in zip(times, ground, strict=True):
-            self._trail.append((t, p))
-            while self._trail and self._trail[0][0] < t - TRAIL_WINDOW:
-                self._trail.popleft()
-            if t >= self._next_trail_time - 1e-12:
-                pts = np.array(
-                    [*[q for _, q in self._trail][:: max(1, len(self._trail) // 200)], p]
-                )
-                strips.append(pts if len(pts) > 1 else np.vstack([pts, pts]))
-                rows_t.append(t)
-                self._next_trail_time = t + 1.0 / TRAIL_RATE
-        if strips:
-            self.rec.send_columns(
-                self._path("world", "trail"),
-                indexes=[time_column(np.array(rows_t))],
-                columns=rr.LineStrips3D.columns(strips=strips),
-            )
+        previous = ground[:1] if self._last_ground is None else self._last_ground[None, :]
+        starts = np.vstack([previous, ground[:-1]])
+        self._last_ground = ground[-1].copy()
+        self.rec.send_columns(
+            self._path("world", "path"),
+            indexes=[time_column(times)],
+            columns=rr.LineStrips3D.columns(strips=np.stack([starts, ground], axis=1)),
+        )
 
     def finish(self, traj: Trajectory) -> None:
-        """What needs the whole run: the full ball path (static)."""
-        path = traj.p_r.copy()
-        path[:, 2] = 0.0
-        if len(path) > 1:
-            self.rec.log(
-                self._path("world", "path"),
-                rr.LineStrips3D(
-                    [path], colors=[_color([0.5, 0.5, 0.8, 1.0], self.ghost)], radii=0.002
-                ),
-                static=True,
-            )
+        """The run's final metadata (status, reason, end time) in its text view."""
+        self.rec.log(
+            self._path("metadata"),
+            rr.TextDocument(json.dumps(traj.metadata, indent=1, default=str)),
+            static=True,
+        )
 
 
 def log_trajectory(
@@ -342,19 +418,46 @@ def log_trajectory(
 
 
 def default_blueprint(prefixes: list[str] | tuple[str, ...] = ("ballbot",)) -> rrb.Blueprint:
-    """3D view of every run next to a grid of time-series views, each overlaying all runs."""
+    """The 3D scene, following the robot, next to a grid of time-series views that overlay all
+    runs (legends hidden: one colour per engine, hover a line for its name) and a text view
+    per run with its metadata (variant, engine, gains, parameters, versions)."""
     prefixes = [p.strip("/") for p in prefixes]
+    until_now = rrb.VisibleTimeRanges(
+        rrb.VisibleTimeRange(
+            TIMELINE,
+            start=rrb.TimeRangeBoundary.infinite(),
+            end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.0),
+        )
+    )
     world = rrb.Spatial3DView(
-        name="3D scene", origin="/", contents=[f"/{p}/world/**" for p in prefixes]
+        name="3D scene",
+        origin="/",
+        contents=[f"/{p}/world/**" for p in prefixes],
+        overrides={f"/{p}/world/path": until_now for p in prefixes},
+        eye_controls=rrb.EyeControls3D(
+            kind=rrb.Eye3DKind.Orbital,
+            position=[2.2, -2.2, 1.6],
+            look_target=[0.0, 0.0, 0.5],
+            eye_up=[0.0, 0.0, 1.0],
+            tracking_entity=f"/{prefixes[-1]}/world/ball",
+        ),
     )
     plots = [
         rrb.TimeSeriesView(
-            name=title, origin="/", contents=[f"/{p}/plots/{name}" for p in prefixes]
+            name=title,
+            origin="/",
+            contents=[f"/{p}/plots/{name}" for p in prefixes],
+            plot_legend=rrb.PlotLegend(visible=False),
         )
-        for name, (title, _labels, _fn) in PLOTS.items()
+        for name, (title, _fn) in PLOTS.items()
     ]
+    texts = [rrb.TextDocumentView(name=f"{p}: metadata", origin=f"/{p}/metadata") for p in prefixes]
     return rrb.Blueprint(
-        rrb.Horizontal(world, rrb.Grid(*plots), column_shares=[2, 3]),
+        rrb.Horizontal(
+            rrb.Vertical(world, rrb.Tabs(*texts), row_shares=[3, 1]),
+            rrb.Grid(*plots),
+            column_shares=[2, 3],
+        ),
         collapse_panels=True,
     )
 
