@@ -278,3 +278,5 @@ def test_yaw_is_logged_continuous_across_the_live_parts(tmp_path):
     assert len(yaw) == len(traj)
     assert np.max(np.abs(np.diff(yaw))) < 0.1  # continuous: no jump between samples
     assert np.allclose(yaw, traj.yaw, atol=1e-5)  # float32 of the same unwrapped angle
+    # written to a file only: the 1 s parts are gathered into chunks of 1000 samples (2 here)
+    assert sum(not c.is_static for c in chunks["/mujoco/plots/yaw"]) == 2

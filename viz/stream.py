@@ -25,6 +25,8 @@ from ballbot.model.trajectory import Trajectory
 
 from .log import APPLICATION_ID, RunLogger, default_blueprint
 
+FILE_CHUNK_ROWS = 1000  # samples per chunk when a live run only goes to a file
+
 
 def _serve_until_interrupted(server: subprocess.Popen) -> None:
     """Block until Ctrl-C or SIGTERM (or the server exits)."""
@@ -141,15 +143,30 @@ class LiveSession:
         if self.recording_name:
             self.rec.send_recording_name(self.recording_name)
         self.logger = RunLogger(self.rec, self.prefix)
+        self._pending: list[Trajectory] = []
         return self
 
     def on_samples(self, part: Trajectory) -> None:
-        """Stream one newly simulated part of the run."""
-        if self.logger is not None:
+        """Stream one newly simulated part of the run. With only a file to write (nobody
+        watching live), parts are gathered into chunks of ``FILE_CHUNK_ROWS`` samples, so the
+        file holds a few large chunks rather than one small chunk per simulated second."""
+        if self.logger is None:
+            return
+        if self.spawn or self.connect or self.serve:
             self.logger.append(part)
+            return
+        self._pending.append(part)
+        if sum(len(p) for p in self._pending) >= FILE_CHUNK_ROWS:
+            self._flush()
+
+    def _flush(self) -> None:
+        if self._pending:
+            self.logger.append(Trajectory.concatenate(self._pending))
+            self._pending = []
 
     def finish(self, traj: Trajectory) -> None:
         if self.logger is not None:
+            self._flush()
             self.logger.finish(traj)
 
     def __exit__(self, exc_type, exc, tb) -> bool:
