@@ -227,27 +227,34 @@ def _inverse_dynamics(results, add) -> None:
         if not cases:
             continue
         keys = sorted(cases)
-        ncols = len({a for _, a in keys})
-        nrows = math.ceil(len(keys) / ncols)
-        fig, axes = _new(ncols, nrows, width=5.0, height=3.0)
-        for ax, key in zip(axes.flat, keys, strict=False):
+        # a column per controller and amplitude: the error on top, MuJoCo − standalone below
+        fig, axes = _new(len(keys), 2, width=3.8, height=2.8)
+        for j, key in enumerate(keys):
+            ax, diff = axes[0, j], axes[1, j]
             values = []
+            base = cases[key].get("standalone")
             for engine, r in sorted(cases[key].items()):
                 err = np.maximum(np.asarray(r["series"]["err_deg"]), 1e-6)
                 ax.semilogy(r["series"]["t"], err, label=engine, **_style(engine))
                 values.append(err[len(err) // 4 :])
+                if base is not None and engine != "standalone":
+                    other, ref = np.asarray(r["series"]["err_deg"]), base["series"]["err_deg"]
+                    n = min(len(other), len(ref))
+                    diff.plot(
+                        r["series"]["t"][:n], other[:n] - np.asarray(ref[:n]), **_style(engine)
+                    )
             lo = min(float(np.min(v)) for v in values)
             hi = max(float(np.max(v)) for v in values)
             ax.set_ylim(lo / 2, hi * 2)  # tight: the steady part and the settling tail
             ax.set(xlabel="time (s)", ylabel="|θ_ref − θ| (deg)", title=f"{key[0]}, {key[1]}")
-        for ax in list(axes.flat)[len(keys) :]:
-            ax.set_visible(False)
+            diff.set(xlabel="time (s)", ylabel="MuJoCo − standalone (deg)")
         fig.suptitle(f"inverse dynamics, {variant}, T = 5 s")
         _legend_below(fig)
         add(
             f"id_{variant}.png",
             f"Figs 4.8–4.11: attitude error under 2.5D and 3D inverse dynamics, {variant}, one "
-            "panel per controller and amplitude, every engine.",
+            "column per controller and amplitude, every engine; below, each MuJoCo form's error "
+            "minus the standalone model's.",
             "claims",
             fig,
         )
