@@ -125,15 +125,15 @@ def test_tolerances_follow_the_form():
     assert tolerance({**sc, "mujoco_form": "freebody"}, "radius", -4.0)[0] == pytest.approx(4.5e-2)
 
 
-def test_a_twin_with_a_one_percent_longer_body_fails_at_every_grid_point():
-    """Teeth for the per-grid-point checks: l 1 % off in the MJCF only (the standalone side keeps
-    Table 3.3). Every sweep point of both variants and both MuJoCo IMD forms must fail on its
-    steady speed and radius; the correct twin passes at the same points."""
+@pytest.mark.parametrize("wrong_param", [{"l": 0.69 * 1.01}, {"r": 0.106 * 1.01}])
+def test_a_twin_one_percent_off_fails_at_every_grid_point(wrong_param):
+    """Teeth for the per-grid-point checks: l or r 1 % off in the MJCF only (the standalone side
+    keeps Table 3.3). Every sweep point of both variants and both MuJoCo IMD forms must fail on
+    its steady speed and radius (measured: 2.3e-3-2.5e-3 for l, 1.3e-3-2.0e-3 for r, against
+    1e-3); the correct twin passes at the same points."""
     grid = {"ball_yaw": ((10.0,), (4.0,)), "imd": ((8.0,), (5.0,))}
     scen = grid_scenarios(grid, ("standalone", "mujoco"))
-    wrong = [
-        s if s.engine == "standalone" else s.with_(twin_params={"l": 0.69 * 1.01}) for s in scen
-    ]
+    wrong = [s if s.engine == "standalone" else s.with_(twin_params=wrong_param) for s in scen]
     for scenarios, should_pass in ((wrong, False), (scen, True)):
         checks = pair_checks(run_all(scenarios, None, jobs=2, quiet=True))
         pairs = {(c["details"]["case"], c["details"]["form"]) for c in checks}
