@@ -22,6 +22,7 @@ class ProgressBar:
 
     def __init__(self, label: str, total: int, done: int = 0, quiet: bool = False) -> None:
         self.failed = 0
+        self.done = done  # counted here: a disabled tqdm bar counts nothing
         self.bar = _bar(
             total=total,
             initial=done,
@@ -30,11 +31,8 @@ class ProgressBar:
             disable=True if quiet or total == 0 else None,  # None: off when not a terminal
         )
 
-    @property
-    def done(self) -> int:
-        return self.bar.n
-
     def step(self, result: dict) -> None:
+        self.done += 1
         if result.get("status") != "ok":
             self.failed += 1
             self.bar.set_postfix(failed=self.failed, refresh=False)
