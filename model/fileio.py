@@ -9,11 +9,50 @@ from collections.abc import Iterator
 from pathlib import Path
 
 
+class NotAFileError(OSError):
+    """The target exists and is not a regular file: a device, fifo, socket or folder."""
+
+
+def check_file_target(path: str | Path) -> None:
+    """Raise :class:`NotAFileError` when ``path`` exists (as itself, not through a symlink) and
+    is not a regular file: writing "into" ``/dev/null``, a fifo or a folder must not replace it."""
+    path = Path(path)
+    try:
+        st = path.lstat()
+    except FileNotFoundError:
+        return
+    except NotADirectoryError:  # a parent is a file: nothing can be written there
+        raise NotAFileError(f"{path}: a parent of it is a file, not a folder") from None
+    import stat
+
+    if stat.S_ISLNK(st.st_mode):
+        try:
+            st = path.stat()
+        except FileNotFoundError:  # a dangling symlink: replacing the link is harmless
+            return
+    if not stat.S_ISREG(st.st_mode):
+        kind = (
+            "a folder"
+            if stat.S_ISDIR(st.st_mode)
+            else "a device"
+            if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+            else "a fifo"
+            if stat.S_ISFIFO(st.st_mode)
+            else "a socket"
+            if stat.S_ISSOCK(st.st_mode)
+            else "not a regular file"
+        )
+        raise NotAFileError(f"{path} exists and is {kind}; not writing over it")
+
+
 @contextlib.contextmanager
 def atomic_target(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it becomes ``path`` (usual file mode),
-    on an exception it is removed and ``path`` is untouched."""
+    on an exception it is removed and ``path`` is untouched. A ``path`` that exists and is not
+    a regular file (a device, fifo, socket or folder) is refused with :class:`NotAFileError`,
+    before and again just before the rename."""
     path = Path(path)
+    check_file_target(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
@@ -23,6 +62,7 @@ def atomic_target(path: str | Path) -> Iterator[Path]:
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600
+        check_file_target(path)  # it may have appeared meanwhile
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)

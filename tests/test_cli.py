@@ -166,3 +166,88 @@ def test_option_set_defaults_runs_on_mujoco(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok" and summary["engine"] == "mujoco"
     assert summary["options"]["option_set"] == "defaults"
+
+
+@pytest.mark.parametrize("kind", ["device", "fifo", "folder", "under a file"])
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["simulate", "--duration", "10", "--quiet", "--rrd"],
+        ["bench", "--quick", "--json"],
+        ["rrd", "RUN", "--out"],
+    ],
+)
+def test_an_output_file_that_is_not_a_regular_file_is_refused_and_left_alone(
+    tmp_path, capsys, kind, command
+):
+    """``--rrd``, ``--json``, ``--out FILE``: an existing device, fifo or folder is never
+    written over (the atomic rename would replace it, as it once replaced /dev/null as root);
+    the command stops before any work with exit status 2."""
+    import os
+    import stat
+
+    target = {
+        "device": Path(os.devnull),
+        "fifo": tmp_path / "fifo",
+        "folder": tmp_path / "folder",
+        "under a file": tmp_path / "afile.txt" / "x.rrd",
+    }[kind]
+    if kind == "fifo":
+        os.mkfifo(target)
+    elif kind == "folder":
+        target.mkdir()
+    elif kind == "under a file":
+        target.parent.write_text("mine")
+    before = target.lstat() if target.exists() else None
+    argv = [a if a != "RUN" else str(tmp_path / "missing_run.npz") for a in command]
+    if command[0] == "rrd":  # a real run to convert, so that only the target is wrong
+        run = tmp_path / "run"
+        assert (
+            main(
+                [
+                    "simulate",
+                    "--duration",
+                    "2",
+                    "--t-setup",
+                    "0",
+                    "--settle",
+                    "0",
+                    "--period",
+                    "1",
+                    "--quiet",
+                    "--out",
+                    str(run),
+                ]
+            )
+            == 0
+        )
+        argv[1] = str(run / "trajectory.npz")
+        capsys.readouterr()
+    with pytest.raises(SystemExit) as info:
+        main(
+            [
+                *argv,
+                str(target),
+                *(["--out", str(tmp_path / "o")] if command[0] == "simulate" else []),
+            ]
+        )
+    assert info.value.code == 2
+    assert "ballbot: error:" in capsys.readouterr().err
+    if before is not None:
+        after = target.lstat()
+        assert stat.S_IFMT(after.st_mode) == stat.S_IFMT(before.st_mode)
+        assert after.st_ino == before.st_ino
+    if kind == "under a file":
+        assert target.parent.read_text() == "mine"
+    assert not (tmp_path / "o").exists()
+
+
+def test_atomic_target_refuses_a_device_as_the_python_api():
+    import os
+    import stat
+
+    from ballbot.model.fileio import NotAFileError, atomic_target
+
+    with pytest.raises(NotAFileError, match="is a device"), atomic_target(os.devnull):
+        pass
+    assert stat.S_ISCHR(Path(os.devnull).lstat().st_mode)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .common import UsageError
+from .common import UsageError, require_file_target
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -40,8 +40,7 @@ def run(args) -> int:
 
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    if args.json is not None and args.json.is_dir():
-        raise UsageError(f"--json {args.json} is a folder; give a file name")
+    require_file_target("--json", args.json)
     result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid)
     print(table(result))
     if args.json is not None:

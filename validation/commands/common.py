@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 from ballbot.model import BallbotParams
+from ballbot.model.fileio import NotAFileError, check_file_target
 
 EXIT_USAGE = 2
 ENGINES = ("standalone", "mujoco")
@@ -41,6 +42,22 @@ def require_folder(flag: str, path: Path | None) -> None:
     """Reject a ``path`` given for ``flag`` that exists and is not a folder (None: not given)."""
     if path is not None and path.exists() and not path.is_dir():
         raise UsageError(f"{flag} {path} exists and is not a folder")
+
+
+def require_file_target(flag: str, path: Path | None) -> None:
+    """Reject, before any work, an output file for ``flag`` that cannot be written: an existing
+    device, fifo, socket or folder (never written over), or a parent that is not a folder."""
+    if path is None:
+        return
+    try:
+        check_file_target(path)
+    except NotAFileError as exc:
+        raise UsageError(f"{flag} {exc}") from None
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise UsageError(f"{flag} {path}: {parent} is not a folder")
 
 
 def load_params(args) -> BallbotParams:

@@ -8,7 +8,7 @@ from pathlib import Path
 from ballbot.model.trajectory import Trajectory
 from ballbot.viz import save_rrd
 
-from .common import UsageError
+from .common import UsageError, require_file_target
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -44,8 +44,7 @@ def run(args) -> int:
         runs[label] = traj
     if args.ghost is not None and args.ghost not in runs:
         raise UsageError(f"--ghost {args.ghost}: not one of the runs ({', '.join(runs)})")
-    if args.out.is_dir():
-        raise UsageError(f"--out {args.out} is a folder; give a file name such as runs.rrd")
+    require_file_target("--out", args.out)
     save_rrd(runs, args.out, ghost=args.ghost)
     print(f"wrote {args.out} ({', '.join(runs)})")
     return 0

@@ -49,6 +49,7 @@ from .common import (
     load_params,
     non_negative,
     positive,
+    require_file_target,
     require_folder,
 )
 
@@ -367,8 +368,7 @@ def run(args) -> int:
         raise UsageError(str(exc)) from None
     require_folder("--out", args.out)
 
-    if args.rrd is not None and args.rrd.is_dir():
-        raise UsageError(f"--rrd {args.rrd} is a folder; give a file name such as run.rrd")
+    require_file_target("--rrd", args.rrd)
     label = f"{args.engine} {args.variant}/{args.controller}"
     sim = make_simulator(args, params, model, controller, reference)
     session = LiveSession(
