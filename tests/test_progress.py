@@ -19,20 +19,24 @@ for t in (1.0, 2.0, 4.0):
 
 
 def _on_a_terminal(code: str) -> str:
-    """Run ``code`` with stderr on a fresh pseudo-terminal (0 x 0, as in CI's ptys)."""
-    pid, fd = pty.fork()
-    if pid == 0:  # pragma: no cover - the child
-        os.execv(sys.executable, [sys.executable, "-c", code])
+    """Run ``code`` with stderr on a fresh pseudo-terminal (0 x 0, as in CI's ptys). Started by
+    subprocess (fork + exec in one step), not os.fork: the suite may have JAX's threads."""
+    master, slave = pty.openpty()
+    child = subprocess.Popen(
+        [sys.executable, "-c", code], stdin=slave, stdout=slave, stderr=slave, close_fds=True
+    )
+    os.close(slave)
     out = b""
     while True:
         try:
-            chunk = os.read(fd, 4096)
-        except OSError:
+            chunk = os.read(master, 4096)
+        except OSError:  # EIO: the child closed the terminal
             break
         if not chunk:
             break
         out += chunk
-    os.waitpid(pid, 0)
+    os.close(master)
+    child.wait(timeout=60)
     return out.decode(errors="replace")
 
 
