@@ -54,7 +54,7 @@ RESIDUAL_UNITS = {
     "position (m)": ("joint_position", "ground_height", "penetration", "joint_gap"),
     "velocity (m/s)": ("joint_velocity", "rolling", "slip_speed"),
     "rate (rad/s)": ("ball_yaw_rate", "imd_rate"),
-    "quaternion norm − 1": ("quaternion_norm",),
+    "|quaternion| − 1": ("quaternion_norm",),
 }
 
 
@@ -74,7 +74,7 @@ def _fixed(labels, fn):
 # what a view shows, since the views hide their legends (hover a line for its name)
 PLOTS = {
     "attitude": (
-        "attitude θ_x, θ_y (deg; grey: reference)",
+        "attitude θ_x, θ_y (deg)",
         _fixed(
             ["θ_x", "θ_y", "θ_x reference", "θ_y reference"],
             lambda t: np.column_stack([_deg(t.attitude), _deg(t.reference)]),
@@ -105,7 +105,7 @@ PLOTS = {
         _fixed(["F_z"], lambda t: t.contact_force[:, 2:3]),
     ),
     **{
-        f"residuals_{i}": (f"constraint residuals: {unit}", _residual_group(names))
+        f"residuals_{i}": (f"residuals: {unit}", _residual_group(names))
         for i, (unit, names) in enumerate(RESIDUAL_UNITS.items())
     },
     "energy": ("total energy (J)", _fixed(["E"], lambda t: t.energy[:, None])),
