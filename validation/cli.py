@@ -11,7 +11,9 @@ This module assembles the parser and runs the chosen command: bad input ends wit
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 
 from ballbot.model.simulation import PACKAGE_VERSION
 
@@ -37,18 +39,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt  # SIGTERM takes Ctrl-C's path: workers, servers and files cleaned up
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    argv = sys.argv[1:] if argv is None else list(argv)
-    args = parser.parse_args(argv)
-    args.argv = argv
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
     try:
-        return args.func(args)
-    except UsageError as exc:
-        parser.exit(EXIT_USAGE, f"ballbot: error: {exc}\n")
-    except KeyboardInterrupt:
-        print("ballbot: interrupted; nothing was written", file=sys.stderr)
-        return 130
+        parser = build_parser()
+        argv = sys.argv[1:] if argv is None else list(argv)
+        args = parser.parse_args(argv)
+        args.argv = argv
+        try:
+            return args.func(args)
+        except UsageError as exc:
+            parser.exit(EXIT_USAGE, f"ballbot: error: {exc}\n")
+        except KeyboardInterrupt:
+            print("ballbot: interrupted; nothing was written", file=sys.stderr)
+            return 130
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,6 +11,7 @@ stream them to disk.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import itertools
@@ -18,6 +19,7 @@ import json
 import math
 import multiprocessing
 import os
+import signal
 import socket
 import tempfile
 import time
@@ -345,6 +347,11 @@ class _Pool:
                 fut.cancel()
 
 
+def _worker_ignores_sigint() -> None:
+    """A pool worker leaves Ctrl-C to the main process, which stops it (no traceback from it)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class LocalPool(_Pool):
     """``jobs`` local processes (in this process when ``jobs`` is 1)."""
 
@@ -371,13 +378,25 @@ class LocalPool(_Pool):
         # a BLAS), and a forked copy of a multithreaded process can deadlock
         context = multiprocessing.get_context("forkserver")
         workers = min(self.jobs, len(todo))
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        pool = ProcessPoolExecutor(
+            max_workers=workers, mp_context=context, initializer=_worker_ignores_sigint
+        )
+        finished = False
+        try:
             yield from self._windowed(
                 todo,
                 lambda s: pool.submit(_compute, s),
                 lambda fs: wait(fs, return_when=FIRST_COMPLETED).done,
                 lambda fut: fut.result(),
             )
+            finished = True
+        finally:
+            if not finished:  # Ctrl-C, SIGTERM (the CLI raises it as KeyboardInterrupt), or
+                # the caller stopped early: the workers stop now, not after their current run
+                for process in list(getattr(pool, "_processes", {}).values()):
+                    with contextlib.suppress(OSError):
+                        process.terminate()
+            pool.shutdown(wait=True, cancel_futures=True)
 
 
 class DaskPool(_Pool):

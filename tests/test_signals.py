@@ -1,0 +1,105 @@
+"""SIGTERM, like Ctrl-C, stops a command and everything it started: a sweep's pool workers and
+a served run's Rerun server are gone within seconds, not orphaned (each case runs the real
+command in its own session, so its whole process group can be watched)."""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+BALLBOT = [sys.executable, "-m", "ballbot.validation.cli"]
+
+
+def _start(args, tmp_path):
+    env = {**os.environ}
+    for var in ("XDG_CONFIG_HOME", "XDG_DATA_HOME", "XDG_CACHE_HOME"):  # Rerun's files stay here
+        env[var] = str(tmp_path / var.lower())
+    return subprocess.Popen(
+        [*BALLBOT, *args],
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+
+
+def _group_gone(pgid: int, within: float) -> bool:
+    deadline = time.monotonic() + within
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def _wait_for(predicate, within: float) -> None:
+    deadline = time.monotonic() + within
+    while not predicate():
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.1)
+
+
+def test_sigterm_stops_a_sweep_and_its_workers(tmp_path):
+    out = tmp_path / "sweep"
+    args = ["sweep", "--grid", "default", "--engine", "mujoco", "--variant", "imd"]
+    child = _start([*args, "--jobs", "2", "--out", str(out)], tmp_path)
+    try:
+        # working: the workers have delivered a first result
+        _wait_for(
+            lambda: (out / "results.jsonl").exists() and (out / "results.jsonl").stat().st_size, 120
+        )
+        child.send_signal(signal.SIGTERM)
+        assert child.wait(timeout=10) == 130
+        assert _group_gone(child.pid, within=5), "pool workers outlived the sweep"
+        for line in (out / "results.jsonl").read_text().splitlines():
+            json.loads(line)  # every line complete
+        assert "run the same command to resume" in child.stderr.read()
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+
+
+def _processes_with(argument: str) -> list[int]:
+    """Pids whose command line holds ``argument`` (the server runs in its own session)."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/cmdline", "rb") as fh:
+                    if argument.encode() in fh.read().replace(b"\0", b" "):
+                        pids.append(int(entry))
+            except OSError:
+                pass
+    return pids
+
+
+def test_sigterm_stops_a_served_run_and_its_rerun_server(tmp_path):
+    # SIGTERM while the run is still streaming (the MuJoCo loop hands back every second)
+    args = ["simulate", "--engine", "mujoco", "--duration", "600", "--quiet", "--serve"]
+    child = _start([*args, "--out", str(tmp_path / "run")], tmp_path)
+    port = None
+    try:
+        lines = []
+        _wait_for(
+            lambda: lines.append(child.stderr.readline()) or "serving the run" in lines[-1], 120
+        )
+        time.sleep(2.0)
+        port = re.search(r"127\.0\.0\.1:(\d+)/", lines[-1]).group(1)
+        marker = f"--web-viewer-port {port}"
+        assert _processes_with(marker), "no rerun server found"
+        child.send_signal(signal.SIGTERM)
+        assert child.wait(timeout=15) == 130
+        _wait_for(lambda: not _processes_with(marker), 5)  # the server went with the run
+        assert _group_gone(child.pid, within=5)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+        if port is not None:
+            for pid in _processes_with(f"--web-viewer-port {port}"):
+                os.kill(pid, signal.SIGKILL)
