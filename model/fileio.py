@@ -68,19 +68,30 @@ def atomic_target(path: str | Path) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
 
 
-def strict_json(obj, indent: int | None = 1) -> str:
+def strict_json(obj, indent: int | None = 1, note_nulls: bool = False) -> str:
     """``obj`` as strict JSON: non-finite floats (NaN, ±inf, which ``json`` would write as the
-    non-standard NaN/Infinity) become null."""
+    non-standard NaN/Infinity) become null. With ``note_nulls`` (``obj`` a dict), the reason for
+    each such null is recorded under ``"nulls"``: {"path.to.key": "NaN" | "Infinity" |
+    "-Infinity"} — NaN where a value is undefined (e.g. a quality measure of a run that fell),
+    ±Infinity where it is unbounded (e.g. the radius of a straight path)."""
     import json
     import math
 
-    def clean(value):
+    nulls: dict[str, str] = {}
+
+    def clean(value, where: str):
         if isinstance(value, float) and not math.isfinite(value):
+            nulls[where] = (
+                "NaN" if math.isnan(value) else ("Infinity" if value > 0 else "-Infinity")
+            )
             return None
         if isinstance(value, dict):
-            return {k: clean(v) for k, v in value.items()}
+            return {k: clean(v, f"{where}.{k}" if where else str(k)) for k, v in value.items()}
         if isinstance(value, list | tuple):
-            return [clean(v) for v in value]
+            return [clean(v, f"{where}[{i}]") for i, v in enumerate(value)]
         return value
 
-    return json.dumps(clean(obj), indent=indent, allow_nan=False) + "\n"
+    out = clean(obj, "")
+    if note_nulls and isinstance(out, dict) and nulls:
+        out = {**out, "nulls": nulls}
+    return json.dumps(out, indent=indent, allow_nan=False) + "\n"

@@ -251,3 +251,30 @@ def test_atomic_target_refuses_a_device_as_the_python_api():
     with pytest.raises(NotAFileError, match="is a device"), atomic_target(os.devnull):
         pass
     assert stat.S_ISCHR(Path(os.devnull).lstat().st_mode)
+
+
+def _strict(text: str):
+    def refuse(constant):
+        raise ValueError(f"non-standard JSON constant {constant}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ["--amplitude", "0"],  # a ball at rest: its path has no finite radius
+        ["--engine", "mujoco", "--controller", "pd", "--kp", "1", "--kd", "0"],  # it falls
+    ],
+)
+def test_summary_json_is_strict_with_a_reason_for_every_null(tmp_path, flags):
+    out = tmp_path / "run"
+    main(["simulate", "--duration", "30", "--quiet", "--out", str(out), *flags])
+    summary = _strict((out / "summary.json").read_text())
+    for where, why in summary.get("nulls", {}).items():
+        assert why in ("NaN", "Infinity", "-Infinity"), where
+    if flags[0] == "--amplitude":
+        assert summary["steady"]["radius_m"] is None
+        assert summary["nulls"]["steady.radius_m"] == "Infinity"
+    else:
+        assert summary["status"] == "fell"

@@ -16,7 +16,6 @@ Measures
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import tempfile
@@ -29,7 +28,7 @@ import numpy as np
 from ballbot.mjcf import build_model, state_map
 from ballbot.mjcf.plant import INTEGRATOR_NAMES
 from ballbot.model import BallbotParams, fast
-from ballbot.model.fileio import atomic_target
+from ballbot.model.fileio import atomic_target, strict_json
 from ballbot.model.simulation import versions
 
 from . import experiments as E
@@ -279,4 +278,4 @@ def table(result: dict) -> str:
 
 def write_json(result: dict, path: Path) -> None:
     with atomic_target(path) as tmp:
-        tmp.write_text(json.dumps(result, indent=1) + "\n")
+        tmp.write_text(strict_json(result, note_nulls=True))

@@ -11,13 +11,12 @@ throughput, where it ran, and per variant and engine the grids of the steady fig
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
 from pathlib import Path
 
-from ballbot.model.fileio import atomic_target
+from ballbot.model.fileio import atomic_target, strict_json
 from ballbot.model.simulation import PACKAGE_VERSION
 
 from . import experiments as E
@@ -60,7 +59,7 @@ class JsonLines:
         self.count = 0
 
     def write(self, record: dict) -> None:
-        data = memoryview((json.dumps(record) + "\n").encode())
+        data = memoryview(strict_json(record, indent=None, note_nulls=True).encode())
         while data:
             data = data[os.write(self.fd, data) :]
         self.count += 1
@@ -128,5 +127,5 @@ def run_sweep(
         "run failed or has no steady window",
     }
     with atomic_target(out / "summary.json") as tmp:
-        tmp.write_text(json.dumps(summary, indent=1) + "\n")
+        tmp.write_text(strict_json(summary, note_nulls=True))
     return summary

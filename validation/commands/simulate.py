@@ -8,7 +8,6 @@ or diverges writes its (complete) record with the failure recorded and exits wit
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -33,6 +32,7 @@ from ballbot.model.controllers import (
     Gains,
     make_controller,
 )
+from ballbot.model.fileio import strict_json
 from ballbot.model.references import REFERENCES, make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 from ballbot.model.spatial import RESIDUAL_NAMES
@@ -386,7 +386,7 @@ def run(args) -> int:
 
     with StagedOutput(args.out) as stage:
         traj.save(stage / "trajectory.npz")
-        (stage / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (stage / "summary.json").write_text(strict_json(summary, indent=2, note_nulls=True))
         window = summary["steady"]["window"] if summary["steady"] else None
         for name, make in plots.FIGURES.items():
             plots.save(make(traj, window), stage / name)
