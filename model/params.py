@@ -33,14 +33,32 @@ class ParameterError(ValueError):
     """A parameter is missing, malformed or physically invalid; the message names the field."""
 
 
+#: every positive parameter (SI units) must lie in this range: it spans robots from a
+#: millimetre to a kilometre and from a milligram to a thousand tonnes, far beyond any ballbot,
+#: while keeping the model's solves well away from overflow and underflow (outside it, e.g.
+#: m_b = 1e20 or g = 1e12, the constraint solve becomes singular mid-run)
+PLAUSIBLE = (1e-6, 1e6)
+
+
 def _positive_finite(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ParameterError(f"{name} must be a number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ParameterError(
+            f"{name} must be finite, got an integer of {len(str(value))} digits"
+        ) from None
     if not math.isfinite(value):
         raise ParameterError(f"{name} must be finite, got {value}")
     if value <= 0.0:
         raise ParameterError(f"{name} must be positive, got {value}")
+    low, high = PLAUSIBLE
+    if not low <= value <= high:
+        raise ParameterError(
+            f"{name} = {value:g} is outside the range {low:g} to {high:g} (SI units) that the "
+            "model handles"
+        )
     return value
 
 
@@ -78,8 +96,16 @@ class BallbotParams:
         d = self.D_v
         if isinstance(d, bool) or not isinstance(d, (int, float, np.floating, np.integer)):
             raise ParameterError(f"D_v must be a number, got {d!r}")
-        if not math.isfinite(float(d)) or float(d) < 0.0:
-            raise ParameterError(f"D_v must be finite and non-negative, got {d}")
+        try:
+            float(d)
+        except OverflowError:
+            raise ParameterError(
+                f"D_v must be finite, got an integer of {len(str(d))} digits"
+            ) from None
+        if not math.isfinite(float(d)) or float(d) < 0.0 or float(d) > PLAUSIBLE[1]:
+            raise ParameterError(
+                f"D_v must be finite, non-negative and at most {PLAUSIBLE[1]:g}, got {d}"
+            )
         object.__setattr__(self, "D_v", float(d))
         inertia = self.I_b
         if isinstance(inertia, (str, bytes)) or np.ndim(inertia) != 1 or len(inertia) != 3:
@@ -130,6 +156,10 @@ class BallbotParams:
             text = path.read_text(encoding="utf-8")
         except OSError as exc:
             raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
+        except UnicodeDecodeError as exc:
+            raise ParameterError(
+                f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason})"
+            ) from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

@@ -74,7 +74,18 @@ def test_params_file_and_damping_flag(tmp_path):
         (["--engine", "bullet"], "invalid choice: 'bullet'"),
         (["--amplitude", "-3"], "must be >= 0"),
         (["--duration", "abc"], "must be a number"),
-        (["--period", "0"], "must be > 0"),
+        (["--period", "0"], "must be >= 0.001"),
+        (["--period", "1e-300"], "must be >= 0.001"),  # would never end
+        (["--duration", "1e308"], "must be <= 1e+06"),
+        (["--sample-rate", "1e308"], "must be <= 100000"),
+        (["--engine", "mujoco", "--timestep", "1e-300"], "must be >= 1e-06"),
+        (["--max-step", "1e-300"], "must be >= 1e-06"),
+        (["--reset-interval", "1e-300"], "must be >= 0.001 (or 0)"),
+        (["--duration", "1e6", "--sample-rate", "1e5"], "would record 1e+11 samples"),
+        (["--kp=--"], "argument --kp: expected a value"),
+        (["--out="], "must not be empty"),
+        (["--connect", "not a url"], "is not a Rerun address"),
+        (["--connect="], "is not a Rerun address"),
         (["--damping", "nan"], "must be finite"),
     ],
 )
@@ -107,6 +118,9 @@ def test_a_short_run_works_and_says_why_it_has_no_steady_figures(tmp_path, capsy
         ("m_b = -1\n", "m_b must be positive"),
         ("m_b = \n", "not valid TOML"),
         ("wheels = 3\n", "unknown parameter"),
+        ("m_b = " + "9" * 300 + "\n", "outside the range"),  # a float too large for the model
+        ("g = 1e12\n", "outside the range"),
+        ("m_b = 1e-300\n", "outside the range"),
     ],
 )
 def test_bad_params_file_exits_2(tmp_path, capsys, text, message):
@@ -278,3 +292,11 @@ def test_summary_json_is_strict_with_a_reason_for_every_null(tmp_path, flags):
         assert summary["nulls"]["steady.radius_m"] == "Infinity"
     else:
         assert summary["status"] == "fell"
+
+
+def test_a_parameter_file_that_is_not_utf8_exits_2(tmp_path, capsys):
+    params = tmp_path / "latin1.toml"
+    params.write_bytes('m_b = 51.66 # "Kütle"\n'.encode("latin-1"))
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--params", str(params), "--out", str(tmp_path / "run"), *FAST])
+    assert info.value.code == 2 and "not a UTF-8 text file" in capsys.readouterr().err

@@ -35,7 +35,7 @@ def test_replace_works_and_revalidates(params):
         ("l", float("nan"), "l must be finite"),
         ("r", float("inf"), "r must be finite"),
         ("I_r", "heavy", "I_r must be a number"),
-        ("D_v", -0.1, "D_v must be finite and non-negative"),
+        ("D_v", -0.1, "D_v must be finite, non-negative"),
         ("I_b", (1.0, 1.0), "I_b must be three"),
         ("I_b", (1.0, 1.0, 3.0), "triangle inequality"),
         ("I_b", (1.0, -1.0, 1.0), r"I_b\[1\] must be positive"),

@@ -49,6 +49,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = build_parser()
         argv = sys.argv[1:] if argv is None else list(argv)
+        for token in argv:  # argparse turns "--kp=--" into an empty list, not an error
+            if token.startswith("--") and token.endswith("=--"):
+                parser.exit(
+                    EXIT_USAGE, f"ballbot: error: argument {token[:-3]}: expected a value\n"
+                )
         args = parser.parse_args(argv)
         args.argv = argv
         try:

@@ -18,24 +18,54 @@ class UsageError(Exception):
     """Bad input from the user: printed as ``ballbot: error: …`` with exit status 2."""
 
 
-def _number(kind: str, minimum: float | None = None, strict: bool = True):
+def _number(
+    kind: str,
+    minimum: float | None = None,
+    strict: bool = True,
+    maximum: float | None = None,
+    zero_ok: bool = False,
+):
+    """An argparse type: a finite number above ``minimum`` (``strict``: not equal to it), at
+    most ``maximum``; ``zero_ok``: 0 is accepted too (a flag whose 0 means "off")."""
+
     def parse(text: str) -> float:
         try:
             value = float(text)
-        except ValueError:
+        except (ValueError, TypeError):
             raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
         if not math.isfinite(value):
             raise argparse.ArgumentTypeError(f"{kind} must be finite, got {text!r}")
+        if zero_ok and value == 0.0:
+            return value
         if minimum is not None and (value <= minimum if strict else value < minimum):
             relation = ">" if strict else ">="
-            raise argparse.ArgumentTypeError(f"{kind} must be {relation} {minimum:g}, got {text}")
+            zero = " (or 0)" if zero_ok else ""
+            raise argparse.ArgumentTypeError(
+                f"{kind} must be {relation} {minimum:g}{zero}, got {text}"
+            )
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"{kind} must be <= {maximum:g}, got {text}")
         return value
 
     return parse
 
 
+def bounded(low: float, high: float, zero_ok: bool = False):
+    """A number in [low, high]: the range in which a flag gives a run of bounded effort (a
+    period of 1e-300 s or a time step of 1e-300 s would not end; 1e308 s would not fit)."""
+    return _number("value", low, strict=False, maximum=high, zero_ok=zero_ok)
+
+
 positive = _number("value", 0.0)
 non_negative = _number("value", 0.0, strict=False)
+
+
+def output_path(text: str) -> Path:
+    """An argparse type for output paths: not empty (an empty path would mean the current
+    folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must not be empty (give a folder or file name)")
+    return Path(text)
 
 
 def require_folder(flag: str, path: Path | None) -> None:
@@ -88,7 +118,9 @@ def add_scenario_flags(parser: argparse.ArgumentParser) -> None:
         help="scenario result cache (default DIR/cache; validate, sweep and accuracy can share "
         "one; an interrupted run resumes)",
     )
-    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    parser.add_argument(
+        "--out", type=output_path, required=True, metavar="DIR", help="output folder"
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 

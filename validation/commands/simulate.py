@@ -22,6 +22,7 @@ from ballbot.mjcf import (
     OPTION_SETS,
     MuJoCoOptions,
     MuJoCoSimulator,
+    TwinError,
 )
 from ballbot.model import VARIANTS, ParameterError, SpatialModel
 from ballbot.model.analysis import steady_metrics_for
@@ -35,7 +36,7 @@ from ballbot.model.controllers import (
 from ballbot.model.fileio import strict_json
 from ballbot.model.references import REFERENCES, make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
-from ballbot.model.spatial import RESIDUAL_NAMES
+from ballbot.model.spatial import RESIDUAL_NAMES, ModelError
 from ballbot.validation import plots
 from ballbot.validation.progress import Progress
 from ballbot.validation.staging import StagedOutput
@@ -46,13 +47,17 @@ from .common import (
     EXIT_USAGE,
     UsageError,
     _number,
+    bounded,
     load_params,
     non_negative,
+    output_path,
     positive,
     require_file_target,
     require_folder,
 )
 
+MAX_SAMPLES = 1e8  # a record larger than this (several GB) is refused before the run
+RERUN_SCHEMES = ("rerun://", "rerun+http://", "rerun+https://")
 STANDALONE_ONLY = ("rtol", "atol", "max_step", "reset_interval")
 MUJOCO_ONLY = ("timestep", "integrator", "option_set", "imd", "form")
 
@@ -102,7 +107,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--period",
-        type=positive,
+        type=bounded(1e-3, 1e6),
         default=5.0,
         metavar="S",
         help="reference period t_cycle in seconds (default 5)",
@@ -123,7 +128,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--duration",
-        type=positive,
+        type=bounded(1e-3, 1e6),
         default=60.0,
         metavar="S",
         help="simulated time in seconds (default 60)",
@@ -195,36 +200,36 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--max-step",
-        type=positive,
+        type=bounded(1e-6, 1e3),
         default=None,
         metavar="S",
         help="largest integrator step (standalone; default 0.1 s)",
     )
     sim.add_argument(
         "--reset-interval",
-        type=non_negative,
+        type=bounded(1e-3, 1e6, zero_ok=True),
         default=None,
         metavar="S",
         help="reset to the constraint manifold every S seconds (standalone; default 1; 0 = never)",
     )
     sim.add_argument(
         "--sample-rate",
-        type=positive,
+        type=bounded(1e-3, 1e5),
         default=100.0,
         metavar="HZ",
         help="output samples per second (default 100)",
     )
     sim.add_argument(
         "--fall-tilt",
-        type=positive,
+        type=_number("value", 0.0, maximum=180.0),
         default=60.0,
         metavar="DEG",
         help="tilt that ends the run as a fall (default 60)",
     )
-    sim.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    sim.add_argument("--out", type=output_path, required=True, metavar="DIR", help="output folder")
     sim.add_argument(
         "--timestep",
-        type=positive,
+        type=bounded(1e-6, 0.1),
         default=None,
         metavar="S",
         help="MuJoCo time step (engine mujoco; default: the XML file's, 0.001)",
@@ -369,18 +374,31 @@ def run(args) -> int:
     require_folder("--out", args.out)
 
     require_file_target("--rrd", args.rrd)
-    label = f"{args.engine} {args.variant}/{args.controller}"
-    sim = make_simulator(args, params, model, controller, reference)
-    session = LiveSession(
-        args.rrd, args.spawn, args.connect, args.serve, prefix=args.engine, recording_name=label
-    )
-    with session:
-        traj = sim.run(
-            args.duration,
-            progress=Progress(label, not args.quiet),
-            on_samples=session.on_samples if session.active else None,
+    if args.duration * args.sample_rate > MAX_SAMPLES:
+        raise UsageError(
+            f"--duration {args.duration:g} s at --sample-rate {args.sample_rate:g} Hz would record "
+            f"{args.duration * args.sample_rate:.3g} samples (at most {MAX_SAMPLES:g})"
         )
-        session.finish(traj)
+    if args.connect is not None and not args.connect.startswith(RERUN_SCHEMES):
+        raise UsageError(
+            f"--connect {args.connect!r} is not a Rerun address "
+            f"({' or '.join(s + '…' for s in RERUN_SCHEMES)}, e.g. rerun+http://127.0.0.1:9876/proxy)"
+        )
+    label = f"{args.engine} {args.variant}/{args.controller}"
+    try:
+        sim = make_simulator(args, params, model, controller, reference)
+        session = LiveSession(
+            args.rrd, args.spawn, args.connect, args.serve, prefix=args.engine, recording_name=label
+        )
+        with session:
+            traj = sim.run(
+                args.duration,
+                progress=Progress(label, not args.quiet),
+                on_samples=session.on_samples if session.active else None,
+            )
+            session.finish(traj)
+    except (ModelError, TwinError) as exc:  # inputs that pass the checks but no model can run
+        raise UsageError(f"the model cannot run with these inputs: {exc}") from None
     traj.metadata["command"] = ["ballbot", *args.argv]
     summary = make_summary(traj, args)
 
