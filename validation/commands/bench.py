@@ -4,9 +4,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
-from .common import UsageError, require_file_target
+from .common import UsageError, output_path, require_file_target
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -18,7 +17,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "sweep throughput for the default report's grids.",
     )
     bench.add_argument(
-        "--json", type=Path, default=None, metavar="FILE", help="also write the results as JSON"
+        "--json",
+        type=output_path,
+        default=None,
+        metavar="FILE",
+        help="also write the results as JSON",
     )
     bench.add_argument("--quick", action="store_true", help="shorter runs (a smoke test)")
     bench.add_argument(

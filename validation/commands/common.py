@@ -112,7 +112,7 @@ def add_scenario_flags(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--cache",
-        type=Path,
+        type=output_path,
         default=None,
         metavar="DIR",
         help="scenario result cache (default DIR/cache; validate, sweep and accuracy can share "

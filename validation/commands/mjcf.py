@@ -9,7 +9,7 @@ from ballbot.mjcf import FORMS, MJCF_VARIANTS, export
 from ballbot.model import ParameterError
 from ballbot.validation.staging import StagedOutput
 
-from .common import UsageError, load_params, non_negative, require_folder
+from .common import UsageError, load_params, non_negative, output_path, require_folder
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -40,7 +40,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default="tree",
         help="tree (default) or freebody (two free bodies + equality constraint)",
     )
-    exp.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    exp.add_argument("--out", type=output_path, required=True, metavar="DIR", help="output folder")
     exp.set_defaults(func=run)
     return exp
 

@@ -4,12 +4,11 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ballbot.mjcf.render import HEIGHT, WIDTH, RenderError, render_scenes, view_names
 from ballbot.validation.staging import StagedOutput
 
-from .common import UsageError, require_folder
+from .common import UsageError, output_path, require_folder
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -22,7 +21,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "README's). Uses MUJOCO_GL if set, else EGL, then OSMesa. Views: " + ", ".join(views),
     )
     p.add_argument("views", nargs="*", metavar="VIEW", help="views to render (default: all)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    p.add_argument("--out", type=output_path, required=True, metavar="DIR", help="output folder")
     p.add_argument("--width", type=int, default=WIDTH, help=f"pixels (default {WIDTH})")
     p.add_argument("--height", type=int, default=HEIGHT, help=f"pixels (default {HEIGHT})")
     p.set_defaults(func=run)

@@ -8,7 +8,7 @@ from pathlib import Path
 from ballbot.model.trajectory import Trajectory
 from ballbot.viz import save_rrd
 
-from .common import UsageError, require_file_target
+from .common import UsageError, output_path, require_file_target
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -19,7 +19,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "standalone and MuJoCo runs of one scenario), with a default blueprint.",
     )
     rrd.add_argument("trajectories", type=Path, nargs="+", metavar="TRAJECTORY.npz")
-    rrd.add_argument("--out", type=Path, required=True, metavar="FILE.rrd")
+    rrd.add_argument("--out", type=output_path, required=True, metavar="FILE.rrd")
     rrd.add_argument(
         "--ghost",
         default=None,

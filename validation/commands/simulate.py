@@ -264,7 +264,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--rrd",
-        type=Path,
+        type=output_path,
         default=None,
         metavar="FILE.rrd",
         help="save the run as a Rerun recording (3D scene, plots, blueprint)",
