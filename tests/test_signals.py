@@ -103,3 +103,24 @@ def test_sigterm_stops_a_served_run_and_its_rerun_server(tmp_path):
         if port is not None:
             for pid in _processes_with(f"--web-viewer-port {port}"):
                 os.kill(pid, signal.SIGKILL)
+
+
+def test_an_interrupt_during_start_up_is_one_line_and_status_130(tmp_path):
+    """SIGINT (Ctrl-C) or SIGTERM while the command is still importing its libraries."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        child = subprocess.Popen(
+            [
+                sys.executable,
+                "-c",
+                "from ballbot.validation.entry import main; import sys; sys.exit(main())",
+                "--help",
+            ],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        time.sleep(0.3)  # inside the imports (numpy, MuJoCo, Rerun, matplotlib: ~2.5 s here)
+        child.send_signal(sig)
+        out, err = child.communicate(timeout=30)
+        assert child.returncode == 130, (sig, child.returncode, err)
+        assert "Traceback" not in err and "interrupted" in err
