@@ -121,6 +121,6 @@ def test_an_interrupt_during_start_up_is_one_line_and_status_130(tmp_path):
         )
         time.sleep(0.3)  # inside the imports (numpy, MuJoCo, Rerun, matplotlib: ~2.5 s here)
         child.send_signal(sig)
-        out, err = child.communicate(timeout=30)
+        _, err = child.communicate(timeout=30)
         assert child.returncode == 130, (sig, child.returncode, err)
         assert "Traceback" not in err and "interrupted" in err
