@@ -27,7 +27,7 @@ def test_simulate_writes_trajectory_summary_and_plots(tmp_path):
         main(["simulate", "--variant", "imd", "--controller", "id3d", *FAST, "--out", str(out)])
         == 0
     )
-    assert {p.name for p in out.iterdir()} == OUTPUTS
+    assert {p.name for p in out.iterdir()} == OUTPUTS | {".ballbot-outputs.json"}  # + manifest
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "ok"
     assert set(summary["steady"]) >= {"speed_mps", "radius_m", "yaw_rate_radps", "window"}
@@ -300,3 +300,32 @@ def test_a_parameter_file_that_is_not_utf8_exits_2(tmp_path, capsys):
     with pytest.raises(SystemExit) as info:
         main(["simulate", "--params", str(params), "--out", str(tmp_path / "run"), *FAST])
     assert info.value.code == 2 and "not a UTF-8 text file" in capsys.readouterr().err
+
+
+def test_a_users_file_or_folder_in_out_is_never_replaced(tmp_path, capsys):
+    """Only this tool's own previous outputs are replaced (the folder's manifest lists them):
+    a user's folder named like an output, with a file inside, stays, and nothing is written."""
+    out = tmp_path / "run"
+    (out / "attitude.png").mkdir(parents=True)
+    (out / "attitude.png" / "keep.txt").write_text("mine")
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", *FAST, "--quiet", "--out", str(out)])
+    assert info.value.code == 2 and "did not write" in capsys.readouterr().err
+    assert (out / "attitude.png" / "keep.txt").read_text() == "mine"
+    assert sorted(p.name for p in out.iterdir()) == ["attitude.png"]
+    # the tool's own outputs are replaced on the next run into the same folder
+    other = tmp_path / "again"
+    assert main(["simulate", *FAST, "--quiet", "--out", str(other)]) == 0
+    first = (other / "summary.json").stat().st_mtime_ns
+    assert main(["simulate", *FAST, "--quiet", "--out", str(other)]) == 0
+    assert (other / "summary.json").stat().st_mtime_ns >= first
+    assert not list(tmp_path.glob(".*partial*"))
+
+
+def test_a_staging_folder_left_by_a_killed_run_is_cleaned_up(tmp_path):
+    out = tmp_path / "run"
+    dead = tmp_path / ".run.partial-999999999-abc"  # no such process
+    dead.mkdir()
+    (dead / "summary.json").write_text("{}")
+    assert main(["simulate", *FAST, "--quiet", "--out", str(out)]) == 0
+    assert not dead.exists()

@@ -19,6 +19,7 @@ from ballbot.model.simulation import PACKAGE_VERSION
 
 from .commands import accuracy, bench, mjcf, render, rrd, simulate, sweep, validate, view
 from .commands.common import EXIT_USAGE, UsageError
+from .staging import OutputConflict
 
 __all__ = ["EXIT_USAGE", "UsageError", "build_parser", "main"]
 
@@ -58,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         args.argv = argv
         try:
             return args.func(args)
-        except UsageError as exc:
+        except (UsageError, OutputConflict) as exc:
             parser.exit(EXIT_USAGE, f"ballbot: error: {exc}\n")
         except KeyboardInterrupt:
             print("ballbot: interrupted; nothing was written", file=sys.stderr)
