@@ -31,7 +31,7 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#define CORE_ABI 1 /* bumped with any change of a spec layout (fast.py checks it) */
+#define CORE_ABI 2 /* bumped with any change of a spec layout (fast.py checks it) */
 
 /* ---------------------------------------------------------------------------------------- */
 /* small vector algebra                                                                      */
@@ -796,6 +796,7 @@ static void sim_parse(const double *p, Sim *s) {
 #define ST_MODEL 5   /* model evaluation failed (ModelError) */
 #define ST_SMALL 6   /* step size below the spacing of floats */
 #define ST_WARNING 7 /* MuJoCo raised a warning */
+#define ST_EFFORT 8  /* more function evaluations than the segment's budget */
 
 static void meas_set(Meas *me, const double *q_b, const double *w_b, const double *p_r,
                      const double *v_r) {
@@ -961,7 +962,7 @@ static double brentq_margin(const Sim *S, const Dense *D, double xa, double xb, 
  * time of the failing evaluation. */
 static int rk45_segment(Sim *S, double t0, double t_bound, const double *y0, double *y_end,
                         const double *ts, Py_ssize_t n_ts, Py_ssize_t *filled, double *states,
-                        double *t_stop) {
+                        double *t_stop, long budget) {
     double K[7][NS], y[NS], f[NS], y_new[NS], ytmp[NS], scale[NS], err[NS];
     double t = t0, h_abs;
     int rc;
@@ -1087,6 +1088,11 @@ static int rk45_segment(Sim *S, double t0, double t_bound, const double *y0, dou
             return ST_FELL;
         }
         if (finished) break;
+        if (S->nfev > budget) { /* the step size collapsed: stop within a bounded effort */
+            *t_stop = t;
+            memcpy(y_end, y, sizeof y);
+            return ST_EFFORT;
+        }
     }
     memcpy(y_end, y, sizeof y);
     *t_stop = t;
@@ -1391,13 +1397,16 @@ done:
 /* segment(sim_spec, t0, t_bound, y0, y_end, times, states, filled) -> (status, filled, t_stop,
  * nfev). Runs one reset interval of the closed loop; the GIL is released meanwhile. */
 static PyObject *py_segment(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
-    if (nargs != 8) return PyErr_Format(PyExc_TypeError, "segment takes 8 arguments");
+    if (nargs != 9) return PyErr_Format(PyExc_TypeError, "segment takes 9 arguments");
     Buf B[5];
     memset(B, 0, sizeof B);
     PyObject *res = NULL;
     double t0 = PyFloat_AsDouble(args[1]), t_bound = PyFloat_AsDouble(args[2]);
     Py_ssize_t filled = PyLong_AsSsize_t(args[7]);
+    long budget = PyLong_AsLong(args[8]);
     if (PyErr_Occurred()) return NULL;
+    if (!(isfinite(t0) && isfinite(t_bound) && t_bound >= t0))
+        return PyErr_Format(PyExc_ValueError, "segment: need finite t0 <= t_bound");
     if (get_buf(args[0], &B[0], 0, SIM_SIZE, "sim spec") || get_buf(args[3], &B[1], 0, 26, "y0") ||
         get_buf(args[4], &B[2], 1, 26, "y_end") || get_buf(args[5], &B[3], 0, -1, "times") ||
         get_buf(args[6], &B[4], 1, -1, "states"))
@@ -1412,7 +1421,7 @@ static PyObject *py_segment(PyObject *self, PyObject *const *args, Py_ssize_t na
     double t_stop;
     int rc;
     Py_BEGIN_ALLOW_THREADS rc = rk45_segment(&S, t0, t_bound, BD(B[1]), BD(B[2]), BD(B[3]), n_ts,
-                                             &filled, BD(B[4]), &t_stop);
+                                             &filled, BD(B[4]), &t_stop, budget);
     Py_END_ALLOW_THREADS res = Py_BuildValue("(indl)", rc, filled, t_stop, S.nfev);
 done:
     release(B, 5);

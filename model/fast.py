@@ -35,7 +35,7 @@ IMPLEMENTATIONS = ("auto", "compiled", "python")
 ENV_VAR = "BALLBOT_IMPLEMENTATION"
 
 # Layout constants (must match _core.c; checked on import)
-CORE_ABI = 1
+CORE_ABI = 2
 MODEL_SIZE, CTRL_SIZE, REF_SIZE = 12, 22, 5
 SIM_SIZE = MODEL_SIZE + CTRL_SIZE + REF_SIZE + 4
 MAP_SIZE = 52
@@ -57,7 +57,7 @@ if _core is not None and _core.abi() != (
     )
 
 # status codes of _core.segment / _core.mj_loop
-ST_OK, ST_FELL, ST_STATE, ST_CTRL, ST_DERIV, ST_MODEL, ST_SMALL, ST_WARNING = range(8)
+ST_OK, ST_FELL, ST_STATE, ST_CTRL, ST_DERIV, ST_MODEL, ST_SMALL, ST_WARNING, ST_EFFORT = range(9)
 
 
 def available() -> bool:

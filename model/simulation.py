@@ -43,6 +43,27 @@ except Exception:  # pragma: no cover - source tree without installation
     PACKAGE_VERSION = "unknown"
 
 
+#: the effort bound of a standalone run: at most this many derivative evaluations per simulated
+#: second (the stiffest thesis case, PD 500000/500, needs ~6000, 16x less; a run beyond it has a
+#: collapsed step size, e.g. --kp 1e12, and would otherwise run for hours). Each reset interval
+#: is one call of the compiled loop, so the bound also keeps a call short enough to answer
+#: Ctrl-C between intervals.
+MAX_NFEV_PER_S = 1e5
+
+
+def effort_budget(t: float, t_end: float) -> int:
+    """Derivative evaluations allowed over [t, t_end] (:data:`MAX_NFEV_PER_S`)."""
+    return int(MAX_NFEV_PER_S * max(t_end - t, 1e-3))
+
+
+def effort_reason(t: float) -> str:
+    return (
+        f"too much effort at t = {t:.4f} s: more than {MAX_NFEV_PER_S:g} derivative evaluations "
+        "per simulated second (the step size collapsed: the gains or parameters make the system "
+        "too stiff)"
+    )
+
+
 @dataclass(frozen=True)
 class SimulationOptions:
     """Integrator and environment settings (defaults: thesis §3.3).
@@ -251,13 +272,14 @@ class StandaloneSimulator:
         """One reset interval in :mod:`ballbot.model.fast`'s C loop (as :meth:`_segment_python`)."""
         x_end = np.empty(S.STATE_SIZE)
         code, filled, t_stop, nfev = fast.core().segment(
-            self.spec, t, t_end, x, x_end, sample_times, states, filled
+            self.spec, t, t_end, x, x_end, sample_times, states, filled, effort_budget(t, t_end)
         )
-        status, reason = (
-            ("ok", "")
-            if code == fast.ST_OK
-            else fast.failure(code, t_stop, self.options.fall_tilt_deg)
-        )
+        if code == fast.ST_OK:
+            status, reason = "ok", ""
+        elif code == fast.ST_EFFORT:
+            status, reason = "solver_failure", effort_reason(t_stop)
+        else:
+            status, reason = fast.failure(code, t_stop, self.options.fall_tilt_deg)
         return status, reason, x_end, filled, nfev
 
     def _segment_python(self, t, t_end, x, sample_times, states, filled):
@@ -266,6 +288,7 @@ class StandaloneSimulator:
         opt = self.options
         tilt_margin = self._tilt_margin
         n_samples = len(sample_times)
+        budget = effort_budget(t, t_end)
         status, reason = "ok", ""
         try:  # the constructor evaluates the derivative at t already
             solver = _METHODS[opt.method](
@@ -294,6 +317,9 @@ class StandaloneSimulator:
                 states[filled] = dense(sample_times[filled])
                 filled += 1
             if status != "ok":
+                break
+            if solver.status == "running" and solver.nfev > budget:
+                status, reason = "solver_failure", effort_reason(t_new)
                 break
         return status, reason, solver.y, filled, solver.nfev
 

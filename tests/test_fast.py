@@ -284,3 +284,49 @@ def test_quaternion_helpers_used_by_the_core_agree():
         fast.core().torque(spec, rspec, 0.0, m, out)
         meas = Measurement(0.0, q, np.zeros(3), np.zeros(3), np.zeros(3))
         assert _close(out, ctrl.torque(meas, UprightReference()(0.0)), 1e-12)
+
+
+def test_the_effort_bound_ends_a_collapsed_run_alike_on_both_paths(params, monkeypatch):
+    """A run whose step size collapses ends as a solver failure after a bounded number of
+    derivative evaluations, with the same status, reason, end and count on both paths (the
+    bound made tiny here so that an ordinary run meets it; --kp 1e12 meets the real one)."""
+    from ballbot.model import simulation
+
+    monkeypatch.setattr(simulation, "MAX_NFEV_PER_S", 100.0)  # an ordinary run needs ~250
+    runs = {}
+    for impl in ("compiled", "python"):
+        m = SpatialModel(params, "ball_yaw", impl)
+        c = make_controller("id3d", m, Gains(1000, 200))
+        runs[impl] = StandaloneSimulator(m, c, CircleReference(math.radians(10), 5.0)).run(5.0)
+    a, b = runs["compiled"], runs["python"]
+    assert a.status == b.status == "solver_failure"
+    assert (
+        a.metadata["reason"] == b.metadata["reason"] and "too much effort" in a.metadata["reason"]
+    )
+    assert a.metadata["n_function_evaluations"] == b.metadata["n_function_evaluations"]
+    assert len(a) == len(b) and np.array_equal(a.times, b.times)
+    # the bound is counted per reset interval (1 s): the first one ends it, just past 100
+    assert 100 < a.metadata["n_function_evaluations"] <= 100 + 6
+
+
+def test_a_collapsed_step_size_ends_within_bounded_effort():
+    """--kp 1e12 --kd 1e12 (it once ran for hours, deaf to Ctrl-C): now a recorded failure."""
+    import tempfile
+
+    from ballbot.validation.cli import main
+
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = ["simulate", "--t-setup", "0", "--settle", "0", "--period", "1", "--duration", "1"]
+        argv += ["--kp", "1e12", "--kd", "1e12", "--quiet", "--out", tmp + "/run"]
+        assert main(argv) == 2
+        import json
+
+        summary = json.loads(open(tmp + "/run/summary.json").read())
+    assert summary["status"] == "solver_failure" and "too much effort" in summary["reason"]
+    assert summary["n_function_evaluations"] <= simulation_budget() + 6
+
+
+def simulation_budget() -> int:
+    from ballbot.model.simulation import MAX_NFEV_PER_S
+
+    return int(MAX_NFEV_PER_S)
