@@ -40,7 +40,8 @@ class ParameterError(ValueError):
 PLAUSIBLE = (1e-6, 1e6)
 
 
-def _positive_finite(name: str, value: float) -> float:
+def _finite(name: str, value) -> float:
+    """``value`` as a finite float, or a ParameterError naming the field."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ParameterError(f"{name} must be a number, got {value!r}")
     try:
@@ -51,6 +52,11 @@ def _positive_finite(name: str, value: float) -> float:
         ) from None
     if not math.isfinite(value):
         raise ParameterError(f"{name} must be finite, got {value}")
+    return value
+
+
+def _positive_finite(name: str, value: float) -> float:
+    value = _finite(name, value)
     if value <= 0.0:
         raise ParameterError(f"{name} must be positive, got {value}")
     low, high = PLAUSIBLE
@@ -93,20 +99,12 @@ class BallbotParams:
     def __post_init__(self) -> None:
         for name in ("m_b", "m_r", "I_r", "l", "r", "g"):
             object.__setattr__(self, name, _positive_finite(name, getattr(self, name)))
-        d = self.D_v
-        if isinstance(d, bool) or not isinstance(d, (int, float, np.floating, np.integer)):
-            raise ParameterError(f"D_v must be a number, got {d!r}")
-        try:
-            float(d)
-        except OverflowError:
+        d = _finite("D_v", self.D_v)
+        if d < 0.0 or d > PLAUSIBLE[1]:
             raise ParameterError(
-                f"D_v must be finite, got an integer of {len(str(d))} digits"
-            ) from None
-        if not math.isfinite(float(d)) or float(d) < 0.0 or float(d) > PLAUSIBLE[1]:
-            raise ParameterError(
-                f"D_v must be finite, non-negative and at most {PLAUSIBLE[1]:g}, got {d}"
+                f"D_v must be finite, non-negative and at most {PLAUSIBLE[1]:g}, got {d:g}"
             )
-        object.__setattr__(self, "D_v", float(d))
+        object.__setattr__(self, "D_v", d)
         inertia = self.I_b
         if isinstance(inertia, (str, bytes)) or np.ndim(inertia) != 1 or len(inertia) != 3:
             raise ParameterError(
@@ -147,6 +145,11 @@ class BallbotParams:
             return cls(**values)
         except ParameterError as exc:
             raise ParameterError(f"{source}: {exc}") from None
+
+    def with_overrides(self, overrides: dict, source: str = "parameters") -> BallbotParams:
+        """These parameters with the fields of ``overrides`` replaced, validated as
+        :meth:`from_mapping` validates."""
+        return type(self).from_mapping({**self.to_dict(), **overrides}, source)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> BallbotParams:

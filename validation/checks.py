@@ -47,7 +47,7 @@ class Twin:
     torque_sign: float = 1.0
 
     def build(self, variant, imd="damper", integrator=None, timestep=None, form="tree"):
-        p = BallbotParams.from_mapping({**BallbotParams.thesis().to_dict(), **self.params})
+        p = BallbotParams.thesis().with_overrides(self.params)
         model = build_model(
             p, variant, timestep=timestep, integrator=integrator, imd=imd, form=form
         )

@@ -260,7 +260,7 @@ def fig3_3(engines=("standalone", "mujoco"), rtol: float = 1e-5, twin_params=Non
         else:
             from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
 
-            twin = BallbotParams.from_mapping({**p.to_dict(), **(twin_params or {})})
+            twin = p.with_overrides(twin_params or {})
             sim = MuJoCoSimulator(
                 twin, "ball_yaw", controller, ref, MuJoCoOptions(sample_rate=50.0)
             )

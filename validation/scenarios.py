@@ -93,7 +93,7 @@ class Scenario:
 
     @property
     def ballbot_params(self) -> BallbotParams:
-        return BallbotParams.from_mapping({**BallbotParams.thesis().to_dict(), **self.params})
+        return BallbotParams.thesis().with_overrides(self.params)
 
 
 @functools.cache
@@ -122,7 +122,7 @@ def make_simulator(s: Scenario):
         from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
 
         if s.twin_params:
-            params = BallbotParams.from_mapping({**params.to_dict(), **s.twin_params})
+            params = params.with_overrides(s.twin_params)
 
         options = MuJoCoOptions(
             timestep=s.mujoco_timestep,

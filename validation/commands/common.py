@@ -93,7 +93,7 @@ def require_file_target(flag: str, path: Path | None) -> None:
 def load_params(args) -> BallbotParams:
     params = BallbotParams.from_toml(args.params) if args.params else BallbotParams.thesis()
     if args.damping is not None:
-        params = BallbotParams.from_mapping({**params.to_dict(), "D_v": args.damping})
+        params = params.with_overrides({"D_v": args.damping})
     return params
 
 
