@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -23,8 +24,6 @@ def check_file_target(path: str | Path) -> None:
         return
     except NotADirectoryError:  # a parent is a file: nothing can be written there
         raise NotAFileError(f"{path}: a parent of it is a file, not a folder") from None
-    import stat
-
     if stat.S_ISLNK(st.st_mode):
         try:
             st = path.stat()

@@ -19,6 +19,7 @@ from ballbot.model.simulation import PACKAGE_VERSION
 
 from .commands import accuracy, bench, mjcf, render, rrd, simulate, sweep, validate, view
 from .commands.common import EXIT_USAGE, UsageError
+from .entry import interrupt
 from .staging import OutputConflict
 
 __all__ = ["EXIT_USAGE", "UsageError", "build_parser", "main"]
@@ -40,13 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _terminate(signum, frame) -> None:
-    raise KeyboardInterrupt  # SIGTERM takes Ctrl-C's path: workers, servers and files cleaned up
-
-
 def main(argv: list[str] | None = None) -> int:
     main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
+    previous = signal.signal(signal.SIGTERM, interrupt) if main_thread else None
     try:
         parser = build_parser()
         argv = sys.argv[1:] if argv is None else list(argv)

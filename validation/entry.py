@@ -8,12 +8,14 @@ import signal
 import sys
 
 
-def _terminate(signum, frame) -> None:
+def interrupt(signum, frame) -> None:
+    """The SIGTERM handler of the command line: SIGTERM takes Ctrl-C's path (workers, servers
+    and staged files are cleaned up as for a KeyboardInterrupt)."""
     raise KeyboardInterrupt
 
 
 def main() -> int:
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    previous = signal.signal(signal.SIGTERM, interrupt)
     try:
         from ballbot.validation.cli import main as run
     except KeyboardInterrupt:

@@ -76,18 +76,14 @@ def require_folder(flag: str, path: Path | None) -> None:
 
 def require_file_target(flag: str, path: Path | None) -> None:
     """Reject, before any work, an output file for ``flag`` that cannot be written: an existing
-    device, fifo, socket or folder (never written over), or a parent that is not a folder."""
+    device, fifo, socket or folder (never written over), or a path under a file
+    (:func:`~ballbot.model.fileio.check_file_target`)."""
     if path is None:
         return
     try:
         check_file_target(path)
     except NotAFileError as exc:
         raise UsageError(f"{flag} {exc}") from None
-    parent = path.parent
-    while not parent.exists() and parent != parent.parent:
-        parent = parent.parent
-    if not parent.is_dir():
-        raise UsageError(f"{flag} {path}: {parent} is not a folder")
 
 
 def load_params(args) -> BallbotParams:

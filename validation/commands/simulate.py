@@ -39,7 +39,7 @@ from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 from ballbot.model.spatial import RESIDUAL_NAMES, ModelError
 from ballbot.validation import plots
 from ballbot.validation.progress import Progress
-from ballbot.validation.staging import OutputConflict, StagedOutput, check_outputs
+from ballbot.validation.staging import StagedOutput, check_outputs
 from ballbot.viz.stream import LiveSession
 
 from .common import (
@@ -372,10 +372,7 @@ def run(args) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     require_folder("--out", args.out)
-    try:
-        check_outputs(args.out, ["trajectory.npz", "summary.json", *plots.FIGURES])
-    except OutputConflict as exc:
-        raise UsageError(str(exc)) from None
+    check_outputs(args.out, ["trajectory.npz", "summary.json", *plots.FIGURES])  # fail early
 
     require_file_target("--rrd", args.rrd)
     if args.duration * args.sample_rate > MAX_SAMPLES:
