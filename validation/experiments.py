@@ -92,10 +92,6 @@ def plan(level: str, engines: tuple[str, ...] = ("standalone", "mujoco")) -> Pla
     return Plan(level, engines, 60.0, PD_GAINS, (10.0, 15.0), grid, engines, (0.0, 0.5, 3.68))
 
 
-def _mujoco_kw(engine: str, variant: str) -> dict:
-    return {} if engine == "standalone" else {"engine": "mujoco"}
-
-
 def scenarios(p: Plan, twin_params: dict | None = None) -> list[Scenario]:
     """Every closed-loop scenario of the plan (names are unique and readable); ``twin_params``
     overrides parameters in the MJCF twin only (a deliberately wrong twin)."""
@@ -339,6 +335,24 @@ def steady_speed(results: dict) -> dict:
         "rows": rows,
         "quasi_static": {"radius_m": R_qs, "speed_mps": omega * R_qs, "e_m": e, "h_m": h},
     }
+
+
+def sweep_grids(results: dict, variants, engines, keys) -> dict:
+    """``{"variant/form": {amplitudes_deg, periods_s, key: values[A, T] for each key}}`` for every
+    variant and form (:func:`sweep_forms`) of ``engines`` that has sweep results (NaN where a
+    run failed)."""
+    grids = {}
+    for variant in variants:
+        for engine, _ in sweep_forms(variant, tuple(engines)):
+            if not any(name.startswith(f"sweep/{variant}/{engine}/") for name in results):
+                continue
+            entry: dict = {}
+            for key in keys:
+                amps, periods, grid = sweep_grid(results, variant, engine, key)
+                entry.update(amplitudes_deg=amps, periods_s=periods)
+                entry[key] = grid
+            grids[f"{variant}/{engine}"] = entry
+    return grids
 
 
 def sweep_grid(results: dict, variant: str, engine: str, key: str):

@@ -41,9 +41,8 @@ from ballbot.model.trajectory import Trajectory
 
 from .progress import ProgressBar
 
-CACHE_VERSION = (
-    3  # 2: MuJoCo results depend on the MJCF files and MuJoCo; 3: steadiness, tilt series
-)
+# 2: MuJoCo results depend on the MJCF files and MuJoCo; 3: steadiness, tilt series
+CACHE_VERSION = 3
 SERIES_RATE = 10.0  # Hz of the time series kept in a result (plots)
 
 
@@ -381,7 +380,6 @@ class LocalPool(_Pool):
         pool = ProcessPoolExecutor(
             max_workers=workers, mp_context=context, initializer=_worker_ignores_sigint
         )
-        finished = False
         try:
             yield from self._windowed(
                 todo,
@@ -389,13 +387,13 @@ class LocalPool(_Pool):
                 lambda fs: wait(fs, return_when=FIRST_COMPLETED).done,
                 lambda fut: fut.result(),
             )
-            finished = True
+        except BaseException:  # Ctrl-C, SIGTERM (the CLI raises it as KeyboardInterrupt), or
+            # the caller stopped early (GeneratorExit): the workers stop now, not after their run
+            for process in list(getattr(pool, "_processes", {}).values()):
+                with contextlib.suppress(OSError):
+                    process.terminate()
+            raise
         finally:
-            if not finished:  # Ctrl-C, SIGTERM (the CLI raises it as KeyboardInterrupt), or
-                # the caller stopped early: the workers stop now, not after their current run
-                for process in list(getattr(pool, "_processes", {}).values()):
-                    with contextlib.suppress(OSError):
-                        process.terminate()
             pool.shutdown(wait=True, cancel_futures=True)
 
 

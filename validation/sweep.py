@@ -98,17 +98,10 @@ def run_sweep(
         bar.close()
     wall = time.perf_counter() - t0
     computed = pool.stats["computed"]
-    grids = {}
-    for variant in VARIANTS:
-        for engine, _ in E.sweep_forms(variant, ENGINES):
-            if not any(name.startswith(f"sweep/{variant}/{engine}/") for name in slim):
-                continue
-            entry: dict = {}
-            for key in FIGURES:
-                amps, periods, grid = E.sweep_grid(slim, variant, engine, key)
-                entry.update(amplitudes_deg=amps, periods_s=periods)
-                entry[key] = _none_for_nan(grid)
-            grids[f"{variant}/{engine}"] = entry
+    grids = {
+        name: {k: _none_for_nan(v) if k in FIGURES else v for k, v in entry.items()}
+        for name, entry in E.sweep_grids(slim, VARIANTS, ENGINES, FIGURES).items()
+    }
     summary = {
         **(meta or {}),
         "runs": len(slim),

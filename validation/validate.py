@@ -98,15 +98,9 @@ def validate(
         )
     }
     claims_table = E.claims(results, checks, fig33, speed, residuals)
-    grids = {}
-    for variant in p.grid:
-        for engine, _ in E.sweep_forms(variant, p.sweep_engines):
-            entry = {}
-            for key in ("yaw_rate_radps", "radius_m", "speed_mps"):
-                amps, periods, grid = E.sweep_grid(results, variant, engine, key)
-                entry.update(amplitudes_deg=amps, periods_s=periods)
-                entry[key] = grid
-            grids[f"{variant}/{engine}"] = entry
+    grids = E.sweep_grids(
+        results, p.grid, p.sweep_engines, ("yaw_rate_radps", "radius_m", "speed_mps")
+    )
     provenance = {
         "versions": {**versions(), "mujoco": mujoco.__version__, "rerun-sdk": rr.__version__},
         "git_revision": git_revision(),
