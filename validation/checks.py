@@ -57,14 +57,15 @@ class Twin:
 def check(cid, stage, name, measured, tolerance, reason, details=None, passed=None) -> dict:
     measured = float(measured)
     ok = bool(measured <= tolerance) if passed is None else bool(passed)
+    ok = ok and bool(np.isfinite(measured))
     return {
         "id": cid,
         "stage": stage,
         "name": name,
         "measured": measured,
         "tolerance": float(tolerance),
-        "passed": bool(ok and np.isfinite(measured)),
-        "verdict": "passed" if ok and np.isfinite(measured) else "failed",
+        "passed": ok,
+        "verdict": "passed" if ok else "failed",
         "reason": reason,
         "details": details or {},
     }

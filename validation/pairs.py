@@ -277,15 +277,16 @@ def fig3_3_checks(fig33: dict) -> list[dict]:
         return []
     amplitude = math.radians(8.0)
     d = float(np.max(np.abs(np.asarray(fig33["mujoco"]) - np.asarray(fig33["standalone"]))))
+    tol, why = tolerance({"variant": "ball_yaw", "mujoco_form": "tree"}, "trajectory", 0.0)
     return [
         check(
             "pair/fig3_3/mujoco/trajectory",
             4,
             "Fig 3.3 line: MuJoCo vs standalone tilt",
             d / amplitude,
-            10 * (1 - D_MIN),
-            "the contact softness, 1e-4 relative, accumulated over the manoeuvre (×10); no yaw, "
-            "so no zero-order-hold lag; measured: max |θ_y − θ_y,standalone| / A over 8 s",
+            tol,
+            why + "; no yaw, so no zero-order-hold lag; measured: max |θ_y − θ_y,standalone| / A "
+            "over 8 s",
             {"family": "fig3_3", "case": "fig3_3", "form": "mujoco", "quantity": "trajectory"},
         )
     ]

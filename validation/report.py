@@ -12,6 +12,11 @@ import re
 
 import numpy as np
 
+from ballbot.model.analysis import STEADY_RADIUS_FIT, STEADY_SPEED_DRIFT, STEADY_YAW_DRIFT
+
+from .checks import D_MIN
+from .pairs import BALL_YAW_YAW_FLOOR, HORIZON_S, KAPPA_FREEBODY
+
 SCHEMA_VERSION = 1
 
 
@@ -199,13 +204,10 @@ def pair_rows(checks: list[dict]) -> list[list[str]]:
         by_pair.setdefault((d["case"], d["form"]), {})[d["quantity"]] = c
     rows = []
     for (case, form), qs in by_pair.items():
-        verdict = (
-            "NOT STEADY"
-            if "steady" in qs
-            else ("PASS" if all(c["passed"] for c in qs.values()) else "**FAIL**")
-        )
-        if any(not c["passed"] for c in qs.values()):
+        if not all(c["passed"] for c in qs.values()):
             verdict = "**FAIL**"
+        else:
+            verdict = "NOT STEADY" if "steady" in qs else "PASS"
 
         quantities = ("speed", "radius", "yaw_rate", "attitude_error_rms", "trajectory")
         rows.append([case, form, verdict, *(_cell(qs.get(q)) for q in quantities)])
@@ -446,15 +448,16 @@ def _drop_empty_columns(header: list[str], rows: list[list[str]]):
 
 
 NOTES = {
-    "pairs": """Every scenario that ran on more than one engine or MuJoCo form is compared with its
+    "pairs": f"""Every scenario that ran on more than one engine or MuJoCo form is compared with its
 standalone run, each quantity as "difference / tolerance". Speed and radius: relative
 difference; yaw rate: relative, except the ball-yaw body's (zero by symmetry: absolute, rad/s,
-against a 1e-6 rad/s noise floor); error rms: difference / A. Tolerances: 1e-3 for the tree
-forms (the contact softness 1e-4, ×10 in the closed loop), 4.5e-2 for the free-body forms (their
-softness κ ≈ 4.5e-3), plus, for the error of a yawing body, the control's zero-order hold
-|ψ̇| dt / 2. Steady state is tested first (fitted vs mean radius within 5 %, per-period speed
-and yaw rate within 2 %); a pair with a run that is not steady is compared on its tilt over the
-first 10 s instead, relative to A.""",
+against a {BALL_YAW_YAW_FLOOR:g} rad/s noise floor); error rms: difference / A. Tolerances:
+{10 * (1 - D_MIN):g} for the tree forms (the contact softness {1 - D_MIN:g}, ×10 in the closed
+loop), {10 * KAPPA_FREEBODY:g} for the free-body forms (their softness κ ≈ {KAPPA_FREEBODY:g}),
+plus, for the error of a yawing body, the control's zero-order hold |ψ̇| dt / 2. Steady state
+is tested first (fitted vs mean radius within {STEADY_RADIUS_FIT:.0%}, per-period speed within
+{STEADY_SPEED_DRIFT:.0%}, yaw rate within {STEADY_YAW_DRIFT:.0%}); a pair with a run that is not
+steady is compared on its tilt over the first {HORIZON_S:g} s instead, relative to A.""",
     "checks": """The headline run's recording, fig4_3.rrd (standalone as a ghost under MuJoCo),
 opens in the Rerun viewer: `.venv/bin/ballbot view fig4_3.rrd` (or `rerun fig4_3.rrd`).""",
 }
