@@ -21,6 +21,7 @@ from ballbot.model.controllers import Gains, make_controller
 from ballbot.model.references import CircleReference
 from ballbot.model.simulation import simulate
 from ballbot.viz import PLOTS, TIMELINE, log_trajectory, save_rrd, wxyz_to_xyzw
+from ballbot.viz.log import series_labels
 from ballbot.viz.stream import free_port, rerun_cli
 
 TEMPORAL = (
@@ -129,7 +130,8 @@ def test_comparison_file_overlays_both_engines(tmp_path, runs):
     for prefix, traj in (("standalone", sa), ("mujoco", mj)):
         for entity in TEMPORAL:
             plot = PLOTS.get(entity.removeprefix("plots/"))
-            has = plot is None or plot[1](traj)[0]  # MuJoCo has no quaternion-norm residual
+            # MuJoCo has no quaternion-norm residual
+            has = plot is None or series_labels(plot[1], traj.residual_names)
             assert temporal_rows(chunks, f"/{prefix}/{entity}") == (len(traj) if has else 0)
     # one colour per engine: the standalone run's series in its blue, MuJoCo's in its red
     for prefix, rgb in (("mujoco", (214, 39, 40)),):

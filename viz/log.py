@@ -58,57 +58,56 @@ RESIDUAL_UNITS = {
 }
 
 
-def _residual_group(names: tuple[str, ...]):
-    def columns(t):
-        cols = [n for n in names if n in t.residual_names]
-        return cols, np.abs(np.column_stack([t.residual(n) for n in cols])) if cols else None
-
-    return columns
+class _Residuals(tuple):
+    """The residual columns of one unit; a run's view shows those the run has."""
 
 
-def _fixed(labels, fn):
-    return lambda t: (labels, fn(t))
+def series_labels(labels, residual_names) -> list[str]:
+    """The series a run has in a plot of :data:`PLOTS` (its residual views show only the
+    run's own residual columns)."""
+    if isinstance(labels, _Residuals):
+        return [n for n in labels if n in residual_names]
+    return list(labels)
 
 
-# name -> (view title, (trajectory -> (series labels, values (N, k)))); the labels spell out
-# what a view shows, since the views hide their legends (hover a line for its name)
+def _abs_residuals(t, labels):
+    return np.abs(np.column_stack([t.residual(n) for n in labels]))
+
+
+# name -> (view title, series labels, (trajectory, labels) -> values (N, k)); the labels spell
+# out what a view shows, since the views hide their legends (hover a line for its name)
 PLOTS = {
     "attitude": (
         "attitude θ_x, θ_y (deg)",
-        _fixed(
-            ["θ_x", "θ_y", "θ_x reference", "θ_y reference"],
-            lambda t: np.column_stack([_deg(t.attitude), _deg(t.reference)]),
-        ),
+        ["θ_x", "θ_y", "θ_x reference", "θ_y reference"],
+        lambda t, _: np.column_stack([_deg(t.attitude), _deg(t.reference)]),
     ),
     "attitude_error": (
         "attitude error |θ_ref − θ| (deg)",
-        _fixed(["|θ_ref − θ|"], lambda t: _deg(np.linalg.norm(t.attitude_error, axis=1))[:, None]),
+        ["|θ_ref − θ|"],
+        lambda t, _: _deg(np.linalg.norm(t.attitude_error, axis=1))[:, None],
     ),
     # ψ continuous (unwrapped) across the whole run, as in trajectory.npz: RunLogger.append
     # carries the 2π turns over from one part to the next
-    "yaw": ("yaw ψ, unwrapped (rad)", _fixed(["yaw (unwrapped)"], lambda t: t.yaw[:, None])),
-    "yaw_rate": ("yaw rate (rad/s)", _fixed(["yaw rate"], lambda t: t.yaw_rate[:, None])),
-    "torque": (
-        "input torque τ_x, τ_y, τ_z (N m)",
-        _fixed(["τ_x", "τ_y", "τ_z"], lambda t: t.tau_b),
-    ),
+    "yaw": ("yaw ψ, unwrapped (rad)", ["yaw (unwrapped)"], lambda t, _: t.yaw[:, None]),
+    "yaw_rate": ("yaw rate (rad/s)", ["yaw rate"], lambda t, _: t.yaw_rate[:, None]),
+    "torque": ("input torque τ_x, τ_y, τ_z (N m)", ["τ_x", "τ_y", "τ_z"], lambda t, _: t.tau_b),
     "ball_speed": (
         "ball speed |v| (m/s)",
-        _fixed(["|v|"], lambda t: np.linalg.norm(t.v_r[:, :2], axis=1)[:, None]),
+        ["|v|"],
+        lambda t, _: np.linalg.norm(t.v_r[:, :2], axis=1)[:, None],
     ),
     "contact_force_xy": (
         "ground reaction F_x, F_y (N)",
-        _fixed(["F_x", "F_y"], lambda t: t.contact_force[:, :2]),
+        ["F_x", "F_y"],
+        lambda t, _: t.contact_force[:, :2],
     ),
-    "contact_force_z": (
-        "ground reaction F_z (N)",
-        _fixed(["F_z"], lambda t: t.contact_force[:, 2:3]),
-    ),
+    "contact_force_z": ("ground reaction F_z (N)", ["F_z"], lambda t, _: t.contact_force[:, 2:3]),
     **{
-        f"residuals_{i}": (f"residuals: {unit}", _residual_group(names))
+        f"residuals_{i}": (f"residuals: {unit}", _Residuals(names), _abs_residuals)
         for i, (unit, names) in enumerate(RESIDUAL_UNITS.items())
     },
-    "energy": ("total energy (J)", _fixed(["E"], lambda t: t.energy[:, None])),
+    "energy": ("total energy (J)", ["E"], lambda t, _: t.energy[:, None]),
 }
 #: one colour per engine or form (the report's colours, validation/figures.py); another run
 #: takes the default
@@ -121,26 +120,6 @@ ENGINE_COLORS = {
 }
 DEFAULT_COLOR = (31, 119, 180)
 REFERENCE_COLOR = (120, 120, 120)
-
-
-def _probe(residual_names: tuple[str, ...]):
-    """A one-sample stand-in trajectory, to ask a plot which series a run has."""
-    from types import SimpleNamespace
-
-    one = np.zeros((1, 3))
-    return SimpleNamespace(
-        attitude=np.zeros((1, 2)),
-        reference=np.zeros((1, 2)),
-        attitude_error=np.zeros((1, 2)),
-        yaw=np.zeros(1),
-        yaw_rate=np.zeros(1),
-        tau_b=one,
-        v_r=one,
-        contact_force=one,
-        energy=np.zeros(1),
-        residual_names=tuple(residual_names),
-        residual=lambda name: np.zeros(1),
-    )
 
 
 def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
@@ -303,9 +282,8 @@ class RunLogger:
             ),
             static=True,
         )
-        probe = _probe(residual_names)
-        for name, (_title, fn) in PLOTS.items():
-            labels, _ = fn(probe)
+        for name, (_title, spec, _fn) in PLOTS.items():
+            labels = series_labels(spec, residual_names)
             if not labels:
                 continue
             colors, widths = self._series_style(labels)
@@ -370,11 +348,11 @@ class RunLogger:
             columns=rr.Arrows3D.columns(origins=traj.p_r, vectors=self._lever * z_ref),
         )
         self._append_path(traj.times, contact)
-        for name, (_title, fn) in PLOTS.items():
-            labels, values = fn(traj)
+        for name, (_title, spec, fn) in PLOTS.items():
+            labels = series_labels(spec, traj.residual_names)
             if not labels:
                 continue
-            values = np.asarray(values, dtype=np.float64).reshape(n, -1)
+            values = np.asarray(fn(traj, labels), dtype=np.float64).reshape(n, -1)
             rec.send_columns(
                 self._path("plots", name),
                 indexes=[tc],
@@ -449,7 +427,7 @@ def default_blueprint(prefixes: list[str] | tuple[str, ...] = ("ballbot",)) -> r
             contents=[f"/{p}/plots/{name}" for p in prefixes],
             plot_legend=rrb.PlotLegend(visible=False),
         )
-        for name, (title, _fn) in PLOTS.items()
+        for name, (title, _labels, _fn) in PLOTS.items()
     ]
     texts = [rrb.TextDocumentView(name=f"{p}: metadata", origin=f"/{p}/metadata") for p in prefixes]
     return rrb.Blueprint(
