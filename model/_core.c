@@ -1394,7 +1394,7 @@ done:
     return res;
 }
 
-/* segment(sim_spec, t0, t_bound, y0, y_end, times, states, filled) -> (status, filled, t_stop,
+/* segment(sim_spec, t0, t_bound, y0, y_end, times, states, filled, budget) -> (status, filled, t_stop,
  * nfev). Runs one reset interval of the closed loop; the GIL is released meanwhile. */
 static PyObject *py_segment(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     if (nargs != 9) return PyErr_Format(PyExc_TypeError, "segment takes 9 arguments");

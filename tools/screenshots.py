@@ -50,6 +50,8 @@ import time
 import urllib.parse
 from pathlib import Path
 
+from ballbot.viz.stream import free_port  # the workbench's own (a free 127.0.0.1 port)
+
 # --------------------------------------------------------------------------------------------
 # A minimal WebSocket client (RFC 6455): masked client frames, text messages, fragments, ping.
 
@@ -318,12 +320,6 @@ def tail(path: Path, n: int = 15) -> str:
 
 def log_note(msg: str) -> None:
     print(f"screenshots: {msg}", file=sys.stderr, flush=True)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def wait_for_port(port: int, proc: subprocess.Popen, log: Path, what: str, timeout: float) -> None:
