@@ -31,7 +31,7 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#define CORE_ABI 2 /* bumped with any change of a spec layout (fast.py checks it) */
+#define CORE_ABI 3 /* bumped with any change of a spec layout (fast.py checks it) */
 
 /* ---------------------------------------------------------------------------------------- */
 /* small vector algebra                                                                      */
@@ -759,6 +759,52 @@ static int control(const Ctrl *c, const Meas *me, const RefSample *ref, double *
     return ERR_NONE;
 }
 
+#ifdef _WIN32
+#include <windows.h>
+static double now_s(void) {
+    LARGE_INTEGER f, c;
+    QueryPerformanceFrequency(&f);
+    QueryPerformanceCounter(&c);
+    return (double)c.QuadPart / (double)f.QuadPart;
+}
+#else
+static double now_s(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+#endif
+
+/* Signal polling for loops that run without the interpreter lock. Every POLL_S seconds of wall
+ * time the loop takes the lock back for PyErr_CheckSignals, so that Ctrl-C and SIGTERM reach
+ * their Python handlers within a second; if a handler raises (KeyboardInterrupt), the loop ends
+ * with ST_INTERRUPT and the call returns NULL with that exception set. Outside the main thread
+ * PyErr_CheckSignals does nothing, and the cost is one clock read per step. */
+#define POLL_S 0.05
+typedef struct {
+    PyThreadState *save;
+    double next;
+} Poll;
+
+static Poll poll_release(void) {
+    Poll p = {NULL, now_s() + POLL_S};
+    p.save = PyEval_SaveThread();
+    return p;
+}
+
+static void poll_acquire(Poll *p) { PyEval_RestoreThread(p->save); }
+
+/* 1 when a signal handler raised */
+static int poll_signals(Poll *p) {
+    double t = now_s();
+    if (t < p->next) return 0;
+    p->next = t + POLL_S;
+    PyEval_RestoreThread(p->save);
+    int raised = PyErr_CheckSignals() != 0;
+    p->save = PyEval_SaveThread();
+    return raised;
+}
+
 /* ---------------------------------------------------------------------------------------- */
 /* the standalone closed loop (simulation.py, scipy's RK45)                                  */
 
@@ -797,6 +843,7 @@ static void sim_parse(const double *p, Sim *s) {
 #define ST_SMALL 6   /* step size below the spacing of floats */
 #define ST_WARNING 7 /* MuJoCo raised a warning */
 #define ST_EFFORT 8  /* more function evaluations than the segment's budget */
+#define ST_INTERRUPT 9 /* a signal handler raised (Ctrl-C, SIGTERM): the exception is set */
 
 static void meas_set(Meas *me, const double *q_b, const double *w_b, const double *p_r,
                      const double *v_r) {
@@ -962,7 +1009,7 @@ static double brentq_margin(const Sim *S, const Dense *D, double xa, double xb, 
  * time of the failing evaluation. */
 static int rk45_segment(Sim *S, double t0, double t_bound, const double *y0, double *y_end,
                         const double *ts, Py_ssize_t n_ts, Py_ssize_t *filled, double *states,
-                        double *t_stop, long budget) {
+                        double *t_stop, long budget, Poll *poll) {
     double K[7][NS], y[NS], f[NS], y_new[NS], ytmp[NS], scale[NS], err[NS];
     double t = t0, h_abs;
     int rc;
@@ -1001,6 +1048,11 @@ static int rk45_segment(Sim *S, double t0, double t_bound, const double *y0, dou
     Dense D;
     for (;;) {
         if (t == t_bound) break; /* OdeSolver.step's corner case */
+        if (poll && poll_signals(poll)) {
+            *t_stop = t;
+            memcpy(y_end, y, sizeof y);
+            return ST_INTERRUPT;
+        }
         /* RungeKutta._step_impl */
         double min_step = 10 * fabs(nextafter(t, INFINITY) - t);
         if (h_abs > max_step)
@@ -1057,6 +1109,11 @@ static int rk45_segment(Sim *S, double t0, double t_bound, const double *y0, dou
             }
             h_abs *= fmax(0.2, 0.9 * pow(error_norm, error_exponent));
             rejected = 1;
+            if (S->nfev > budget || !(h_abs > 0.0)) { /* rejections alone also end within the budget */
+                *t_stop = t;
+                memcpy(y_end, y, sizeof y);
+                return ST_EFFORT;
+            }
         }
         /* accepted: the dense output over [t, t_new] (RkDenseOutput, Q = Kᵀ P) */
         D.t_old = t;
@@ -1216,21 +1273,6 @@ static void map_to_thesis(const Map *M, const double *qpos, const double *qvel, 
 
 typedef void (*mj_step_fn)(const void *m, void *d);
 
-#ifdef _WIN32
-#include <windows.h>
-static double now_s(void) {
-    LARGE_INTEGER f, c;
-    QueryPerformanceFrequency(&f);
-    QueryPerformanceCounter(&c);
-    return (double)c.QuadPart / (double)f.QuadPart;
-}
-#else
-static double now_s(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-#endif
 
 /* ---------------------------------------------------------------------------------------- */
 /* Python entry points                                                                        */
@@ -1265,6 +1307,81 @@ static void release(Buf *bufs, int n) {
 #define BD(B) ((double *)(B).b.buf)
 #define LEN(B) ((B).b.len / 8)
 
+/* ---------------------------------------------------------------------------------------- */
+/* spec checks                                                                                */
+
+/* fast.py builds every spec from validated parameters, but a direct call into this module must
+ * not be able to crash or hang the process: each entry point checks its specs first and raises
+ * ValueError with the reason these return (NULL when the spec is sound). */
+
+static int is_index(double v, double lo, double hi) { /* an integer in [lo, hi) */
+    return isfinite(v) && v == floor(v) && v >= lo && v < hi;
+}
+
+static const char *model_check(const double *p) {
+    for (int i = 0; i < MODEL_SIZE; i++)
+        if (!isfinite(p[i])) return "model spec: an entry is not finite";
+    if (!(p[0] > 0 && p[1] > 0 && p[2] > 0 && p[3] > 0 && p[5] > 0 && p[6] > 0 && p[7] > 0 &&
+          p[8] > 0))
+        return "model spec: masses, lengths and inertias must be positive";
+    if (p[9] < 0) return "model spec: the damping must be >= 0";
+    return NULL;
+}
+
+static const char *ctrl_check(const double *p) {
+    for (int i = 0; i < CTRL_HEAD; i++)
+        if (!isfinite(p[i])) return "controller spec: an entry is not finite";
+    if (!is_index(p[0], 0, 3)) return "controller spec: kind must be 0 (pd), 1 (id25) or 2 (id3d)";
+    return p[0] == 0 ? NULL : model_check(p + CTRL_HEAD);
+}
+
+static const char *ref_check(const double *p) {
+    for (int i = 0; i < REF_SIZE; i++)
+        if (!isfinite(p[i])) return "reference spec: an entry is not finite";
+    if (!is_index(p[0], 0, 3)) return "reference spec: kind must be 0 (circle), 1 (line) or 2";
+    if (!(p[2] > 0)) return "reference spec: the period must be positive";
+    return NULL;
+}
+
+static const char *sim_check(const double *p) {
+    const char *e = model_check(p);
+    if (!e) e = ctrl_check(p + MODEL_SIZE);
+    if (!e) e = ref_check(p + MODEL_SIZE + CTRL_SIZE);
+    if (e) return e;
+    const double *o = p + MODEL_SIZE + CTRL_SIZE + REF_SIZE;
+    if (!(isfinite(o[0]) && o[0] > 0 && isfinite(o[1]) && o[1] > 0))
+        return "sim spec: rtol and atol must be positive and finite";
+    if (!(o[2] > 0)) return "sim spec: max_step must be positive";
+    if (!isfinite(o[3])) return "sim spec: cos_fall must be finite";
+    return NULL;
+}
+
+/* the map spec's indices against the lengths of qpos, qvel and ctrl */
+static const char *map_check(const double *p, Py_ssize_t nq, Py_ssize_t nv, Py_ssize_t nu) {
+    for (int i = 0; i < MAP_SIZE; i++)
+        if (!isfinite(p[i])) return "map spec: an entry is not finite";
+    if (!is_index(p[0], 0, 2)) return "map spec: form must be 0 (tree) or 1 (free body)";
+    int tree = p[0] == 0;
+    int qw = tree ? 4 : 7, vw = tree ? 3 : 6; /* a ball joint's or a free joint's width */
+    if (!is_index(p[1], 0, nq - qw + 1) || !is_index(p[2], 0, nq - qw + 1) ||
+        !is_index(p[3], 0, nv - vw + 1) || !is_index(p[4], 0, nv - vw + 1))
+        return "map spec: a joint index lies outside qpos/qvel";
+    if (tree)
+        for (int i = 0; i < 3; i++)
+            if (!is_index(p[5 + i], 0, nq) || !is_index(p[8 + i], 0, nv))
+                return "map spec: a slide joint index lies outside qpos/qvel";
+    if (!is_index(p[28], 0, 17)) return "map spec: nu must be 0..16";
+    for (int i = 0; i < 3; i++)
+        if (!is_index(p[25 + i], -1, (double)(nu < p[28] ? nu : p[28])))
+            return "map spec: a motor index lies outside ctrl";
+    return NULL;
+}
+
+static PyObject *spec_error(const char *e) {
+    PyErr_SetString(PyExc_ValueError, e);
+    return NULL;
+}
+
 /* derivative(model_spec, x, tau, out) -> 0, or -1 when the system is singular */
 static PyObject *py_derivative(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     if (nargs != 4) return PyErr_Format(PyExc_TypeError, "derivative takes 4 arguments");
@@ -1274,6 +1391,11 @@ static PyObject *py_derivative(PyObject *self, PyObject *const *args, Py_ssize_t
     if (get_buf(args[0], &B[0], 0, MODEL_SIZE, "model spec") || get_buf(args[1], &B[1], 0, 26, "x") ||
         get_buf(args[2], &B[2], 0, 3, "tau") || get_buf(args[3], &B[3], 1, 26, "out"))
         goto done;
+    const char *e = model_check(BD(B[0]));
+    if (e) {
+        spec_error(e);
+        goto done;
+    }
     Model m;
     model_parse(BD(B[0]), &m);
     Kin k;
@@ -1298,6 +1420,11 @@ static PyObject *py_solve(PyObject *self, PyObject *const *args, Py_ssize_t narg
     if (get_buf(args[0], &B[0], 0, MODEL_SIZE, "model spec") || get_buf(args[1], &B[1], 0, 26, "x") ||
         get_buf(args[2], &B[2], 0, 2, "input") || get_buf(args[4], &B[3], 1, 29, "out"))
         goto done;
+    const char *e = model_check(BD(B[0]));
+    if (e) {
+        spec_error(e);
+        goto done;
+    }
     Model m;
     model_parse(BD(B[0]), &m);
     if (LEN(B[2]) < (inverse ? m.n_in : 3)) {
@@ -1337,6 +1464,11 @@ static PyObject *py_project(PyObject *self, PyObject *const *args, Py_ssize_t na
     if (get_buf(args[0], &B[0], 0, MODEL_SIZE, "model spec") || get_buf(args[1], &B[1], 0, 26, "x") ||
         get_buf(args[2], &B[2], 1, 26, "out"))
         goto done;
+    const char *e = model_check(BD(B[0]));
+    if (e) {
+        spec_error(e);
+        goto done;
+    }
     Model m;
     model_parse(BD(B[0]), &m);
     res = PyLong_FromLong(model_project(&m, BD(B[1]), BD(B[2])));
@@ -1357,6 +1489,12 @@ static PyObject *py_torque(PyObject *self, PyObject *const *args, Py_ssize_t nar
         get_buf(args[1], &B[1], 0, REF_SIZE, "reference spec") ||
         get_buf(args[3], &B[2], 0, 13, "measurement") || get_buf(args[4], &B[3], 1, 3, "out"))
         goto done;
+    const char *e = ctrl_check(BD(B[0]));
+    if (!e) e = ref_check(BD(B[1]));
+    if (e) {
+        spec_error(e);
+        goto done;
+    }
     Ctrl c;
     ctrl_parse(BD(B[0]), &c);
     Ref r;
@@ -1382,6 +1520,11 @@ static PyObject *py_reference(PyObject *self, PyObject *const *args, Py_ssize_t 
     if (PyErr_Occurred()) return NULL;
     if (get_buf(args[0], &B[0], 0, REF_SIZE, "reference spec") || get_buf(args[2], &B[1], 1, 7, "out"))
         goto done;
+    const char *e = ref_check(BD(B[0]));
+    if (e) {
+        spec_error(e);
+        goto done;
+    }
     Ref r;
     ref_parse(BD(B[0]), &r);
     RefSample rs;
@@ -1407,6 +1550,7 @@ static PyObject *py_segment(PyObject *self, PyObject *const *args, Py_ssize_t na
     if (PyErr_Occurred()) return NULL;
     if (!(isfinite(t0) && isfinite(t_bound) && t_bound >= t0))
         return PyErr_Format(PyExc_ValueError, "segment: need finite t0 <= t_bound");
+    if (budget < 1) return PyErr_Format(PyExc_ValueError, "segment: the budget must be >= 1");
     if (get_buf(args[0], &B[0], 0, SIM_SIZE, "sim spec") || get_buf(args[3], &B[1], 0, 26, "y0") ||
         get_buf(args[4], &B[2], 1, 26, "y_end") || get_buf(args[5], &B[3], 0, -1, "times") ||
         get_buf(args[6], &B[4], 1, -1, "states"))
@@ -1416,13 +1560,20 @@ static PyObject *py_segment(PyObject *self, PyObject *const *args, Py_ssize_t na
         PyErr_SetString(PyExc_ValueError, "states must hold 26 values per sample time");
         goto done;
     }
+    const char *e = sim_check(BD(B[0]));
+    if (e) {
+        spec_error(e);
+        goto done;
+    }
     Sim S;
     sim_parse(BD(B[0]), &S);
     double t_stop;
     int rc;
-    Py_BEGIN_ALLOW_THREADS rc = rk45_segment(&S, t0, t_bound, BD(B[1]), BD(B[2]), BD(B[3]), n_ts,
-                                             &filled, BD(B[4]), &t_stop, budget);
-    Py_END_ALLOW_THREADS res = Py_BuildValue("(indl)", rc, filled, t_stop, S.nfev);
+    Poll P = poll_release();
+    rc = rk45_segment(&S, t0, t_bound, BD(B[1]), BD(B[2]), BD(B[3]), n_ts, &filled, BD(B[4]),
+                      &t_stop, budget, &P);
+    poll_acquire(&P);
+    if (rc != ST_INTERRUPT) res = Py_BuildValue("(indl)", rc, filled, t_stop, S.nfev);
 done:
     release(B, 5);
     return res;
@@ -1442,6 +1593,11 @@ static PyObject *py_record(PyObject *self, PyObject *const *args, Py_ssize_t nar
     Py_ssize_t n = LEN(B[1]);
     if (LEN(B[2]) < 26 * n || LEN(B[3]) < REC_COLS * n) {
         PyErr_SetString(PyExc_ValueError, "states/out too small");
+        goto done;
+    }
+    const char *e = sim_check(BD(B[0]));
+    if (e) {
+        spec_error(e);
         goto done;
     }
     Sim S;
@@ -1498,6 +1654,11 @@ static PyObject *py_thesis_kinematics(PyObject *self, PyObject *const *args, Py_
         PyErr_SetString(PyExc_ValueError, "out too small");
         goto done;
     }
+    const char *e = model_check(BD(B[0]));
+    if (e) {
+        spec_error(e);
+        goto done;
+    }
     Model m;
     model_parse(BD(B[0]), &m);
     for (Py_ssize_t j = 0; j < n; j++) {
@@ -1525,6 +1686,11 @@ static PyObject *py_to_thesis(PyObject *self, PyObject *const *args, Py_ssize_t 
     if (get_buf(args[0], &B[0], 0, MAP_SIZE, "map spec") || get_buf(args[1], &B[1], 0, -1, "qpos") ||
         get_buf(args[2], &B[2], 0, -1, "qvel") || get_buf(args[3], &B[3], 1, 26, "out"))
         goto done;
+    const char *e = map_check(BD(B[0]), LEN(B[1]), LEN(B[2]), 16);
+    if (e) {
+        spec_error(e);
+        goto done;
+    }
     Map M;
     map_parse(BD(B[0]), &M);
     map_to_thesis(&M, BD(B[1]), BD(B[2]), BD(B[3]));
@@ -1586,16 +1752,28 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
         }
         ctrl_log = BD(B[14]);
     }
+    Py_ssize_t nq = LEN(B[1]), nv = LEN(B[2]), nu = LEN(B[3]);
+    const double *sp = BD(B[0]);
+    const char *e = map_check(sp, nq, nv, nu);
+    if (!e) e = ctrl_check(sp + MAP_SIZE);
+    if (!e) e = ref_check(sp + MAP_SIZE + CTRL_SIZE);
+    if (!e && !(isfinite(sp[MAP_SIZE + CTRL_SIZE + REF_SIZE]) &&
+                isfinite(sp[MAP_SIZE + CTRL_SIZE + REF_SIZE + 1]) &&
+                sp[MAP_SIZE + CTRL_SIZE + REF_SIZE + 1] > 0))
+        e = "spec: cos_fall must be finite and dt positive";
+    if (!e && !(0 <= i && i <= n_steps)) e = "mj_loop: need 0 <= i <= n_steps";
+    if (e) {
+        spec_error(e);
+        goto done;
+    }
     Map M;
     Ctrl C;
     Ref R;
-    const double *sp = BD(B[0]);
     map_parse(sp, &M);
     ctrl_parse(sp + MAP_SIZE, &C);
     ref_parse(sp + MAP_SIZE + CTRL_SIZE, &R);
     double cos_fall = sp[MAP_SIZE + CTRL_SIZE + REF_SIZE];
     double dt = sp[MAP_SIZE + CTRL_SIZE + REF_SIZE + 1];
-    Py_ssize_t nq = LEN(B[1]), nv = LEN(B[2]), nu = LEN(B[3]);
     Py_ssize_t cap = LEN(B[6]);
     /* the int32 `number` fields of mjData.warning[], a strided view */
     if (!PyTuple_Check(args[7]) || PyTuple_GET_SIZE(args[7]) != 3) {
@@ -1623,7 +1801,12 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
     }
     int status = ST_OK, finished = 0;
     double t_fail = 0.0, step_s = 0.0;
-    Py_BEGIN_ALLOW_THREADS for (;; i++) {
+    Poll P = poll_release();
+    for (;; i++) {
+        if (poll_signals(&P)) {
+            status = ST_INTERRUPT;
+            break;
+        }
         double t = i * dt;
         MjKin k;
         map_velocities(&M, qpos, qvel, &k);
@@ -1695,7 +1878,9 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
             break;
         }
     }
-    Py_END_ALLOW_THREADS if (status == -1) {
+    poll_acquire(&P);
+    if (status == ST_INTERRUPT) goto done;
+    if (status == -1) {
         PyErr_SetString(PyExc_ValueError, "mj_loop: sample buffer full");
         goto done;
     }

@@ -35,7 +35,7 @@ IMPLEMENTATIONS = ("auto", "compiled", "python")
 ENV_VAR = "BALLBOT_IMPLEMENTATION"
 
 # Layout constants (must match _core.c; checked on import)
-CORE_ABI = 2
+CORE_ABI = 3
 MODEL_SIZE, CTRL_SIZE, REF_SIZE = 12, 22, 5
 SIM_SIZE = MODEL_SIZE + CTRL_SIZE + REF_SIZE + 4
 MAP_SIZE = 52

@@ -167,7 +167,7 @@ def test_option_set_is_a_mujoco_flag(tmp_path, capsys):
     with pytest.raises(SystemExit) as info:
         main(["simulate", *flags, *FAST, "--out", str(out)])
     assert info.value.code == 2
-    assert "--option-set do(es) not apply to --engine standalone" in capsys.readouterr().err
+    assert "--option-set does not apply to --engine standalone" in capsys.readouterr().err
     assert not out.exists()
 
 

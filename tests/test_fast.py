@@ -330,3 +330,76 @@ def simulation_budget() -> int:
     from ballbot.model.simulation import MAX_NFEV_PER_S
 
     return int(MAX_NFEV_PER_S)
+
+
+def _sim_parts(params):
+    m = SpatialModel(params, "ball_yaw", "compiled")
+    c = make_controller("id3d", m, Gains(100, 20))
+    sim = StandaloneSimulator(m, c, CircleReference(math.radians(5), 5.0))
+    return sim, m.consistent_state()
+
+
+@pytest.mark.parametrize(
+    ("where", "value", "message"),
+    [
+        (0, math.nan, "not finite"),  # the plant's m_b
+        (2, -1.0, "must be positive"),  # the plant's l
+        (fast.MODEL_SIZE, 7.0, "kind must be"),  # the controller kind
+        (fast.MODEL_SIZE + fast.CTRL_SIZE, 1e9, "kind must be"),  # the reference kind
+        (fast.MODEL_SIZE + fast.CTRL_SIZE + 2, 0.0, "period must be positive"),
+        (fast.SIM_SIZE - 2, math.nan, "max_step must be positive"),  # NaN once looped forever
+        (fast.SIM_SIZE - 4, 0.0, "rtol and atol"),
+    ],
+)
+def test_the_core_refuses_an_unsound_sim_spec(params, where, value, message):
+    """A direct call with a broken spec is a ValueError naming the entry, never a crash or a
+    hang without the interpreter lock (fast.py never builds such a spec)."""
+    sim, x = _sim_parts(params)
+    spec = sim.spec.copy()
+    spec[where] = value
+    core = fast.core()
+    times, states = np.linspace(0.0, 1.0, 11), np.empty((11, 26))
+    with pytest.raises(ValueError, match=message):
+        core.segment(spec, 0.0, 1.0, x, np.empty(26), times, states, 0, 10_000)
+    with pytest.raises(ValueError, match=message):
+        core.record(spec, times, np.tile(x, (11, 1)), np.empty((11, fast.REC_COLS)))
+
+
+def test_the_core_refuses_bad_bounds_and_budgets(params):
+    sim, x = _sim_parts(params)
+    core = fast.core()
+    times, states = np.linspace(0.0, 1.0, 11), np.empty((11, 26))
+    for t_bound in (math.nan, math.inf, -1.0):
+        with pytest.raises(ValueError, match="t0 <= t_bound"):
+            core.segment(sim.spec, 0.0, t_bound, x, np.empty(26), times, states, 0, 10_000)
+    with pytest.raises(ValueError, match="budget"):
+        core.segment(sim.spec, 0.0, 1.0, x, np.empty(26), times, states, 0, 0)
+    bad_model = sim.model.spec.copy()
+    bad_model[7] = 0.0  # I_bz
+    with pytest.raises(ValueError, match="inertias must be positive"):
+        core.derivative(bad_model, x, np.zeros(3), np.empty(26))
+    with pytest.raises(ValueError, match="inertias must be positive"):
+        core.project(bad_model, x, np.empty(26))
+
+
+@pytest.mark.parametrize("form", ["tree", "freebody"])
+def test_the_core_bounds_checks_the_state_map(params, form):
+    """An index past qpos/qvel once read far outside the arrays (index 1e9: a segfault)."""
+    import mujoco
+
+    from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
+
+    pd = make_controller("pd", SpatialModel(params, "ball_yaw"), Gains(10, 1))
+    sim = MuJoCoSimulator(params, "ball_yaw", pd, UprightReference(), MuJoCoOptions(form=form))
+    spec = fast.map_spec(sim.map)
+    core = fast.core()
+    qpos, qvel = sim.data.qpos.copy(), sim.data.qvel.copy()
+    out = np.empty(26)
+    core.to_thesis(spec, qpos, qvel, out)  # sound: runs
+    assert np.allclose(out, sim.map.to_thesis(qpos, qvel))
+    for entry, value in [(1, 1e9), (2, -1.0), (3, len(qvel) - 1), (0, 2.0), (1, 0.5), (4, 1e300)]:
+        bad = spec.copy()
+        bad[entry] = value
+        with pytest.raises(ValueError, match="map spec"):
+            core.to_thesis(bad, qpos, qvel, out)
+    assert isinstance(sim.model, mujoco.MjModel)

@@ -522,8 +522,8 @@ def test_cli_mujoco_engine_and_export(tmp_path):
     ("flags", "message"),
     [
         (["--engine", "mujoco", "--variant", "damped"], "models the variants ball_yaw, imd"),
-        (["--engine", "mujoco", "--rtol", "1e-6"], "--rtol do(es) not apply"),
-        (["--timestep", "0.001"], "--timestep do(es) not apply to --engine standalone"),
+        (["--engine", "mujoco", "--rtol", "1e-6"], "--rtol does not apply"),
+        (["--timestep", "0.001"], "--timestep does not apply to --engine standalone"),
         (["--engine", "mujoco", "--imd", "frictionloss"], "--imd applies to --variant imd"),
         (["--engine", "mujoco", "--integrator", "leapfrog"], "invalid choice"),
     ],

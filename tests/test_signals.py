@@ -124,3 +124,35 @@ def test_an_interrupt_during_start_up_is_one_line_and_status_130(tmp_path):
         _, err = child.communicate(timeout=30)
         assert child.returncode == 130, (sig, child.returncode, err)
         assert "Traceback" not in err and "interrupted" in err
+
+
+def test_the_compiled_loops_answer_a_signal_within_a_second(tmp_path):
+    """The compiled loops run without the interpreter lock; they take it back every 50 ms to
+    let the signal handlers run. One compiled call covers the whole standalone run here
+    (--reset-interval 0: 10⁵ simulated seconds, minutes of work), so without that polling the
+    signal would wait for the end of the run."""
+    cases = [
+        (signal.SIGINT, ["--reset-interval", "0"]),
+        (signal.SIGTERM, ["--engine", "mujoco"]),
+    ]
+    for sig, extra in cases:
+        out = tmp_path / f"run-{sig.name}"
+        child = _start(
+            ["simulate", "--duration", "100000", "--quiet", "--out", str(out), *extra], tmp_path
+        )
+        try:
+            time.sleep(6.0)  # past the imports (~2.5 s) and the set-up, inside the loop
+            assert child.poll() is None, child.stderr.read()
+            sent = time.monotonic()
+            child.send_signal(sig)
+            child.wait(timeout=30)
+            took = time.monotonic() - sent
+            err = child.stderr.read()
+            assert child.returncode == 130 and "Traceback" not in err, (sig, err)
+            # 1 s is the requirement; 0.3-0.5 s measured here, including the interpreter's exit.
+            # The bound leaves room for a loaded 2-core machine; a deaf loop takes minutes.
+            assert took < 2.0, (sig, extra, took)
+            assert not out.exists()  # nothing half-written
+        finally:
+            if child.poll() is None:
+                os.killpg(child.pid, signal.SIGKILL)

@@ -299,7 +299,8 @@ def _engine_flags(args) -> None:
     given = [name for name in other if getattr(args, name) is not None]
     if given:
         flags = ", ".join("--" + name.replace("_", "-") for name in given)
-        raise UsageError(f"{flags} do(es) not apply to --engine {args.engine}")
+        verb = "does" if len(given) == 1 else "do"
+        raise UsageError(f"{flags} {verb} not apply to --engine {args.engine}")
     if args.engine != "standalone" and args.variant not in MJCF_VARIANTS:
         raise UsageError(
             f"--engine {args.engine} models the variants {', '.join(MJCF_VARIANTS)}, not {args.variant} "
