@@ -86,6 +86,9 @@ def test_params_file_and_damping_flag(tmp_path):
         (["--out="], "must not be empty"),
         (["--connect", "not a url"], "is not a Rerun address"),
         (["--connect="], "is not a Rerun address"),
+        (["--connect", "rerun+http://127.0.0.1:1/proxy"], "nothing accepts connections at"),
+        (["--connect", "rerun+http://127.0.0.1:99999/proxy"], "has a bad port"),
+        (["--connect", "rerun+http:///proxy"], "names no host"),
         (["--damping", "nan"], "must be finite"),
     ],
 )

@@ -156,3 +156,34 @@ def test_the_compiled_loops_answer_a_signal_within_a_second(tmp_path):
         finally:
             if child.poll() is None:
                 os.killpg(child.pid, signal.SIGKILL)
+
+
+def test_the_watchdog_ends_a_process_whose_main_thread_does_not_answer():
+    """A library call that never returns would leave Ctrl-C unanswered; the console script's
+    watchdog ends such a process HARD_EXIT_S after the signal (here the handler does nothing,
+    standing in for a main thread stuck in native code)."""
+    from ballbot.validation.entry import HARD_EXIT_S
+
+    code = (
+        "import signal, time\n"
+        "from ballbot.validation.entry import start_watchdog\n"
+        "start_watchdog()\n"
+        "signal.signal(signal.SIGINT, lambda *a: None)\n"
+        "print('ready', flush=True)\n"
+        "time.sleep(120)\n"
+    )
+    child = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        assert child.stdout.readline().strip() == "ready"
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        child.wait(timeout=HARD_EXIT_S + 10)
+        took = time.monotonic() - sent
+        assert child.returncode == 130
+        assert HARD_EXIT_S - 0.5 < took < HARD_EXIT_S + 3
+        assert "did not return within" in child.stderr.read()
+    finally:
+        if child.poll() is None:
+            child.kill()

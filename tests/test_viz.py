@@ -5,6 +5,7 @@ is checked against an in-process gRPC server on 127.0.0.1; no viewer is ever spa
 import os
 import signal
 import subprocess
+import threading
 import time
 import warnings
 from collections import defaultdict
@@ -282,3 +283,35 @@ def test_yaw_is_logged_continuous_across_the_live_parts(tmp_path):
     assert np.allclose(yaw, traj.yaw, atol=1e-5)  # float32 of the same unwrapped angle
     # written to a file only: the 1 s parts are gathered into chunks of 1000 samples (2 here)
     assert sum(not c.is_static for c in chunks["/mujoco/plots/yaw"]) == 2
+
+
+class _StuckRecording:
+    """Stands in for a RecordingStream whose viewer accepted the connection and never reads."""
+
+    def __init__(self):
+        self.release = threading.Event()
+
+    def flush(self, timeout_sec):
+        time.sleep(timeout_sec)
+        raise RuntimeError("Flush timed out - not all log messages were sent")
+
+    def disconnect(self):
+        self.release.wait()
+
+
+def test_a_stuck_viewer_is_given_up_on_in_slices(monkeypatch):
+    """The end of a live run waits for the viewer in short slices (signals are answered
+    between them) and gives up after a deadline instead of waiting without end."""
+    from ballbot.viz import stream
+
+    monkeypatch.setattr(stream, "_ABANDONED", [])
+    rec = _StuckRecording()
+    start = time.monotonic()
+    reason = stream._flush(rec, deadline_s=0.6)
+    assert "Flush timed out" in reason and 0.6 <= time.monotonic() - start < 2.0
+    assert not stream.abandoned()
+    start = time.monotonic()
+    stream._disconnect(rec, deadline_s=0.6)
+    assert 0.6 <= time.monotonic() - start < 2.0
+    assert stream.abandoned()  # the console script then skips rerun's exit hook
+    rec.release.set()

@@ -1,11 +1,25 @@
 """The ``ballbot`` console script. It imports the command line (numpy, MuJoCo, Rerun: a second
 or two) inside its own guard, so that Ctrl-C or SIGTERM during start-up ends with status 130
-and one line, not a traceback."""
+and one line, not a traceback.
+
+It also keeps a watchdog: Python runs signal handlers only between bytecodes of the main
+thread, so a library call that blocks without end (rerun-sdk waiting on a viewer that accepted
+the connection and never reads) would leave Ctrl-C unanswered. The watchdog thread hears each
+signal through ``signal.set_wakeup_fd``; if the process is still alive ``HARD_EXIT_S`` after
+one, it says so and ends the process with status 130. The ordinary path (the handler's
+KeyboardInterrupt, cleanup, exit) takes 0.3-0.5 s here, well inside that grace.
+"""
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
+import threading
+import time
+
+#: how long after Ctrl-C or SIGTERM a stuck process is ended without its own cleanup
+HARD_EXIT_S = 5.0
 
 
 def interrupt(signum, frame) -> None:
@@ -14,7 +28,27 @@ def interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def _watchdog(fd: int) -> None:
+    while os.read(fd, 1):  # one byte per signal received
+        time.sleep(HARD_EXIT_S)
+        print(
+            f"ballbot: interrupted, and a library call did not return within {HARD_EXIT_S:g} s; "
+            "stopping without cleanup",
+            file=sys.stderr,
+            flush=True,
+        )
+        os._exit(130)
+
+
+def start_watchdog() -> None:
+    r, w = os.pipe()
+    os.set_blocking(w, False)
+    signal.set_wakeup_fd(w, warn_on_full_buffer=False)
+    threading.Thread(target=_watchdog, args=(r,), name="ballbot-watchdog", daemon=True).start()
+
+
 def main() -> int:
+    start_watchdog()
     previous = signal.signal(signal.SIGTERM, interrupt)
     try:
         from ballbot.validation.cli import main as run
@@ -23,7 +57,14 @@ def main() -> int:
         return 130
     finally:
         signal.signal(signal.SIGTERM, previous)
-    return run()
+    status = run()
+    from ballbot.viz.stream import abandoned
+
+    if abandoned():  # rerun's exit hook would wait without end on a stuck viewer connection
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -15,7 +15,9 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
+import urllib.parse
 from pathlib import Path
 
 import rerun as rr
@@ -64,6 +66,74 @@ def _wait_for_port(port: int, timeout: float = 20.0) -> None:
                 return
         time.sleep(0.1)
     raise RuntimeError(f"the rerun server did not start listening on 127.0.0.1:{port}")
+
+
+#: how long a live viewer may take to accept the end of a run before it is given up on
+FLUSH_DEADLINE_S = 10.0
+#: the slices that wait is cut into, so that Ctrl-C and SIGTERM are answered meanwhile
+FLUSH_SLICE_S = 0.25
+DEFAULT_GRPC_PORT = 9876  # Rerun's
+
+
+def unreachable(url: str, timeout: float = 2.0) -> str | None:
+    """Why nothing accepts connections at a Rerun gRPC ``url``, or None when something does.
+
+    Rerun connects lazily and keeps retrying, so an address nobody listens on would only show
+    at the end of the run (a flush that never completes); this opens and closes one TCP
+    connection first, so that a wrong address is a usage error before any work."""
+    parts = urllib.parse.urlsplit(url)
+    try:
+        port = parts.port or (443 if parts.scheme.endswith("https") else DEFAULT_GRPC_PORT)
+    except ValueError:
+        return f"{url!r} has a bad port"
+    if not parts.hostname:
+        return f"{url!r} names no host"
+    try:
+        with socket.create_connection((parts.hostname, port), timeout=timeout):
+            return None
+    except OSError as exc:
+        return f"nothing accepts connections at {parts.hostname}:{port} ({exc.strerror or exc})"
+
+
+def _flush(rec: rr.RecordingStream, deadline_s: float = FLUSH_DEADLINE_S) -> str | None:
+    """Flush ``rec`` in short slices (rerun's own wait cannot be interrupted); the reason
+    when it does not complete within ``deadline_s``."""
+    end = time.monotonic() + deadline_s
+    while True:
+        try:
+            rec.flush(timeout_sec=FLUSH_SLICE_S)
+            return None
+        except RuntimeError as exc:  # "Flush timed out - not all log messages were sent"
+            if time.monotonic() >= end:
+                return f"{exc} within {deadline_s:g} s"
+
+
+def _disconnect(rec: rr.RecordingStream, deadline_s: float = FLUSH_DEADLINE_S) -> None:
+    """``rec.disconnect()`` in a helper thread, waited for in short slices: rerun waits without
+    end for a viewer that accepted the connection but stopped reading, and signals are only
+    handled between the slices. Past the deadline the recording is abandoned: :func:`abandoned`
+    tells the command line to end the process without rerun's exit hook, which would wait on it
+    again."""
+    done = threading.Thread(target=rec.disconnect, name="rerun-disconnect", daemon=True)
+    done.start()
+    end = time.monotonic() + deadline_s
+    while done.is_alive():
+        done.join(FLUSH_SLICE_S)
+        if time.monotonic() >= end:
+            print(
+                f"ballbot: warning: the live viewer did not close within {deadline_s:g} s",
+                file=sys.stderr,
+            )
+            _ABANDONED.append(rec)
+            return
+
+
+_ABANDONED: list[rr.RecordingStream] = []
+
+
+def abandoned() -> bool:
+    """Whether a recording was given up on (its rerun threads are stuck on a viewer)."""
+    return bool(_ABANDONED)
 
 
 class LiveSession:
@@ -173,8 +243,13 @@ class LiveSession:
         if self.rec is None:
             return False
         try:
-            self.rec.flush()
-            self.rec.disconnect()  # closes file sinks (footer written) and connections
+            failed = _flush(self.rec)
+            if failed:  # the run and the file are complete; only a live viewer missed data
+                print(
+                    f"ballbot: warning: the live viewer did not take the whole run: {failed}",
+                    file=sys.stderr,
+                )
+            _disconnect(self.rec)  # closes file sinks (footer written) and connections
         finally:
             if self._tmp is not None:  # renamed into place on success, removed otherwise
                 self._file.__exit__(exc_type, exc, tb)

@@ -40,7 +40,7 @@ from ballbot.model.spatial import RESIDUAL_NAMES, ModelError
 from ballbot.validation import plots
 from ballbot.validation.progress import Progress
 from ballbot.validation.staging import StagedOutput, check_outputs
-from ballbot.viz.stream import LiveSession
+from ballbot.viz.stream import LiveSession, unreachable
 
 from .common import (
     ENGINES,
@@ -386,6 +386,8 @@ def run(args) -> int:
             f"--connect {args.connect!r} is not a Rerun address "
             f"({' or '.join(s + '…' for s in RERUN_SCHEMES)}, e.g. rerun+http://127.0.0.1:9876/proxy)"
         )
+    if args.connect is not None and (reason := unreachable(args.connect)):
+        raise UsageError(f"--connect {args.connect}: {reason}; start the viewer first")
     label = f"{args.engine} {args.variant}/{args.controller}"
     try:
         sim = make_simulator(args, params, model, controller, reference)
