@@ -76,5 +76,5 @@ class MJXSimulator(MuJoCoSimulator):
         d.qpos[:], d.qvel[:] = qpos, qvel
         d.time = float(dx.time)
 
-    def _step_failure(self) -> str:
-        return self._failure or super()._step_failure()
+    def _step_failure(self, t: float) -> str:
+        return self._failure or super()._step_failure(t)

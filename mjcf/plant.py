@@ -84,10 +84,11 @@ def _warnings(data: mujoco.MjData) -> list[str]:
     return [mujoco.mjtWarning(i).name for i in range(n) if data.warning[i].number > 0]
 
 
-def _warning_reason(data: mujoco.MjData) -> str:
-    """The reason a run ends for the warnings raised so far ("" when there are none)."""
+def _warning_reason(data: mujoco.MjData, t: float) -> str:
+    """The reason a run ends for the warnings raised so far ("" when there are none), ``t``
+    the loop's time (not ``data.time``: MuJoCo resets the data on a bad qpos/qvel/qacc)."""
     warned = _warnings(data)
-    return f"MuJoCo warning {', '.join(warned)} by t = {data.time:.4f} s" if warned else ""
+    return f"MuJoCo warning {', '.join(warned)} by t = {t:.4f} s" if warned else ""
 
 
 class MuJoCoSimulator:
@@ -282,7 +283,7 @@ class MuJoCoSimulator:
             self._step()
             step_time += time.perf_counter() - s0
             # warning counters are cumulative: looking once per sample catches every one
-            if (i + 1) % every == 0 and (reason := self._step_failure()):
+            if (i + 1) % every == 0 and (reason := self._step_failure((i + 1) * dt)):
                 status = "non_finite"
                 break
             if (i + 1) % report_every == 0:
@@ -295,9 +296,9 @@ class MuJoCoSimulator:
         """One physics step of ``self.data`` (the Python loop's; MJX overrides it)."""
         mujoco.mj_step(self.model, self.data)
 
-    def _step_failure(self) -> str:
-        """Why the run must end after the steps so far ("" when it need not)."""
-        return _warning_reason(self.data)
+    def _step_failure(self, t: float) -> str:
+        """Why the run must end after the steps up to time ``t`` ("" when it need not)."""
+        return _warning_reason(self.data, t)
 
     def _loop_compiled(self, buf, n_steps, every, report_every, duration, flush, progress, log):
         """The same loop in C (:func:`ballbot.model.fast`), one call per simulated second."""
@@ -319,7 +320,7 @@ class MuJoCoSimulator:
             )  # fmt: skip
             step_time += seconds
             if code == fast.ST_WARNING:
-                status, reason = "non_finite", _warning_reason(d)
+                status, reason = "non_finite", _warning_reason(d, t_fail)
             elif code == fast.ST_MODEL:
                 raise ModelError(f"controller model evaluation failed at t = {t_fail:.4f} s")
             elif code != fast.ST_OK:

@@ -1,6 +1,8 @@
 """The ``ballbot simulate`` command as a user runs it."""
 
 import json
+import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -332,3 +334,46 @@ def test_a_staging_folder_left_by_a_killed_run_is_cleaned_up(tmp_path):
     (dead / "summary.json").write_text("{}")
     assert main(["simulate", *FAST, "--quiet", "--out", str(out)]) == 0
     assert not dead.exists()
+
+
+@pytest.mark.parametrize(
+    "args", [["--help"], ["simulate", "--help"], ["simulate", "--duration", "1"]]
+)
+def test_a_closed_output_pipe_ends_quietly(tmp_path, args):
+    """``ballbot … | head -0``: the reader is gone before the first line; no traceback, and the
+    status a SIGPIPE death would give (141). The run's files are still written."""
+    import subprocess
+    import sys
+
+    if "simulate" in args and "--help" not in args:
+        args = [*args, "--out", str(tmp_path / "run")]
+    r, w = os.pipe()
+    os.close(r)  # no reader: the first write fails with EPIPE
+    child = subprocess.run(
+        [sys.executable, "-m", "ballbot.validation.cli", *args],
+        stdout=w,
+        stderr=subprocess.PIPE,
+        text=True,
+        timeout=120,
+    )
+    os.close(w)
+    # --help's text waits in stdout's buffer until the exit, where Python drops it quietly
+    assert child.returncode == (0 if "--help" in args else 141), child.stderr
+    assert "Traceback" not in child.stderr and "Exception ignored" not in child.stderr
+    if "--out" in args:
+        assert (tmp_path / "run" / "summary.json").exists()
+
+
+def test_a_mujoco_warning_leaves_no_log_file_and_names_the_loop_time(tmp_path, monkeypatch, capsys):
+    """MuJoCo appends warnings to MUJOCO_LOG.TXT in the current directory by default; the
+    command line keeps them to its record. The reason gives the loop's time: MuJoCo resets the
+    data on a bad qvel, so data.time (0.002 s here) would say the run failed at its start."""
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "run"
+    argv = ["simulate", "--engine", "mujoco", "--kp", "1e6", "--duration", "2", "--quiet"]
+    assert main([*argv, "--out", str(out)]) == 2
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "non_finite"
+    t = float(summary["reason"].rsplit("t = ", 1)[1].split()[0])
+    assert 0.2 < t <= 2.0 and math.isclose(t, summary["t_end_s"], abs_tol=0.02), summary["reason"]

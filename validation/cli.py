@@ -11,6 +11,7 @@ This module assembles the parser and runs the chosen command: bad input ends wit
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import threading
@@ -19,13 +20,25 @@ from ballbot.model.simulation import PACKAGE_VERSION
 
 from .commands import accuracy, bench, mjcf, render, rrd, simulate, sweep, validate, view
 from .commands.common import EXIT_USAGE, UsageError
-from .entry import interrupt
+from .entry import interrupt, no_mujoco_log_file
 from .staging import OutputConflict
 
 __all__ = ["EXIT_USAGE", "UsageError", "build_parser", "main"]
 
 #: the subcommands in the order ``ballbot --help`` lists them
 COMMANDS = (simulate, mjcf, render, accuracy, validate, sweep, bench, view, rrd)
+
+
+#: the status of a command whose output pipe was closed, as if SIGPIPE had ended it (128 + 13)
+EXIT_BROKEN_PIPE = 141
+
+
+def _discard_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's final flush does not fail again
+    (the recipe of Python's signal module documentation for SIGPIPE)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -44,6 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, interrupt) if main_thread else None
+    no_mujoco_log_file()
     try:
         parser = build_parser()
         argv = sys.argv[1:] if argv is None else list(argv)
@@ -61,6 +75,9 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("ballbot: interrupted; nothing was written", file=sys.stderr)
             return 130
+    except BrokenPipeError:  # stdout's reader went away (`ballbot … | head`): stop quietly
+        _discard_stdout()
+        return EXIT_BROKEN_PIPE
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous)

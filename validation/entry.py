@@ -28,6 +28,18 @@ def interrupt(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def no_mujoco_log_file() -> None:
+    """MuJoCo's default handler appends its warnings to MUJOCO_LOG.TXT in the current
+    directory, even on a usage error. The command line records them itself (a run's status and
+    reason) and keeps MuJoCo's console output only. Library users keep MuJoCo's defaults: this
+    is called by the command line and its pool workers, not on import."""
+    import mujoco
+
+    config = mujoco.MjLogConfig.get()
+    config.logto_file = False
+    config.set()
+
+
 def _watchdog(fd: int) -> None:
     while os.read(fd, 1):  # one byte per signal received
         time.sleep(HARD_EXIT_S)

@@ -39,6 +39,7 @@ from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 from ballbot.model.trajectory import Trajectory
 
+from .entry import no_mujoco_log_file
 from .progress import ProgressBar
 
 # 2: MuJoCo results depend on the MJCF files and MuJoCo; 3: steadiness, tilt series
@@ -346,9 +347,11 @@ class _Pool:
                 fut.cancel()
 
 
-def _worker_ignores_sigint() -> None:
-    """A pool worker leaves Ctrl-C to the main process, which stops it (no traceback from it)."""
+def _worker_init() -> None:
+    """A pool worker leaves Ctrl-C to the main process, which stops it (no traceback from it),
+    and writes no MUJOCO_LOG.TXT, like the command line."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    no_mujoco_log_file()
 
 
 class LocalPool(_Pool):
@@ -378,7 +381,7 @@ class LocalPool(_Pool):
         context = multiprocessing.get_context("forkserver")
         workers = min(self.jobs, len(todo))
         pool = ProcessPoolExecutor(
-            max_workers=workers, mp_context=context, initializer=_worker_ignores_sigint
+            max_workers=workers, mp_context=context, initializer=_worker_init
         )
         try:
             yield from self._windowed(
