@@ -246,6 +246,15 @@ def make_controller(
     """
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    if not isinstance(plant_model, SpatialModel):
+        raise TypeError(
+            f"make_controller: plant_model must be the plant's SpatialModel (it gives the variant "
+            f"and, by default, the parameters), got {type(plant_model).__name__}"
+        )
+    if params is not None and not isinstance(params, BallbotParams):
+        raise TypeError(
+            f"make_controller: params must be BallbotParams, got {type(params).__name__}"
+        )
     gains = gains or DEFAULT_GAINS[name]
     params = params or plant_model.params
     actuated_yaw = plant_model.n_inputs == 3

@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -133,6 +134,13 @@ class BallbotParams:
     def from_mapping(cls, data: dict, source: str = "parameters") -> BallbotParams:
         """Build from a mapping of field names (any subset); unknown keys are an error."""
         names = [f.name for f in dataclasses.fields(cls) if f.init]
+        if not isinstance(data, Mapping):
+            raise ParameterError(
+                f"{source}: parameters must be a table of name = value, got {type(data).__name__}"
+            )
+        odd = [key for key in data if not isinstance(key, str)]
+        if odd:
+            raise ParameterError(f"{source}: parameter names must be strings, got {odd[0]!r}")
         unknown = sorted(set(data) - set(names))
         if unknown:
             raise ParameterError(

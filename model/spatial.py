@@ -38,6 +38,7 @@ L̇_b,x = τ*_x, L̇_b,y = τ*_y (and L̇_b,z = τ*_z when three torques are act
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,6 +76,31 @@ R_ROLLING = slice(21, 24)
 
 class ModelError(RuntimeError):
     """The model cannot be evaluated at this state (singular system, non-finite values)."""
+
+
+def _unit_direction(q: np.ndarray, name: str) -> np.ndarray:
+    """``q`` unchanged, or ModelError when it has no direction to normalise to."""
+    n = float(np.sqrt(q @ q))
+    if not (math.isfinite(n) and n > 1e-12):
+        raise ModelError(f"{name} = {q.tolist()} has no orientation (its norm is {n:g})")
+    return q
+
+
+def _projectable(x) -> np.ndarray:
+    """A state the reset projection can take: finite, with quaternions that have a direction.
+    Both paths refuse the same states with the same ModelError (the compiled one would find a
+    singular Jacobian, the Python one would return NaN)."""
+    x = S.check_state(x)
+    bad = np.flatnonzero(~np.isfinite(x))
+    if bad.size:
+        raise ModelError(
+            f"cannot project a state with non-finite entries (x[{bad[0]}] and others)"
+            if bad.size > 1
+            else f"cannot project a state with a non-finite x[{bad[0]}]"
+        )
+    _unit_direction(x[S.Q_B], "q_b (x[6:10])")
+    _unit_direction(x[S.Q_R], "q_r (x[19:23])")
+    return x
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -295,19 +321,15 @@ class SpatialModel:
 
     def _input_body(self, tau_b) -> np.ndarray:
         """Validated input torque τ_b as a 3-vector in B (z = 0 for the IMD)."""
-        tau = np.asarray(tau_b, dtype=float).reshape(-1)
         if self.has_imd:
+            tau = S.real_vector(tau_b, "IMD input torque", (2, 3))
             if tau.shape == (3,):
                 if tau[2] != 0.0:
                     raise ValueError("the IMD variant actuates only tau_x, tau_y; tau_z must be 0")
                 tau = tau[:2]
-            if tau.shape != (2,):
-                raise ValueError(f"IMD input torque must have shape (2,), got {tau.shape}")
             tau3 = np.array([tau[0], tau[1], 0.0])
         else:
-            if tau.shape != (3,):
-                raise ValueError(f"input torque must have shape (3,), got {tau.shape}")
-            tau3 = tau
+            tau3 = S.real_vector(tau_b, "input torque", 3)
         return tau3
 
     def _fill(self, M: np.ndarray, k: Kinematics) -> np.ndarray:
@@ -412,11 +434,7 @@ class SpatialModel:
         imposed components of L̇_b to round-off.
         """
         x = S.check_state(x)
-        target = np.asarray(Ldot_b_desired, dtype=float).reshape(-1)
-        if target.shape != (self.n_inputs,):
-            raise ValueError(
-                f"{self.variant}: desired L̇_b must have shape ({self.n_inputs},), got {target.shape}"
-            )
+        target = S.real_vector(Ldot_b_desired, f"{self.variant}: desired L̇_b", self.n_inputs)
         k = self.kinematics(x)
         M = self._template_inverse.copy()
         N = self._fill(M, k)
@@ -495,8 +513,9 @@ class SpatialModel:
         onto {J v = 0}, M = diag(m_b 1, I_b,W, m_r 1, I_r 1), i.e. the smallest change in kinetic
         energy norm.
         """
+        x = _projectable(x)
         if self.compiled:
-            x = np.ascontiguousarray(S.check_state(x))
+            x = np.ascontiguousarray(x)
             out = np.empty(S.STATE_SIZE)
             if fast.core().project(self.spec, x, out):
                 raise ModelError("singular constraint Jacobian in the projection")
@@ -505,7 +524,7 @@ class SpatialModel:
 
     def project_python(self, x: np.ndarray) -> np.ndarray:
         """:meth:`project` by the straightforward path."""
-        x = S.check_state(x).copy()
+        x = _projectable(x).copy()
         p = self.params
         x[S.Q_B] = quat.normalize(x[S.Q_B])
         x[S.Q_R] = quat.normalize(x[S.Q_R])
@@ -552,10 +571,11 @@ class SpatialModel:
             q_r: ball orientation (4,).
         """
         p = self.params
-        q_b = quat.normalize(np.asarray(q_b, dtype=float))
-        q_r = quat.normalize(np.asarray(q_r, dtype=float))
-        w_b = np.asarray(w_b, dtype=float)
-        w_r = np.asarray(w_r, dtype=float)
+        q_b = quat.normalize(_unit_direction(S.real_vector(q_b, "q_b", 4), "q_b"))
+        q_r = quat.normalize(_unit_direction(S.real_vector(q_r, "q_r", 4), "q_r"))
+        w_b = S.real_vector(w_b, "w_b", 3)
+        w_r = S.real_vector(w_r, "w_r", 3)
+        ball_xy = S.real_vector(ball_xy, "ball_xy", 2)
         R_b = quat.to_matrix(q_b)
         d_b = R_b[:, 2] * p.l
         p_r = np.array([ball_xy[0], ball_xy[1], p.r], dtype=float)
@@ -575,7 +595,8 @@ class SpatialModel:
         rate is taken as zero (constraint 3). Used by model-based controllers (DESIGN §4).
         """
         p = self.params
-        v_r = np.asarray(v_r, dtype=float)
+        v_r = S.real_vector(v_r, "v_r", 3)
+        p_r = S.real_vector(p_r, "p_r", 3)
         # Invert v_r = r_w × ω_r = r (ω_y, −ω_x, 0): ω_r = (−v_y / r, v_x / r, 0).
         w_r = np.array([-v_r[1] / p.r, v_r[0] / p.r, 0.0])
         return self.consistent_state(q_b, w_b, w_r, (p_r[0], p_r[1]), q_r)

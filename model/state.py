@@ -24,12 +24,26 @@ NAMES = ("p_b", "P_b", "q_b", "L_b", "p_r", "P_r", "q_r", "L_r")
 SLICES = (P_B, MOM_B, Q_B, ANG_B, P_R, MOM_R, Q_R, ANG_R)
 
 
+def real_vector(value, name: str, size: int | tuple[int, ...]) -> np.ndarray:
+    """``value`` as a 1-D float array of one of the lengths ``size``, or ``ValueError`` naming
+    ``name``: a complex value is refused (a cast would drop its imaginary part silently), and
+    so is any other shape, such as (3, 1) for (3,)."""
+    sizes = (size,) if isinstance(size, int) else tuple(size)
+    if np.iscomplexobj(value):
+        raise ValueError(f"{name} must be real, got a complex value")
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numbers, got {value!r:.80}") from None
+    if v.ndim != 1 or v.shape[0] not in sizes:
+        want = " or ".join(f"({n},)" for n in sizes)
+        raise ValueError(f"{name} must have shape {want}, got {v.shape}")
+    return v
+
+
 def check_state(x: np.ndarray) -> np.ndarray:
-    """Return ``x`` as a float array of shape (26,), or raise ``ValueError``."""
-    x = np.asarray(x, dtype=float)
-    if x.shape != (STATE_SIZE,):
-        raise ValueError(f"thesis state must have shape (26,), got {x.shape}")
-    return x
+    """Return ``x`` as a real float array of shape (26,), or raise ``ValueError``."""
+    return real_vector(x, "thesis state", STATE_SIZE)
 
 
 def split(x: np.ndarray) -> dict[str, np.ndarray]:

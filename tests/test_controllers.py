@@ -133,3 +133,9 @@ def test_imd_tracking_error_comes_from_the_world_frame_tilt_rate():
     swing = steady_metrics(simulate(m, c, CircleReference(A10, 5.0, 10.0), 30.0), 5.0, 10.0, 10.0)
     assert world > 3.0  # measured 4.71°
     assert swing.attitude_error_rms_deg < 0.3  # measured 0.17°
+
+
+@pytest.mark.parametrize("name", ["pd", "id25", "id3d"])
+def test_make_controller_names_a_missing_plant_model(name):
+    with pytest.raises(TypeError, match="plant_model must be the plant's SpatialModel"):
+        make_controller(name, None)

@@ -81,3 +81,12 @@ def test_bad_toml_files(tmp_path, text, message):
 def test_missing_file(tmp_path):
     with pytest.raises(ParameterError, match="cannot read parameter file"):
         BallbotParams.from_toml(tmp_path / "nope.toml")
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [({1: 2}, "names must be strings, got 1"), ([1], "must be a table of name = value")],
+)
+def test_a_malformed_mapping_is_a_parameter_error(data, message):
+    with pytest.raises(ParameterError, match=message):
+        BallbotParams.from_mapping(data)

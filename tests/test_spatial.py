@@ -11,6 +11,7 @@ from scipy.integrate import solve_ivp
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 from ballbot.model import state as S
+from ballbot.model.spatial import ModelError
 
 
 def _tau(model, rng, scale=5.0):
@@ -225,3 +226,42 @@ def test_inertia_parameters_enter(params, rng):
     m2 = SpatialModel(BallbotParams(I_b=(12.0, 12.48, 0.66)), "ball_yaw")
     x = random_state(m1, rng)
     assert not np.allclose(m1.derivative(x, [1, 0, 0]), m2.derivative(x, [1, 0, 0]))
+
+
+def _bad_calls(m, x):
+    """(label, call) pairs of bad input to the public model API."""
+    nan_state, zero_q = x.copy(), x.copy()
+    nan_state[3] = np.nan
+    zero_q[6:10] = 0.0
+    return [
+        ("project zeros", lambda: m.project(np.zeros(26))),
+        ("project NaN", lambda: m.project(nan_state)),
+        ("project zero q_b", lambda: m.project(zero_q)),
+        ("consistent q_b zeros", lambda: m.consistent_state(q_b=[0, 0, 0, 0])),
+        ("consistent q_b short", lambda: m.consistent_state(q_b=[1, 0, 0])),
+        ("consistent w_b (3, 1)", lambda: m.consistent_state(w_b=np.zeros((3, 1)))),
+        ("complex state", lambda: m.derivative(x.astype(complex) + 1e-3j, np.zeros(3))),
+        ("complex torque", lambda: m.derivative(x, np.zeros(3) + 1j)),
+        ("torque (3, 1)", lambda: m.derivative(x, np.zeros((3, 1)))),
+        ("state (26, 1)", lambda: m.derivative(x.reshape(26, 1), np.zeros(3))),
+        ("state text", lambda: m.derivative("abc", np.zeros(3))),
+        ("inverse target (3, 1)", lambda: m.inverse_dynamics(x, np.zeros((3, 1)))),
+    ]
+
+
+def test_bad_input_fails_alike_on_both_paths(params):
+    """The compiled and the Python path refuse the same inputs with the same error and message
+    (once the compiled path raised ModelError where the Python one returned NaN, and a complex
+    state lost its imaginary part silently)."""
+    outcomes = {}
+    for impl in ("compiled", "python"):
+        m = SpatialModel(params, "ball_yaw", impl)
+        for label, call in _bad_calls(m, m.consistent_state()):
+            with pytest.raises((ValueError, ModelError)) as info:
+                call()
+            outcomes.setdefault(label, []).append((type(info.value), str(info.value)))
+    for label, (compiled, python) in outcomes.items():
+        assert compiled == python, label
+    assert outcomes["project zeros"][0][0] is ModelError
+    assert "must be real" in outcomes["complex state"][0][1]
+    assert "shape (3,), got (3, 1)" in outcomes["torque (3, 1)"][0][1]
