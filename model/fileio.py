@@ -27,8 +27,10 @@ def check_file_target(path: str | Path) -> None:
     if stat.S_ISLNK(st.st_mode):
         try:
             st = path.stat()
-        except FileNotFoundError:  # a dangling symlink: replacing the link is harmless
-            return
+        except FileNotFoundError:  # a dangling symlink: the link is the user's, not ours
+            raise NotAFileError(
+                f"{path} is a symlink to a missing file ({os.readlink(path)}); not replacing the link"
+            ) from None
     if not stat.S_ISREG(st.st_mode):
         kind = (
             "a folder"
@@ -44,14 +46,65 @@ def check_file_target(path: str | Path) -> None:
         raise NotAFileError(f"{path} exists and is {kind}; not writing over it")
 
 
+class NotOursError(NotAFileError):
+    """The target is a regular file, but not one this kind of output wrote: not replaced."""
+
+
+def check_own_file(path: str | Path, own, what: str) -> None:
+    """:func:`check_file_target`, and when ``path`` is an existing non-empty file, refuse it
+    with :class:`NotOursError` unless ``own(path)`` recognises it as ``what`` (a previous output
+    of the same kind). A command line replaces its own outputs, never a user's notes."""
+    path = Path(path)
+    check_file_target(path)
+    try:
+        size = path.stat().st_size
+    except (FileNotFoundError, NotADirectoryError):
+        return
+    if size and not own(path):
+        raise NotOursError(
+            f"{path} exists and is not {what}; not writing over it (remove it or pick another name)"
+        )
+
+
+RRD_MAGIC = b"RRF2"  # the first bytes of a Rerun recording (.rrd)
+
+
+def is_rrd(path: Path) -> bool:
+    with open(path, "rb") as fh:
+        return fh.read(len(RRD_MAGIC)) == RRD_MAGIC
+
+
+def json_with_keys(*keys: str):
+    """A recogniser of JSON objects holding ``keys`` (e.g. a previous benchmark record)."""
+
+    def own(path: Path) -> bool:
+        import json
+
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return False
+        return isinstance(data, dict) and all(k in data for k in keys)
+
+    return own
+
+
+def _followed(path: Path) -> Path:
+    """``path``, or where it links to when it is a symlink to an existing file: the file is
+    replaced and the user's link stays a link."""
+    return path.resolve() if path.is_symlink() and path.exists() else path
+
+
 @contextlib.contextmanager
 def atomic_target(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it becomes ``path`` (usual file mode),
     on an exception it is removed and ``path`` is untouched. A ``path`` that exists and is not
-    a regular file (a device, fifo, socket or folder) is refused with :class:`NotAFileError`,
-    before and again just before the rename."""
+    a regular file (a device, fifo, socket or folder) or is a dangling symlink is refused with
+    :class:`NotAFileError`, before and again just before the rename; a symlink to a file is
+    followed."""
     path = Path(path)
     check_file_target(path)
+    path = _followed(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)

@@ -5,7 +5,12 @@ from __future__ import annotations
 
 import argparse
 
+from ballbot.model.fileio import json_with_keys
+
 from .common import UsageError, output_path, require_file_target
+
+#: a previous `ballbot bench --json` record, which --json may replace
+BENCH_RECORD = json_with_keys("versions", "machine", "step_cost")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -43,7 +48,7 @@ def run(args) -> int:
 
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
-    require_file_target("--json", args.json)
+    require_file_target("--json", args.json, BENCH_RECORD, "a benchmark record")
     result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid)
     print(table(result))
     if args.json is not None:

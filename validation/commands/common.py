@@ -4,11 +4,12 @@ the parameter set from ``--params``/``--damping``, and the ``--jobs``/``--schedu
 from __future__ import annotations
 
 import argparse
+import os
 import math
 from pathlib import Path
 
 from ballbot.model import BallbotParams
-from ballbot.model.fileio import NotAFileError, check_file_target
+from ballbot.model.fileio import NotAFileError, check_file_target, check_own_file
 
 EXIT_USAGE = 2
 ENGINES = ("standalone", "mujoco")
@@ -69,19 +70,35 @@ def output_path(text: str) -> Path:
 
 
 def require_folder(flag: str, path: Path | None) -> None:
-    """Reject a ``path`` given for ``flag`` that exists and is not a folder (None: not given)."""
-    if path is not None and path.exists() and not path.is_dir():
-        raise UsageError(f"{flag} {path} exists and is not a folder")
-
-
-def require_file_target(flag: str, path: Path | None) -> None:
-    """Reject, before any work, an output file for ``flag`` that cannot be written: an existing
-    device, fifo, socket or folder (never written over), or a path under a file
-    (:func:`~ballbot.model.fileio.check_file_target`)."""
+    """Reject a ``path`` given for ``flag`` that exists and is not a folder, or is a dangling
+    symlink (None: not given). A symlink to a folder is a folder."""
     if path is None:
         return
     try:
-        check_file_target(path)
+        path.lstat()
+    except NotADirectoryError:
+        raise UsageError(f"{flag} {path}: a parent of it is a file, not a folder") from None
+    except FileNotFoundError:
+        pass
+    if path.is_symlink() and not path.exists():
+        raise UsageError(f"{flag} {path} is a symlink to a missing folder ({os.readlink(path)})")
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{flag} {path} exists and is not a folder")
+
+
+def require_file_target(flag: str, path: Path | None, own=None, what: str = "") -> None:
+    """Reject, before any work, an output file for ``flag`` that cannot be written: an existing
+    device, fifo, socket or folder (never written over), a dangling symlink, or a path under a
+    file (:func:`~ballbot.model.fileio.check_file_target`); with ``own``, also an existing file
+    that ``own`` does not recognise as ``what``, a previous output of this kind
+    (:func:`~ballbot.model.fileio.check_own_file`)."""
+    if path is None:
+        return
+    try:
+        if own is None:
+            check_file_target(path)
+        else:
+            check_own_file(path, own, what)
     except NotAFileError as exc:
         raise UsageError(f"{flag} {exc}") from None
 

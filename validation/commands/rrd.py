@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ballbot.model.fileio import is_rrd
 from ballbot.model.trajectory import Trajectory
 from ballbot.viz import save_rrd
 
@@ -44,7 +45,7 @@ def run(args) -> int:
         runs[label] = traj
     if args.ghost is not None and args.ghost not in runs:
         raise UsageError(f"--ghost {args.ghost}: not one of the runs ({', '.join(runs)})")
-    require_file_target("--out", args.out)
+    require_file_target("--out", args.out, is_rrd, "a Rerun recording")
     save_rrd(runs, args.out, ghost=args.ghost)
     print(f"wrote {args.out} ({', '.join(runs)})")
     return 0

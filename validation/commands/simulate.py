@@ -33,7 +33,7 @@ from ballbot.model.controllers import (
     Gains,
     make_controller,
 )
-from ballbot.model.fileio import strict_json
+from ballbot.model.fileio import is_rrd, strict_json
 from ballbot.model.references import REFERENCES, make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 from ballbot.model.spatial import RESIDUAL_NAMES, ModelError
@@ -293,6 +293,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return sim
 
 
+#: what ``simulate`` writes into --out
+OUTPUT_NAMES = ["trajectory.npz", "summary.json", *plots.FIGURES]
+
+
 def _engine_flags(args) -> None:
     """Reject flags of the other engine instead of silently ignoring them."""
     other = MUJOCO_ONLY if args.engine == "standalone" else STANDALONE_ONLY
@@ -373,9 +377,13 @@ def run(args) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     require_folder("--out", args.out)
-    check_outputs(args.out, ["trajectory.npz", "summary.json", *plots.FIGURES])  # fail early
+    check_outputs(args.out, OUTPUT_NAMES)  # fail early
 
-    require_file_target("--rrd", args.rrd)
+    require_file_target("--rrd", args.rrd, is_rrd, "a Rerun recording")
+    if args.rrd is not None:
+        rrd, out = args.rrd.resolve(), args.out.resolve()
+        if rrd == out or (rrd.parent == out and rrd.name in OUTPUT_NAMES):
+            raise UsageError(f"--rrd {args.rrd} would take the place of --out's own outputs")
     if args.duration * args.sample_rate > MAX_SAMPLES:
         raise UsageError(
             f"--duration {args.duration:g} s at --sample-rate {args.sample_rate:g} Hz would record "
