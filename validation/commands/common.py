@@ -4,8 +4,8 @@ the parameter set from ``--params``/``--damping``, and the ``--jobs``/``--schedu
 from __future__ import annotations
 
 import argparse
-import os
 import math
+import os
 from pathlib import Path
 
 from ballbot.model import BallbotParams
