@@ -187,7 +187,9 @@ def test_option_set_defaults_runs_on_mujoco(tmp_path):
     assert summary["options"]["option_set"] == "defaults"
 
 
-@pytest.mark.parametrize("kind", ["device", "fifo", "folder", "under a file"])
+@pytest.mark.parametrize(
+    "kind", ["device", "fifo", "folder", "under a file", "a user's file", "dangling symlink"]
+)
 @pytest.mark.parametrize(
     "command",
     [
@@ -210,14 +212,20 @@ def test_an_output_file_that_is_not_a_regular_file_is_refused_and_left_alone(
         "fifo": tmp_path / "fifo",
         "folder": tmp_path / "folder",
         "under a file": tmp_path / "afile.txt" / "x.rrd",
+        "a user's file": tmp_path / "notes.txt",
+        "dangling symlink": tmp_path / "link",
     }[kind]
+    if kind == "a user's file":
+        target.write_text("mine")
+    elif kind == "dangling symlink":
+        target.symlink_to(tmp_path / "nowhere" / "x")
     if kind == "fifo":
         os.mkfifo(target)
     elif kind == "folder":
         target.mkdir()
     elif kind == "under a file":
         target.parent.write_text("mine")
-    before = target.lstat() if target.exists() else None
+    before = target.lstat() if target.exists() or target.is_symlink() else None
     argv = [a if a != "RUN" else str(tmp_path / "missing_run.npz") for a in command]
     if command[0] == "rrd":  # a real run to convert, so that only the target is wrong
         run = tmp_path / "run"
@@ -258,6 +266,23 @@ def test_an_output_file_that_is_not_a_regular_file_is_refused_and_left_alone(
         assert after.st_ino == before.st_ino
     if kind == "under a file":
         assert target.parent.read_text() == "mine"
+    if kind == "a user's file":
+        assert target.read_text() == "mine"
+    if kind == "dangling symlink":
+        assert target.is_symlink() and not (tmp_path / "nowhere").exists()
+
+
+def test_a_previous_recording_is_replaced_and_a_symlink_followed(tmp_path):
+    """What --rrd may replace: its own earlier recording, also through the user's symlink
+    (the file is replaced, the link stays a link)."""
+    real, link = tmp_path / "real.rrd", tmp_path / "link.rrd"
+    argv = ["simulate", "--duration", "1", "--quiet", "--out", str(tmp_path / "run")]
+    assert main([*argv, "--rrd", str(real)]) == 0
+    first = real.stat().st_ino
+    link.symlink_to(real)
+    assert main([*argv, "--rrd", str(link)]) == 0
+    assert link.is_symlink() and real.is_file() and real.stat().st_ino != first
+    assert real.read_bytes()[:4] == b"RRF2"
     assert not (tmp_path / "o").exists()
 
 
