@@ -10,6 +10,8 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 BALLBOT = [sys.executable, "-m", "ballbot.validation.cli"]
 
 
@@ -45,7 +47,10 @@ def _wait_for(predicate, within: float) -> None:
         time.sleep(0.1)
 
 
-def test_sigterm_stops_a_sweep_and_its_workers(tmp_path):
+@pytest.mark.parametrize("how", ["SIGTERM to the main process", "Ctrl-C to the process group"])
+def test_a_signal_stops_a_sweep_and_its_workers(tmp_path, how):
+    """SIGTERM reaches the main process only (a service manager, `kill`); a terminal's Ctrl-C
+    reaches every process of the group, workers included (they leave it to the main one)."""
     out = tmp_path / "sweep"
     args = ["sweep", "--grid", "default", "--engine", "mujoco", "--variant", "imd"]
     child = _start([*args, "--jobs", "2", "--out", str(out)], tmp_path)
@@ -54,12 +59,16 @@ def test_sigterm_stops_a_sweep_and_its_workers(tmp_path):
         _wait_for(
             lambda: (out / "results.jsonl").exists() and (out / "results.jsonl").stat().st_size, 120
         )
-        child.send_signal(signal.SIGTERM)
+        if how.startswith("SIGTERM"):
+            child.send_signal(signal.SIGTERM)
+        else:
+            os.killpg(child.pid, signal.SIGINT)
         assert child.wait(timeout=10) == 130
         assert _group_gone(child.pid, within=5), "pool workers outlived the sweep"
+        err = child.stderr.read()
+        assert "Traceback" not in err and "run the same command to resume" in err
         for line in (out / "results.jsonl").read_text().splitlines():
             json.loads(line)  # every line complete
-        assert "run the same command to resume" in child.stderr.read()
     finally:
         if child.poll() is None:
             os.killpg(child.pid, signal.SIGKILL)
