@@ -37,8 +37,39 @@ def test_two_percent_heavier_body_fails_the_relevant_checks():
         "horizon_ball_yaw_damper",
         "horizon_imd_frictionloss",
         "horizon_imd_damper",
+        # a twin that is wrong does not converge to the standalone model as dt → 0: the fitted
+        # order is ~0.1, not 1 (a signed comparison of the order would let it pass)
+        "convergence_ball_yaw",
+        "convergence_imd",
     ):
         assert not checks[cid]["passed"], cid
+
+
+def test_a_one_sided_mapping_error_fails_stage_1(monkeypatch):
+    """Ball positions 1 µm low on the way back from MuJoCo: every difference has one sign, so
+    only a comparison of magnitudes sees it."""
+    from ballbot.mjcf.mapping import FreeBodyMap, StateMap
+    from ballbot.validation.checks import stage1_mapping
+
+    for cls in (StateMap, FreeBodyMap):
+        original = cls.to_thesis
+
+        def low(self, qpos, qvel, _original=original):
+            x = _original(self, qpos, qvel).copy()
+            x[[2, 15]] -= 1e-6  # p_b z and p_r z
+            return x
+
+        monkeypatch.setattr(cls, "to_thesis", low)
+    checks = stage1_mapping(Twin(), n=5)
+    assert checks and not any(c["passed"] for c in checks)
+    assert all(c["measured"] >= 1e-7 for c in checks)
+
+
+def test_a_negative_measure_fails_its_check():
+    from ballbot.validation.checks import check
+
+    assert not check("x", 1, "x", -0.5, 0.25, "a signed difference")["passed"]
+    assert check("x", 1, "x", 0.1, 0.25, "a magnitude")["passed"]
 
 
 def test_flipped_torque_sign_fails_the_dynamics_checks():

@@ -55,9 +55,12 @@ class Twin:
 
 
 def check(cid, stage, name, measured, tolerance, reason, details=None, passed=None) -> dict:
+    """One check's record. ``measured`` is a magnitude (an error, a ratio of errors, a distance
+    of a fitted order from its value): it passes when 0 <= measured <= tolerance. A negative
+    value fails, since it means a signed difference reached the comparison (a lost ``abs``)."""
     measured = float(measured)
-    ok = bool(measured <= tolerance) if passed is None else bool(passed)
-    ok = ok and bool(np.isfinite(measured))
+    ok = bool(0.0 <= measured <= tolerance) if passed is None else bool(passed)
+    ok = ok and bool(np.isfinite(measured)) and measured >= 0.0
     return {
         "id": cid,
         "stage": stage,

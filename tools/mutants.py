@@ -1,0 +1,484 @@
+"""The mutation suite: named, physically meaningful slips, and the tests or checks that must
+catch each one.
+
+    .venv/bin/python tools/mutants.py            # every mutant; prints the kill rate
+    .venv/bin/python tools/mutants.py --fast     # the subset the default test run also runs
+    .venv/bin/python tools/mutants.py --only joint-acceleration-sign --json out/mutants.json
+    .venv/bin/python tools/mutants.py --list
+
+Each mutant replaces one exact snippet of one source file, in a copy of the package (the
+working tree is never touched), and runs only its named killers against that copy
+(``PYTHONPATH`` puts the copy first). It is *killed* when at least one killer fails.
+
+- Model, controller and reference mutants of the Python code run with
+  ``BALLBOT_IMPLEMENTATION=python``: they stand for the same slip made in ``model/spatial.py``
+  and ``model/_core.c`` alike, so their killers are physics tests (energy, the power balance,
+  the constraint derivatives, the reduction to the planar model, symmetry, inverse dynamics,
+  closed-loop behaviour), never the compiled-vs-Python comparison of ``tests/test_fast.py``.
+- C mutants rebuild ``_core`` in the copy and run the same physics tests on the compiled path.
+- MJCF mutants (the builder, the state map) are killed by the harness itself:
+  ``run_checks(Twin(), quick=True)`` (stages 1, 2, 3, 5) must fail some check.
+- Check mutants (``validation/checks.py``, ``validation/pairs.py``) are killed by the teeth
+  tests: wrong twins that the checks must fail.
+- Logging mutants are killed by the Rerun tests, which read the written .rrd back.
+
+Exit status: 0 when every selected mutant is killed, 1 when one survives, 2 on a bad request
+or a catalogue entry whose snippet is not in its file exactly once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = ("model", "mjcf", "validation", "viz")  # the ballbot.* subpackages (pyproject.toml)
+PYTHON = sys.executable
+TIMEOUT_S = 900  # per mutant; a mutant that makes its killers hang counts as killed (noted)
+
+CHECKS = "checks"  # killer: the harness's own checks must fail on the mutated twin
+HARNESS_SNIPPET = """
+import json, sys
+from ballbot.validation.checks import Twin, run_checks
+failed = [c["id"] for c in run_checks(Twin(), quick=True) if not c["passed"]]
+print(json.dumps(failed))
+sys.exit(1 if failed else 0)
+"""
+
+T_SPATIAL = "tests/test_spatial.py"
+T_PLANAR = "tests/test_planar.py"
+T_CTRL = "tests/test_controllers.py"
+T_SIM = "tests/test_simulation.py"
+T_VAL = "tests/test_validation.py"
+T_PAIRS = "tests/test_pairs.py"
+T_VIZ = "tests/test_viz.py"
+
+ENERGY = f"{T_SPATIAL}::test_energy_is_conserved_without_input_or_damping"
+POWER = f"{T_SPATIAL}::test_power_balance"
+CONSTRAINTS = f"{T_SPATIAL}::test_solved_accelerations_keep_velocity_constraints"
+NEWTON = f"{T_SPATIAL}::test_newton_on_the_whole_robot"
+PROJECTION = f"{T_SPATIAL}::test_consistent_state_and_projection"
+INVERSE = f"{T_SPATIAL}::test_inverse_dynamics_achieves_imposed_angular_momentum_rate"
+MIRROR = f"{T_SPATIAL}::test_mirror_symmetry_open_loop"
+INERTIA = f"{T_SPATIAL}::test_inertia_parameters_enter"
+REST = f"{T_SPATIAL}::test_upright_rest_is_an_equilibrium"
+PLANAR = f"{T_PLANAR}::test_3d_model_on_a_line_reduces_to_planar"
+PLANAR_LOOP = f"{T_PLANAR}::test_closed_loop_line_reduces_to_planar"
+PHYSICS = [ENERGY, POWER, CONSTRAINTS, NEWTON, PROJECTION, INVERSE, MIRROR, PLANAR, REST]
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """One slip: ``old`` → ``new`` in ``path`` (exactly one occurrence), and its killers."""
+
+    name: str
+    area: str  # model | model-c | controller | reference | mjcf | checks | logging
+    path: str
+    old: str
+    new: str
+    why: str
+    killers: list[str] = field(default_factory=list)  # pytest node ids, or CHECKS
+    python_path: bool = False  # run with BALLBOT_IMPLEMENTATION=python
+    fast: bool = False  # in the default test run's subset
+
+
+def _m(name, area, path, old, new, why, killers, python_path=None, fast=False) -> Mutant:
+    if python_path is None:
+        python_path = area in ("model", "controller", "reference")
+    return Mutant(name, area, path, old, new, why, list(killers), python_path, fast)
+
+
+CATALOGUE: list[Mutant] = [
+    # -- the model, Python (the same slip in both paths) ------------------------------------
+    _m("joint-acceleration-sign", "model", "model/spatial.py",
+       "M[R_JOINT, U_PDOT_R] = -eye / p.m_r", "M[R_JOINT, U_PDOT_R] = eye / p.m_r",
+       "a sign in the joint constraint's acceleration row (3.31)",
+       [CONSTRAINTS, ENERGY], fast=True),
+    _m("rolling-lever-sign", "model", "model/spatial.py",
+       "M[R_ROLLING, U_WDOT_R] = -self._skew_rw", "M[R_ROLLING, U_WDOT_R] = self._skew_rw",
+       "a sign in the rolling constraint's row (3.33)", [CONSTRAINTS, ENERGY], fast=True),
+    _m("centripetal-term-sign", "model", "model/spatial.py",
+       "N[R_JOINT] = _cross(k.w_b, _cross(k.w_b, k.d_b))",
+       "N[R_JOINT] = -_cross(k.w_b, _cross(k.w_b, k.d_b))",
+       "the centripetal term of the joint constraint's derivative, sign flipped",
+       [CONSTRAINTS, ENERGY], fast=True),
+    _m("gyroscopic-term-sign", "model", "model/spatial.py",
+       "N[R_OMEGA_B] = -_cross(k.w_b, k.L_b)", "N[R_OMEGA_B] = _cross(k.w_b, k.L_b)",
+       "the body's gyroscopic term ω × L with the wrong sign", [ENERGY, POWER], fast=True),
+    _m("damping-on-ball-yaw", "model", "model/spatial.py",
+       "-self.damping * np.array([k.w_r[0], k.w_r[1], 0.0])",
+       "-self.damping * np.array([k.w_r[0], k.w_r[1], k.w_r[2]])",
+       "viscous damping also on the ball's yaw rate (the thesis damps rolling only)",
+       [POWER], fast=True),
+    _m("damping-on-body-rate", "model", "model/spatial.py",
+       "-self.damping * np.array([k.w_r[0], k.w_r[1], 0.0])",
+       "-self.damping * np.array([k.w_b[0], k.w_b[1], 0.0])",
+       "damping on the wrong velocity: the body's rate instead of the ball's", [POWER]),
+    _m("ball-inertia-off", "model", "model/spatial.py",
+       "M[R_OMEGA_R, U_WDOT_R] = p.I_r * eye", "M[R_OMEGA_R, U_WDOT_R] = 1.02 * p.I_r * eye",
+       "the ball's moment of inertia 2 % off in Euler's equation only", [ENERGY, NEWTON],
+       fast=True),
+    _m("ball-weight-uses-body-mass", "model", "model/spatial.py",
+       "N[R_NEWTON_R] = self.params.m_r * self._g_w",
+       "N[R_NEWTON_R] = self.params.m_b * self._g_w",
+       "the ball's weight computed with the body's mass", [ENERGY, NEWTON, REST], fast=True),
+    _m("inertia-frame-transposed", "model", "model/spatial.py",
+       "I_bw = R_b @ self._I_b @ R_b.T\n        L_b = x[S.ANG_B]",
+       "I_bw = R_b.T @ self._I_b @ R_b\n        L_b = x[S.ANG_B]",
+       "the body inertia rotated with the transposed rotation (B ← W instead of W ← B)",
+       [INERTIA, MIRROR, ENERGY, POWER]),
+    _m("imd-row-sign", "model", "model/spatial.py",
+       "M[r, U_WDOT_R] = -z_b", "M[r, U_WDOT_R] = z_b",
+       "a sign in the IMD constraint's row (constraint 4)", [CONSTRAINTS, ENERGY], fast=True),
+    _m("imd-reaction-missing", "model", "model/spatial.py",
+       "M[R_EULER_R, self._col_tau_bz] = z_b", "M[R_EULER_R, self._col_tau_bz] = -z_b",
+       "the IMD torque acts on the ball with the body's sign (no reaction)",
+       [ENERGY, NEWTON]),
+    _m("ball-yaw-row-wrong-axis", "model", "model/spatial.py",
+       "M[self._row_ball_yaw, U_WDOT_R.start + 2] = 1.0",
+       "M[self._row_ball_yaw, U_WDOT_R.start + 1] = 1.0",
+       "the ball-yaw constraint put on the ball's y rate", [CONSTRAINTS, ENERGY]),
+    _m("motor-reaction-sign", "model", "model/spatial.py",
+       "N[R_EULER_R] -= tau_w\n        return self._solution(self._solve_linear(M, N), tau3)",
+       "N[R_EULER_R] += tau_w\n        return self._solution(self._solve_linear(M, N), tau3)",
+       "the motor's reaction on the ball with the wrong sign", [POWER, NEWTON], fast=True),
+    _m("projection-metric-mass", "model", "model/spatial.py",
+       "mass_diag_inv[6:9, 6:9] = np.eye(3) / p.m_r",
+       "mass_diag_inv[6:9, 6:9] = np.eye(3) / p.m_b",
+       "the reset projection's kinetic-energy metric with the body's mass for the ball",
+       [PROJECTION]),
+    _m("quaternion-rate-frame", "model", "model/quaternion.py",
+       "return 0.5 * product(pure(w_world), q)", "return 0.5 * product(q, pure(w_world))",
+       "q̇ = ½ q ∘ ω: the body-frame formula fed the world-frame rate", [ENERGY, MIRROR, PLANAR]),
+    # -- the model, C (compiled path) ---------------------------------------------------------
+    _m("c-damping-on-ball-yaw", "model-c", "model/_core.c",
+       "const double damp[3] = {m->D * k->w_r[0], m->D * k->w_r[1], 0.0};",
+       "const double damp[3] = {m->D * k->w_r[0], m->D * k->w_r[1], m->D * k->w_r[2]};",
+       "the C model damps the ball's yaw rate too", [POWER]),
+    _m("c-motor-reaction-sign", "model-c", "model/_core.c",
+       "z[3 + i] = -tau_w[i] - damp[i]", "z[3 + i] = tau_w[i] - damp[i]",
+       "the C model's motor reaction on the ball with the wrong sign", [POWER, NEWTON]),
+    _m("c-imd-row-sign", "model-c", "model/_core.c",
+       "A[row * n + 3 + i] = -zb[i];", "A[row * n + 3 + i] = zb[i];",
+       "a sign in the C model's IMD constraint row", [CONSTRAINTS, ENERGY]),
+    # -- controllers and references -----------------------------------------------------------
+    _m("pd-damping-sign", "controller", "model/controllers.py",
+       "tau_xy = g.kp * e + g.kd * e_dot", "tau_xy = g.kp * e - g.kd * e_dot",
+       "the PD's derivative term with the wrong sign (an unstable loop)",
+       [f"{T_CTRL}::test_pd_error_shrinks_with_gain_but_does_not_vanish"], fast=True),
+    _m("tilt-error-sign", "controller", "model/controllers.py",
+       "e = ref.theta - theta", "e = theta - ref.theta",
+       "the tilt error measured the wrong way round",
+       [f"{T_CTRL}::test_3d_inverse_dynamics_beats_pd_at_the_same_gains"]),
+    _m("yaw-damping-sign", "controller", "model/controllers.py",
+       "- g.kd_yaw * float(meas.w_b[2])", "+ g.kd_yaw * float(meas.w_b[2])",
+       "the yaw loop's damping with the wrong sign",
+       [f"{T_SIM}::test_fig43_at_thesis_tolerance"]),
+    _m("torque-frame-transposed", "controller", "model/controllers.py",
+       "tau_b = quat.to_matrix(quat.normalize(np.asarray(q_b, dtype=float))).T @ tau_w",
+       "tau_b = quat.to_matrix(quat.normalize(np.asarray(q_b, dtype=float))) @ tau_w",
+       "the world → body torque mapping transposed",
+       [f"{T_CTRL}::test_imd_body_yaws_steadily_ball_yaw_body_does_not",
+        f"{T_SIM}::test_fig43_at_thesis_tolerance"]),
+    _m("rolling-rate-sign", "controller", "model/controllers.py",
+       "return np.array([-v_r[1] / radius, v_r[0] / radius, 0.0])",
+       "return np.array([v_r[1] / radius, -v_r[0] / radius, 0.0])",
+       "the ball rate inferred from odometry with the wrong handedness",
+       [f"{T_CTRL}::test_id25_is_exact_within_a_sagittal_plane"]),
+    _m("circle-phase-swapped", "reference", "model/references.py",
+       "theta = np.array([a * s, a * c])", "theta = np.array([a * c, a * s])",
+       "the circle reference's components swapped (it turns the other way)",
+       [f"{T_CTRL}::test_3d_inverse_dynamics_error_is_the_pd_lag_not_zero",
+        f"{T_SIM}::test_fig43_at_thesis_tolerance"]),
+    _m("line-return-sign", "reference", "model/references.py",
+       "sign = 1.0 if t < 0.5 * T else -1.0", "sign = 1.0",
+       "the line reference never brakes (no sign change at half period)",
+       [PLANAR_LOOP]),
+    # -- the MJCF twin and the state map (killed by the harness checks) -----------------------
+    _m("mjcf-body-mass-2pc", "mjcf", "mjcf/builder.py",
+       "robot.mass = p.m_b", "robot.mass = 1.02 * p.m_b",
+       "the MJCF body 2 % heavier than Table 3.3", [CHECKS]),
+    _m("mjcf-ball-inertia-solid", "mjcf", "mjcf/builder.py",
+       "ball.inertia = [p.I_r, p.I_r, p.I_r]",
+       "ball.inertia = [0.4 * p.m_r * p.r**2] * 3",
+       "the ball's inertia of a solid sphere instead of the thesis's I_r", [CHECKS]),
+    _m("mjcf-lever-sign", "mjcf", "mjcf/mapping.py",
+       "        d_b = R_b @ L.lever_b\n        v_b = k.v_r + np.cross(k.w_b, d_b)",
+       "        d_b = -R_b @ L.lever_b\n        v_b = k.v_r + np.cross(k.w_b, d_b)",
+       "the state map's lever ball → body COM pointing down", [CHECKS]),
+    _m("mjcf-relative-quaternion", "mjcf", "mjcf/mapping.py",
+       "quat.product(quat.conjugate(q_r), q_b)", "quat.product(q_b, quat.conjugate(q_r))",
+       "the ball joint's relative orientation composed in the wrong order", [CHECKS]),
+    _m("mjcf-body-rate-frame", "mjcf", "mjcf/mapping.py",
+       "qvel[L.robot_dof : L.robot_dof + 3] = R_b.T @ (w_b - w_r)",
+       "qvel[L.robot_dof : L.robot_dof + 3] = R_r.T @ (w_b - w_r)",
+       "the ball joint's rate expressed in the ball's frame instead of the body's", [CHECKS]),
+    # -- the checks (killed by the teeth tests) -------------------------------------------------
+    _m("stage5-order-signed", "checks", "validation/checks.py",
+       "                abs(slope - 1.0),", "                slope - 1.0,",
+       "stage 5 compares the fitted order signed: an order that does not converge passes",
+       [f"{T_VAL}::test_two_percent_heavier_body_fails_the_relevant_checks"]),
+    _m("stage1-error-signed", "checks", "validation/checks.py",
+       "np.max(np.abs(y - x) / np.maximum(1.0, np.abs(x)))",
+       "np.max((y - x) / np.maximum(1.0, np.abs(x)))",
+       "stage 1 compares signed differences: a one-sided mapping error passes",
+       [f"{T_VAL}::test_a_one_sided_mapping_error_fails_stage_1"]),
+    _m("stage3-and-or", "checks", "validation/checks.py",
+       "passed=bool(worst <= tolerance and compared >= len(horizons))",
+       "passed=bool(worst <= tolerance or compared >= len(horizons))",
+       "stage 3 passes when either condition holds",
+       [f"{T_VAL}::test_two_percent_heavier_body_fails_the_relevant_checks"]),
+    _m("stage2-min-not-max", "checks", "validation/checks.py",
+       "                    max(values),\n                    1.0,",
+       "                    min(values),\n                    1.0,",
+       "stage 2 reports the best state instead of the worst",
+       [f"{T_VAL}::test_two_percent_heavier_body_fails_the_relevant_checks"]),
+    _m("pair-difference-signed", "checks", "validation/pairs.py",
+       "    rel = d / abs(a[key]) if a[key] else math.inf\n    return abs(rel), rel",
+       "    rel = d / abs(a[key]) if a[key] else math.inf\n    return rel, rel",
+       "a pair compares its signed relative difference: a twin that is slow passes",
+       [f"{T_PAIRS}::test_a_twin_one_percent_off_fails_at_every_grid_point"]),
+    # -- the Rerun logging (killed by the tests that read the .rrd back) ----------------------
+    _m("rerun-quaternion-order", "logging", "viz/log.py",
+       "return np.asarray(q)[..., [1, 2, 3, 0]]", "return np.asarray(q)[..., [0, 1, 2, 3]]",
+       "quaternions handed to Rerun scalar-first (it expects x, y, z, w)",
+       [f"{T_VIZ}::test_saved_file_has_the_scene_plots_and_blueprint",
+        f"{T_VIZ}::test_exported_geometry_is_drawn_as_built"]),
+    _m("rerun-ball-at-body", "logging", "viz/log.py",
+       "columns=rr.Transform3D.columns(translation=traj.p_r, quaternion=wxyz_to_xyzw(traj.q_r))",
+       "columns=rr.Transform3D.columns(translation=traj.p_b, quaternion=wxyz_to_xyzw(traj.q_r))",
+       "the ball drawn at the body's COM",
+       [f"{T_VIZ}::test_saved_file_has_the_scene_plots_and_blueprint"]),
+]  # fmt: skip
+
+
+class CatalogueError(ValueError):
+    pass
+
+
+def validate_catalogue(mutants: list[Mutant]) -> None:
+    names = [m.name for m in mutants]
+    if len(set(names)) != len(names):
+        raise CatalogueError("mutant names must be unique")
+    for m in mutants:
+        text = (ROOT / m.path).read_text()
+        n = text.count(m.old)
+        if n != 1 or m.old == m.new:
+            raise CatalogueError(
+                f"{m.name}: the snippet occurs {n} times in {m.path} (needs exactly 1)"
+                if n != 1
+                else f"{m.name}: old and new are the same"
+            )
+        if not m.killers:
+            raise CatalogueError(f"{m.name}: names no killer")
+        if m.python_path and any("test_fast.py" in k for k in m.killers):
+            raise CatalogueError(f"{m.name}: the compiled-vs-Python comparison does not count")
+
+
+def _copy_package(dest: Path) -> Path:
+    """The ``ballbot`` namespace (its four subpackages and the built extension) under ``dest``."""
+    pkg = dest / "ballbot"
+    for sub in PACKAGES:
+        shutil.copytree(
+            ROOT / sub, pkg / sub, ignore=shutil.ignore_patterns("__pycache__", "images", "*.png")
+        )
+    return dest
+
+
+def _build_core(model_dir: Path) -> None:
+    """Compile the mutated model/_core.c in place, as setuptools does (pyproject.toml)."""
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    for old in model_dir.glob("_core*.so"):
+        old.unlink()
+    cmd = [
+        sysconfig.get_config_var("CC").split()[0] or "cc", "-shared", "-fPIC", "-O2",
+        "-ffp-contract=off", f"-I{sysconfig.get_paths()['include']}", str(model_dir / "_core.c"),
+        "-o", str(model_dir / f"_core{suffix}"), "-lm",
+    ]  # fmt: skip
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+
+
+def _env(copy: Path, python_path: bool) -> dict[str, str]:
+    env = {**os.environ, "PYTHONPATH": str(copy), "PYTHONDONTWRITEBYTECODE": "1"}
+    if python_path:
+        env["BALLBOT_IMPLEMENTATION"] = "python"
+    else:
+        env.pop("BALLBOT_IMPLEMENTATION", None)
+    return env
+
+
+def _run(cmd: list[str], env: dict, timeout: float) -> tuple[int | None, str]:
+    """(status, output) of ``cmd`` in its own process group; None when it timed out."""
+    proc = subprocess.Popen(
+        cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        start_new_session=True,
+    )  # fmt: skip
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+        return proc.returncode, out
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        return None, proc.communicate()[0]
+    except BaseException:  # Ctrl-C: no orphans
+        os.killpg(proc.pid, signal.SIGKILL)
+        raise
+
+
+def run_killers(m: Mutant | None, copy: Path, python_path: bool, killers: list[str]) -> dict:
+    """Run ``killers`` against the package in ``copy``: which failed, and the output's tail."""
+    env = _env(copy, python_path)
+    failed: list[str] = []
+    notes: list[str] = []
+    tests = [k for k in killers if k != CHECKS]
+    if tests:
+        cmd = [PYTHON, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-x", "-rf", *tests]
+        status, out = _run(cmd, env, TIMEOUT_S)
+        if status is None:
+            failed.append("timeout: " + " ".join(tests))
+            notes.append("the killer tests timed out")
+        elif status != 0:
+            found = sorted(set(re.findall(r"^FAILED (\S+?)(?:\[| |$)", out, re.M)))
+            failed += found or [f"pytest exit {status}"]
+            if status not in (0, 1):
+                notes.append(out.strip().splitlines()[-1] if out.strip() else f"exit {status}")
+    if CHECKS in killers:
+        status, out = _run([PYTHON, "-c", HARNESS_SNIPPET], env, TIMEOUT_S)
+        if status is None:
+            failed.append("timeout: harness checks")
+        elif status != 0:
+            try:
+                ids = json.loads(out.strip().splitlines()[-1])
+                failed += [f"check {cid}" for cid in ids]
+            except (ValueError, IndexError):
+                failed.append("harness checks: " + (out.strip().splitlines() or ["crashed"])[-1])
+    return {"failed": failed, "notes": notes}
+
+
+def run_mutant(m: Mutant, keep: bool = False) -> dict:
+    start = time.monotonic()
+    tmp = Path(tempfile.mkdtemp(prefix=f"ballbot-mutant-{m.name}-"))
+    try:
+        copy = _copy_package(tmp)
+        target = copy / "ballbot" / m.path
+        text = target.read_text()
+        target.write_text(text.replace(m.old, m.new, 1))
+        if m.path.endswith(".c"):
+            _build_core(target.parent)
+        result = run_killers(m, copy, m.python_path, m.killers)
+    finally:
+        if not keep:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return {
+        "name": m.name,
+        "area": m.area,
+        "file": m.path,
+        "why": m.why,
+        "python_path": m.python_path,
+        "killers": m.killers,
+        "killed": bool(result["failed"]),
+        "failed_killers": result["failed"],
+        "notes": result["notes"],
+        "seconds": round(time.monotonic() - start, 1),
+    }
+
+
+def baseline(mutants: list[Mutant]) -> list[str]:
+    """The killers must pass on the unmutated copy (else a 'kill' would mean nothing)."""
+    with tempfile.TemporaryDirectory(prefix="ballbot-mutant-baseline-") as tmp:
+        copy = _copy_package(Path(tmp))
+        problems = []
+        for python_path in (True, False):
+            killers = sorted(
+                {k for m in mutants if m.python_path == python_path for k in m.killers}
+            )
+            if killers:
+                failed = run_killers(None, copy, python_path, killers)["failed"]
+                problems += [f"{'python' if python_path else 'compiled'}: {f}" for f in failed]
+        return problems
+
+
+def run_suite(mutants: list[Mutant], jobs: int = 2, progress=print) -> list[dict]:
+    results: list[dict] = []
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        for r in pool.map(run_mutant, mutants):
+            progress(
+                f"  {'killed  ' if r['killed'] else 'SURVIVED'} {r['name']:32s} {r['seconds']:6.1f} s"
+                + (f"  by {r['failed_killers'][0]}" if r["killed"] else "")
+            )
+            results.append(r)
+    return results
+
+
+def summary(results: list[dict]) -> str:
+    killed = sum(r["killed"] for r in results)
+    lines = [f"kill rate: {killed}/{len(results)} ({100.0 * killed / max(1, len(results)):.0f} %)"]
+    for r in results:
+        if not r["killed"]:
+            lines.append(f"  survivor: {r['name']} ({r['file']}): {r['why']}")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--fast", action="store_true", help="only the default test run's subset")
+    ap.add_argument("--only", action="append", default=[], metavar="NAME", help="these mutants")
+    ap.add_argument("--area", action="append", default=[], help="only mutants of these areas")
+    ap.add_argument("--list", action="store_true", help="list the catalogue and stop")
+    ap.add_argument("--baseline", action="store_true", help="first check the killers pass")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--json", type=Path, help="write the results here")
+    args = ap.parse_args(argv)
+    try:
+        validate_catalogue(CATALOGUE)
+    except CatalogueError as exc:
+        print(f"mutants: error: {exc}", file=sys.stderr)
+        return 2
+    chosen = [
+        m
+        for m in CATALOGUE
+        if (not args.fast or m.fast)
+        and (not args.only or m.name in args.only)
+        and (not args.area or m.area in args.area)
+    ]
+    unknown = set(args.only) - {m.name for m in CATALOGUE}
+    if unknown or not chosen:
+        print(f"mutants: error: no such mutant(s): {', '.join(sorted(unknown))}", file=sys.stderr)
+        return 2
+    if args.list:
+        for m in chosen:
+            print(f"{m.name:32s} {m.area:10s} {m.path:24s} {'fast ' if m.fast else ''}{m.why}")
+        return 0
+    if args.baseline:
+        problems = baseline(chosen)
+        if problems:
+            print("mutants: error: killers fail without a mutant:\n  " + "\n  ".join(problems))
+            return 2
+    print(f"{len(chosen)} mutants, {args.jobs} at a time")
+    try:
+        results = run_suite(chosen, args.jobs)
+    except KeyboardInterrupt:
+        print("mutants: interrupted", file=sys.stderr)
+        return 130
+    print(summary(results))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        tmp = args.json.with_name(f".{args.json.name}.tmp")
+        tmp.write_text(json.dumps({"results": results}, indent=1, allow_nan=False) + "\n")
+        tmp.replace(args.json)
+    return 0 if all(r["killed"] for r in results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
