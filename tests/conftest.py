@@ -29,3 +29,28 @@ def random_state(model: SpatialModel, rng: np.random.Generator, tilt=0.15, rate=
     ball_xy = rng.normal(size=2)
     q_r = quat.normalize(rng.normal(size=4))
     return model.consistent_state(q_b, w_b, w_r, ball_xy, q_r)
+
+
+class EffortExceeded(AssertionError):
+    """An integration needed far more steps than a smooth model does: it blew up."""
+
+
+def bounded(fun, max_nfev: int = 50_000):
+    """``fun`` for solve_ivp, failing the test once it has been evaluated ``max_nfev`` times.
+
+    The physics tests integrate at rtol ~1e-12; a broken model (an energy source, a stiff
+    blow-up) would have the integrator crawl for many minutes before any assertion ran. The
+    sound models need ~1300 evaluations for the 2 s energy test (DOP853, rtol 1e-12), so the
+    bound, ~40× that, fails a broken one within seconds."""
+    count = 0
+
+    def wrapped(t, x, *args):
+        nonlocal count
+        count += 1
+        if count > max_nfev:
+            raise EffortExceeded(
+                f"more than {max_nfev} evaluations at t = {t:.4g}: the integration blew up"
+            )
+        return fun(t, x, *args)
+
+    return wrapped

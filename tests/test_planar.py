@@ -4,7 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import VARIANTS
+from conftest import VARIANTS, bounded
 from scipy.integrate import solve_ivp
 
 from ballbot.model import SpatialModel
@@ -92,7 +92,7 @@ def test_3d_model_on_a_line_reduces_to_planar(params, variant, axis):
 
     x0 = _state_in_plane(m3, axis, phi0, dphi0, alpha0)
     ts = np.linspace(0, 3.0, 31)
-    sol3 = solve_ivp(rhs3, (0, 3.0), x0, t_eval=ts, **TIGHT)
+    sol3 = solve_ivp(bounded(rhs3), (0, 3.0), x0, t_eval=ts, **TIGHT)
     s0 = np.array([phi0, 0.0, dphi0, alpha0 - dphi0])
     sol2 = solve_ivp(rhs2, (0, 3.0), s0, t_eval=ts, args=(plane,), **TIGHT)
     theta3 = np.array([quat.swing_twist(q)[0][axis] for q in sol3.y[6:10].T])

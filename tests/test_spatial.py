@@ -5,7 +5,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import VARIANTS, random_state
+from conftest import VARIANTS, bounded, random_state
 from scipy.integrate import solve_ivp
 
 from ballbot.model import BallbotParams, SpatialModel
@@ -54,7 +54,7 @@ def test_energy_is_conserved_without_input_or_damping(params, rng, variant):
     x0 = random_state(m, rng)
     tau = np.zeros(m.n_inputs)
     sol = solve_ivp(
-        lambda t, x: m.derivative(x, tau),
+        bounded(lambda t, x: m.derivative(x, tau)),
         (0.0, 2.0),
         x0,
         method="DOP853",
@@ -213,8 +213,10 @@ def test_mirror_symmetry_open_loop(params, rng, variant):
         return full[: m.n_inputs]
 
     kw = dict(method="DOP853", rtol=1e-11, atol=1e-12, t_eval=np.linspace(0, 1.5, 16))
-    sol = solve_ivp(lambda t, x: m.derivative(x, tau(t)), (0, 1.5), x0, **kw)
-    sol_m = solve_ivp(lambda t, x: m.derivative(x, tau_mirror(t)), (0, 1.5), mirror_state(x0), **kw)
+    sol = solve_ivp(bounded(lambda t, x: m.derivative(x, tau(t))), (0, 1.5), x0, **kw)
+    sol_m = solve_ivp(
+        bounded(lambda t, x: m.derivative(x, tau_mirror(t))), (0, 1.5), mirror_state(x0), **kw
+    )
     assert sol.success and sol_m.success
     for xa, xb in zip(sol.y.T, sol_m.y.T, strict=True):
         assert np.max(np.abs(mirror_state(xa) - xb)) < 1e-8

@@ -138,7 +138,7 @@ CATALOGUE: list[Mutant] = [
        "I_bw = R_b @ self._I_b @ R_b.T\n        L_b = x[S.ANG_B]",
        "I_bw = R_b.T @ self._I_b @ R_b\n        L_b = x[S.ANG_B]",
        "the body inertia rotated with the transposed rotation (B ← W instead of W ← B)",
-       [INERTIA, MIRROR, ENERGY, POWER]),
+       [ENERGY, POWER, INERTIA, MIRROR]),
     _m("imd-row-sign", "model", "model/spatial.py",
        "M[r, U_WDOT_R] = -z_b", "M[r, U_WDOT_R] = z_b",
        "a sign in the IMD constraint's row (constraint 4)", [CONSTRAINTS, ENERGY], fast=True),
