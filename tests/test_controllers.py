@@ -139,3 +139,19 @@ def test_imd_tracking_error_comes_from_the_world_frame_tilt_rate():
 def test_make_controller_names_a_missing_plant_model(name):
     with pytest.raises(TypeError, match="plant_model must be the plant's SpatialModel"):
         make_controller(name, None)
+
+
+def test_the_body_torque_is_the_world_command_at_any_yaw(params):
+    """τ_b = R_bᵀ τ_W: mapped back to W, the PD's body torque is its world-frame command
+    kp e + kd ė, whatever the body's yaw (a transposed mapping agrees only at ψ = 0, so a
+    yaw-regulated run near ψ = 0 cannot tell)."""
+    rng = np.random.default_rng(7)
+    c = make_controller("pd", SpatialModel(params, "ball_yaw"), Gains(300.0, 40.0))
+    ref = ReferenceSample(np.array([0.02, -0.01]), np.array([0.1, 0.05]), np.zeros(2), 0.0)
+    for psi in (0.0, 0.8, 2.0, -2.6):
+        swing = quat.from_rotation_vector(np.r_[rng.normal(size=2) * 0.05, 0.0])
+        q_b = quat.product(swing, quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), psi))
+        meas = Measurement(0.0, q_b, rng.normal(size=3) * 0.3, np.zeros(3), np.zeros(3))
+        _, e, e_dot, _ = c.errors(meas, ref)
+        tau_w = quat.to_matrix(q_b) @ c.torque(meas, ref)
+        assert tau_w[:2] == pytest.approx(300.0 * e + 40.0 * e_dot, abs=1e-9), psi

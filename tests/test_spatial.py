@@ -79,16 +79,17 @@ def test_power_balance(params, rng, variant):
     for _ in range(5):
         x = random_state(m, rng)
         tau = _tau(m, rng)
-        u = m.solve(x, tau)
+        # the state derivative itself (the compiled path by default), not the Python solve
+        dx = m.derivative(x, tau)
         k = m.kinematics(x)
         dE = (
-            k.v_b @ u.Pdot_b
-            + k.w_b @ u.Ldot_b
-            + k.v_r @ u.Pdot_r
-            + k.w_r @ u.Ldot_r
+            k.v_b @ dx[S.MOM_B]
+            + k.w_b @ dx[S.ANG_B]
+            + k.v_r @ dx[S.MOM_R]
+            + k.w_r @ dx[S.ANG_R]
             + params.g * (params.m_b * k.v_b[2] + params.m_r * k.v_r[2])
         )
-        tau_w = k.R_b @ u.tau_b
+        tau_w = k.R_b @ np.r_[tau, np.zeros(3 - len(tau))]
         expected = tau_w @ (k.w_b - k.w_r) - m.damping * (k.w_r[0] ** 2 + k.w_r[1] ** 2)
         assert dE == pytest.approx(expected, rel=1e-9, abs=1e-9)
 

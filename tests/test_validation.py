@@ -259,3 +259,18 @@ def test_bench_writes_its_measurements(tmp_path):
     with pytest.raises(SystemExit) as info:
         main(["bench", "--jobs", "0"])
     assert info.value.code == 2
+
+
+def test_a_wrong_yaw_inertia_fails_stage_2_in_the_states_that_see_it():
+    """I_bz 5 % off matters in proportion to a state's yaw rate: the worst state exceeds the
+    soft-constraint bound 7–18 times while the mildest stays within it, so stage 2 must report
+    the worst state, not any other."""
+    from ballbot.model import BallbotParams
+    from ballbot.validation.checks import stage2_instantaneous
+
+    I_b = BallbotParams.thesis().I_b
+    checks = _by_id(
+        stage2_instantaneous(Twin(params={"I_b": (I_b[0], I_b[1], I_b[2] * 1.05)}), n=8)
+    )
+    for cid in ("instant_imd_wdot_r", "instant_imd_F_r"):
+        assert not checks[cid]["passed"], cid
