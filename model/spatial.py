@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import fast
+from . import fast, linear
 from . import quaternion as quat
 from . import state as S
 from .params import BallbotParams
@@ -584,6 +584,13 @@ class SpatialModel:
         I_bw = R_b @ self._I_b @ R_b.T
         x = S.join(p_r + d_b, p.m_b * v_b, q_b, I_bw @ w_b, p_r, p.m_r * v_r, q_r, p.I_r * w_r)
         return self.project(x)
+
+    def linearize(self, x0: np.ndarray | None = None, u0=None):
+        """Continuous-time A, B about the consistent state ``x0`` (default upright rest) and
+        input ``u0`` (default 0), in the minimal coordinates of :mod:`ballbot.model.linear`
+        (tilt θ, yaw ψ, ball position and their rates), for ball_yaw and the IMD. Central
+        differences through the exact solve; entries good to ~1e-9 relative (see there)."""
+        return linear.linearize(self, x0, u0)
 
     # -- measurement interface -------------------------------------------------------------------
 

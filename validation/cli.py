@@ -1,6 +1,6 @@
 """The ``ballbot`` command: ``ballbot COMMAND …``, one subcommand per module of
 :mod:`ballbot.validation.commands` (simulate, mjcf, render, accuracy, validate, sweep,
-bench, view, rrd).
+bench, linearize, view, rrd).
 
 This module assembles the parser and runs the chosen command: bad input ends with
 ``ballbot: error: …`` and exit status 2 (argparse's own errors too), Ctrl-C with status 130.
@@ -18,7 +18,18 @@ import threading
 
 from ballbot.model.simulation import PACKAGE_VERSION
 
-from .commands import accuracy, bench, mjcf, render, rrd, simulate, sweep, validate, view
+from .commands import (
+    accuracy,
+    bench,
+    linearize,
+    mjcf,
+    render,
+    rrd,
+    simulate,
+    sweep,
+    validate,
+    view,
+)
 from .commands.common import EXIT_USAGE, UsageError
 from .entry import interrupt, no_mujoco_log_file
 from .staging import OutputConflict
@@ -26,7 +37,7 @@ from .staging import OutputConflict
 __all__ = ["EXIT_USAGE", "UsageError", "build_parser", "main"]
 
 #: the subcommands in the order ``ballbot --help`` lists them
-COMMANDS = (simulate, mjcf, render, accuracy, validate, sweep, bench, view, rrd)
+COMMANDS = (simulate, mjcf, render, accuracy, validate, sweep, bench, linearize, view, rrd)
 
 
 #: the status of a command whose output pipe was closed, as if SIGPIPE had ended it (128 + 13)

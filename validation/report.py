@@ -346,7 +346,7 @@ def _tables(m: dict) -> list[tuple[str, str, list[str], list[list[str]]]]:
     sections = [
         (
             "checks",
-            "Checks: stages 1–5 and the Fig 4.3 closed loop",
+            "Checks: stages 1–6 and the Fig 4.3 closed loop",
             ["id", "stage", "result", "measured", "tolerance", "reason for the tolerance"],
             checks,
         ),
@@ -466,8 +466,9 @@ opens in the Rerun viewer: `.venv/bin/ballbot view fig4_3.rrd` (or `rerun fig4_3
 INTRO = """Validation of the ballbot workbench against the thesis (İnal, Bilkent 2012): the
 standalone thesis model and the MuJoCo twin are cross-checked in stages (1 state mapping,
 2 instantaneous dynamics, 3 short open-loop horizons, 4 closed-loop scenarios, 5 convergence
-with the time step), each against a tolerance derived from the physics, and the thesis's
-experiments are reproduced as named scenarios."""
+with the time step, 6 the linearization about upright rest: planar model, 3D model and
+MuJoCo's mjd_transitionFD), each against a tolerance derived from the physics, and the
+thesis's experiments are reproduced as named scenarios."""
 
 
 def markdown(m: dict, figs: list[tuple[str, str, str]]) -> str:

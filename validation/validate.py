@@ -21,6 +21,7 @@ from . import experiments as E
 from . import report
 from .checks import Twin, run_checks
 from .figures import figures
+from .linearization import stage6_linearization
 from .pairs import fig3_3_checks, pair_checks
 from .scenarios import load_trajectory, run_all
 from .staging import StagedOutput
@@ -68,6 +69,8 @@ def validate(
     cache = cache or (out / "cache")
     twin = twin or Twin()
     checks = run_checks(twin, quick=level == "quick") if "mujoco" in engines else []
+    if "mujoco" in engines:  # stage 6: the linearization about upright rest, three ways
+        checks += stage6_linearization(twin_params=twin.params)
     p = E.plan(level, engines)
     scen = E.scenarios(p, twin.params)
     results = run_all(

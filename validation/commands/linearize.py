@@ -1,0 +1,79 @@
+"""``ballbot linearize``: A, B of the 3D model about upright rest in minimal coordinates, its
+eigenvalues, the unstable pole's time constant and the controllability rank
+(:mod:`ballbot.model.linear`)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from ballbot.model import ParameterError, SpatialModel
+from ballbot.model.fileio import atomic_target, json_with_keys, strict_json
+from ballbot.model.linear import LINEARIZED_VARIANTS
+
+from .common import UsageError, load_params, non_negative, output_path, require_file_target
+
+#: a previous `ballbot linearize --json` record, which --json may replace
+LINEARIZE_RECORD = json_with_keys("A", "B", "eigenvalues", "coordinates")
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "linearize",
+        help="linearized dynamics about upright rest: A, B, poles, controllability",
+        description="Continuous-time A, B of the 3D model about upright rest, in the "
+        "coordinates (theta_x, theta_y, psi, p_x, p_y and their rates; the IMD's psi_dot follows "
+        "from its constraint); the inputs are the body torques (tau_x, tau_y, tau_z; the IMD has "
+        "no tau_z). Central differences through the exact solve, entries good to ~1e-9 "
+        "relative.",
+    )
+    p.add_argument("--variant", choices=LINEARIZED_VARIANTS, default="ball_yaw")
+    p.add_argument(
+        "--params", type=Path, default=None, metavar="FILE.toml",
+        help="parameter file (default: thesis Table 3.3)",
+    )  # fmt: skip
+    p.add_argument(
+        "--damping", type=non_negative, default=None, metavar="D_v",
+        help="ball-ground viscous damping D_v, N m s/rad",
+    )  # fmt: skip
+    p.add_argument("--json", type=output_path, default=None, metavar="FILE", help="write it here")
+    p.set_defaults(func=run)
+    return p
+
+
+def _matrix(name: str, M: np.ndarray, rows, cols) -> list[str]:
+    lines = [f"{name} ({M.shape[0]}×{M.shape[1]}):", " " * 12 + "".join(f"{c:>12s}" for c in cols)]
+    for r, row in zip(rows, M, strict=True):
+        lines.append(f"{r:>12s}" + "".join(f"{v:12.5g}" for v in row))
+    return lines
+
+
+def run(args) -> int:
+    require_file_target("--json", args.json, LINEARIZE_RECORD, "a linearization record")
+    try:
+        params = load_params(args)
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
+    lin = SpatialModel(params, args.variant).linearize()
+    lines = [f"{args.variant}, about upright rest; {lin.method}"]
+    lines += _matrix("A", lin.A, lin.coordinates, lin.coordinates)
+    lines += _matrix("B", lin.B, lin.coordinates, lin.inputs)
+    ev = ", ".join(
+        f"{e.real:.5g}{e.imag:+.3g}j" if e.imag else f"{e.real:.5g}" for e in lin.eigenvalues
+    )
+    lines.append(f"eigenvalues (1/s): {ev}")
+    tc = lin.unstable_time_constant
+    lines.append(f"unstable pole's time constant: {tc:.4g} s" if tc else "no unstable pole")
+    rank = lin.controllability_rank()
+    lines.append(
+        f"controllability rank: {rank} of {lin.A.shape[0]}"
+        + ("" if rank == lin.A.shape[0] else " (the IMD's yaw ψ has no input)")
+    )
+    print("\n".join(lines))
+    if args.json is not None:
+        with atomic_target(args.json) as tmp:
+            tmp.write_text(strict_json(lin.as_dict()))
+        print(f"wrote {args.json}")
+    return 0
