@@ -171,7 +171,8 @@ def stage6_linearization(params: BallbotParams | None = None,
                 f"linear_{variant}_{form}_{what}_mujoco", 6,
                 f"{what} of the MJCF twin, {label}, via mjd_transitionFD vs the 3D model's",
                 _worst(got, want), LINEAR_MJ_TOL,
-                "MuJoCo's soft contact and equality (O(1 − d_min)) and RK4's O(dt⁴)", details,
+                "MuJoCo's soft contact and equality (O(1 − d_min)) and what the dt → 0 "
+                "extrapolation of Euler's maps leaves (O(dt²))", details,
             ))  # fmt: skip
         out.append(check(
             f"linear_{variant}_{form}_poles_mujoco", 6,
