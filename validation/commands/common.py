@@ -103,6 +103,24 @@ def require_file_target(flag: str, path: Path | None, own=None, what: str = "") 
         raise UsageError(f"{flag} {exc}") from None
 
 
+def add_param_flags(parser: argparse.ArgumentParser) -> None:
+    """``--params FILE.toml`` and ``--damping D_v``, read by :func:`load_params`."""
+    parser.add_argument(
+        "--params",
+        type=Path,
+        default=None,
+        metavar="FILE.toml",
+        help="parameter file (keys: m_b, I_b, m_r, I_r, l, r, D_v, g; default: Table 3.3)",
+    )
+    parser.add_argument(
+        "--damping",
+        type=non_negative,
+        default=None,
+        metavar="D_v",
+        help="ball-ground viscous damping D_v, N m s/rad",
+    )
+
+
 def load_params(args) -> BallbotParams:
     params = BallbotParams.from_toml(args.params) if args.params else BallbotParams.thesis()
     if args.damping is not None:

@@ -5,7 +5,6 @@ eigenvalues, the unstable pole's time constant and the controllability rank
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 
@@ -13,7 +12,13 @@ from ballbot.model import ParameterError, SpatialModel
 from ballbot.model.fileio import atomic_target, json_with_keys, strict_json
 from ballbot.model.linear import LINEARIZED_VARIANTS
 
-from .common import UsageError, load_params, non_negative, output_path, require_file_target
+from .common import (
+    UsageError,
+    add_param_flags,
+    load_params,
+    output_path,
+    require_file_target,
+)
 
 #: a previous `ballbot linearize --json` record, which --json may replace
 LINEARIZE_RECORD = json_with_keys("A", "B", "eigenvalues", "coordinates")
@@ -30,14 +35,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "relative.",
     )
     p.add_argument("--variant", choices=LINEARIZED_VARIANTS, default="ball_yaw")
-    p.add_argument(
-        "--params", type=Path, default=None, metavar="FILE.toml",
-        help="parameter file (default: thesis Table 3.3)",
-    )  # fmt: skip
-    p.add_argument(
-        "--damping", type=non_negative, default=None, metavar="D_v",
-        help="ball-ground viscous damping D_v, N m s/rad",
-    )  # fmt: skip
+    add_param_flags(p)
     p.add_argument("--json", type=output_path, default=None, metavar="FILE", help="write it here")
     p.set_defaults(func=run)
     return p

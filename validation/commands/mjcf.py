@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from ballbot.mjcf import FORMS, MJCF_VARIANTS, export
 from ballbot.model import ParameterError
 from ballbot.validation.staging import StagedOutput
 
-from .common import UsageError, load_params, non_negative, output_path, require_folder
+from .common import UsageError, add_param_flags, load_params, output_path, require_folder
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -20,20 +19,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "parameters, and its scene file with floor and light.",
     )
     exp.add_argument("--variant", choices=MJCF_VARIANTS, default="ball_yaw")
-    exp.add_argument(
-        "--params",
-        type=Path,
-        default=None,
-        metavar="FILE.toml",
-        help="parameter file (default: thesis Table 3.3)",
-    )
-    exp.add_argument(
-        "--damping",
-        type=non_negative,
-        default=None,
-        metavar="D_v",
-        help="ball-ground viscous damping D_v, N m s/rad",
-    )
+    add_param_flags(exp)
     exp.add_argument(
         "--form",
         choices=FORMS,
