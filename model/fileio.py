@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import stat
 import tempfile
@@ -95,6 +96,28 @@ def _followed(path: Path) -> Path:
     return path.resolve() if path.is_symlink() and path.exists() else path
 
 
+def alive(pid: str) -> bool:
+    """Whether the process ``pid`` (from a temporary file's or folder's name) still runs; a
+    name that holds no pid is not ours to judge (True: leave it)."""
+    if not pid.isdigit():
+        return True
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale_temporaries(path: Path) -> None:
+    """Temporaries of ``path`` left by a process that was killed (SIGKILL, a hard exit)."""
+    for old in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
+        pid = old.name[len(path.name) + 2 :].split(".", 1)[0]
+        if not alive(pid):
+            old.unlink(missing_ok=True)
+
+
 @contextlib.contextmanager
 def atomic_target(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it becomes ``path`` (usual file mode),
@@ -106,7 +129,10 @@ def atomic_target(path: str | Path) -> Iterator[Path]:
     check_file_target(path)
     path = _followed(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    _remove_stale_temporaries(path)
+    fd, tmp = tempfile.mkstemp(
+        prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent
+    )
     os.close(fd)
     tmp = Path(tmp)
     try:

@@ -402,3 +402,19 @@ def test_a_mujoco_warning_leaves_no_log_file_and_names_the_loop_time(tmp_path, m
     assert summary["status"] == "non_finite"
     t = float(summary["reason"].rsplit("t = ", 1)[1].split()[0])
     assert 0.2 < t <= 2.0 and math.isclose(t, summary["t_end_s"], abs_tol=0.02), summary["reason"]
+
+
+def test_a_killed_runs_temporary_file_is_removed_by_the_next_run(tmp_path):
+    """A hard kill (SIGKILL, the watchdog's exit) leaves `.NAME.PID.XXXX.tmp` beside the
+    target; the next write removes the temporaries of processes that no longer run, and
+    leaves those of a running one alone."""
+    from ballbot.model.fileio import atomic_target
+
+    target = tmp_path / "run.rrd"
+    dead = tmp_path / ".run.rrd.999999999.abcd.tmp"  # no such pid
+    running = tmp_path / f".run.rrd.{os.getpid()}.efgh.tmp"
+    for f in (dead, running):
+        f.write_text("partial")
+    with atomic_target(target) as tmp:
+        tmp.write_text("done")
+    assert target.read_text() == "done" and not dead.exists() and running.exists()

@@ -15,6 +15,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from ballbot.model.fileio import alive
+
 MANIFEST = ".ballbot-outputs.json"
 
 
@@ -45,19 +47,6 @@ def check_outputs(out: str | Path, names) -> None:
         )
 
 
-def _alive(pid: str) -> bool:
-    """Whether the process that made a staging folder still runs (its pid is in the name)."""
-    if not pid.isdigit():
-        return True  # not ours to judge: leave it
-    try:
-        os.kill(int(pid), 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 class StagedOutput:
     """Context manager: ``with StagedOutput(out) as stage: write into stage / "name"``.
 
@@ -76,7 +65,7 @@ class StagedOutput:
         parent = self.out.resolve().parent
         parent.mkdir(parents=True, exist_ok=True)
         for old in parent.glob(f".{self.out.name}.partial-*-*"):
-            if not _alive(old.name.split(".partial-")[1].split("-")[0]):  # left by a killed run
+            if not alive(old.name.split(".partial-")[1].split("-")[0]):  # left by a killed run
                 shutil.rmtree(old, ignore_errors=True)
         prefix = f".{self.out.name}.partial-{os.getpid()}-"
         self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
