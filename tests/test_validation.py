@@ -140,7 +140,7 @@ def test_validate_quick_writes_complete_reports(tmp_path):
     assert main(["validate", "--quick", "--quiet", "--out", str(out)]) == 0
     m = json.loads((out / "metrics.json").read_text())
     assert report.validate_against_schema(m) == []
-    assert m["summary"]["passed"] and {c["stage"] for c in m["checks"]} == {1, 2, 3, 4, 5}
+    assert m["summary"]["passed"] and {c["stage"] for c in m["checks"]} == {1, 2, 3, 4, 5, 6}
     for c in m["checks"]:
         assert c["reason"] and (c["tolerance"] > 0 or c["verdict"] == "not steady")
     # every sweep grid point ran on both engines and both MuJoCo IMD forms, and is checked
