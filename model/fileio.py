@@ -110,10 +110,17 @@ def alive(pid: str) -> bool:
     return True
 
 
+def _temp_stem(path: Path) -> str:
+    """The target's name as its temporaries carry it: cut short, so that a name near the
+    filesystem's 255-byte limit still leaves room for the pid and the random part."""
+    return path.name[:64]
+
+
 def _remove_stale_temporaries(path: Path) -> None:
     """Temporaries of ``path`` left by a process that was killed (SIGKILL, a hard exit)."""
-    for old in path.parent.glob(f".{glob.escape(path.name)}.*.tmp"):
-        pid = old.name[len(path.name) + 2 :].split(".", 1)[0]
+    stem = _temp_stem(path)
+    for old in path.parent.glob(f".{glob.escape(stem)}.*.tmp"):
+        pid = old.name[len(stem) + 2 :].split(".", 1)[0]
         if not alive(pid):
             old.unlink(missing_ok=True)
 
@@ -131,7 +138,7 @@ def atomic_target(path: str | Path) -> Iterator[Path]:
     path.parent.mkdir(parents=True, exist_ok=True)
     _remove_stale_temporaries(path)
     fd, tmp = tempfile.mkstemp(
-        prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=path.parent
+        prefix=f".{_temp_stem(path)}.{os.getpid()}.", suffix=".tmp", dir=path.parent
     )
     os.close(fd)
     tmp = Path(tmp)

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import reprlib
+import stat
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -28,6 +30,19 @@ GRAVITY = 9.81  # m/s², thesis/DESIGN §2
 # Erratum E6: the thesis gives no value for the ball–ground viscous damping D_v. 0.5 N·m·s/rad is
 # small, as the thesis's remark on 1.838 (calculated, no damping) vs 1.832 m/s (simulated) implies.
 DEFAULT_DAMPING = 0.5  # N m s / rad
+
+
+#: a parameter file is a few lines; anything far larger is not one
+MAX_FILE_BYTES = 1_000_000
+
+_REPR = reprlib.Repr()
+_REPR.maxlist = _REPR.maxtuple = 6
+_REPR.maxstring = _REPR.maxother = 60
+
+
+def _short(value) -> str:
+    """``repr(value)``, shortened: a million-element array in a message helps nobody."""
+    return _REPR.repr(value)
 
 
 class ParameterError(ValueError):
@@ -44,7 +59,7 @@ PLAUSIBLE = (1e-6, 1e6)
 def _finite(name: str, value) -> float:
     """``value`` as a finite float, or a ParameterError naming the field."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ParameterError(f"{name} must be a number, got {value!r}")
+        raise ParameterError(f"{name} must be a number, got {_short(value)}")
     try:
         value = float(value)
     except OverflowError:
@@ -109,7 +124,7 @@ class BallbotParams:
         inertia = self.I_b
         if isinstance(inertia, (str, bytes)) or np.ndim(inertia) != 1 or len(inertia) != 3:
             raise ParameterError(
-                f"I_b must be three principal moments [Ixx, Iyy, Izz], got {inertia!r}"
+                f"I_b must be three principal moments [Ixx, Iyy, Izz], got {_short(inertia)}"
             )
         moments = tuple(_positive_finite(f"I_b[{i}]", v) for i, v in enumerate(inertia))
         a, b, c = moments
@@ -164,7 +179,14 @@ class BallbotParams:
         """Read a TOML parameter file (keys = field names; missing ones take the thesis value)."""
         path = Path(path)
         try:
-            text = path.read_text(encoding="utf-8")
+            st = path.stat()
+            if not stat.S_ISREG(st.st_mode):  # a fifo would block, /dev/zero never end
+                raise ParameterError(f"parameter file {path} is not a regular file")
+            if st.st_size > MAX_FILE_BYTES:
+                raise ParameterError(
+                    f"parameter file {path} holds {st.st_size} bytes (at most {MAX_FILE_BYTES})"
+                )
+            text = path.read_text(encoding="utf-8").removeprefix("\ufeff")  # a BOM is no key
         except OSError as exc:
             raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
         except UnicodeDecodeError as exc:
@@ -175,6 +197,8 @@ class BallbotParams:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ParameterError(f"{path}: not valid TOML ({exc})") from None
+        except RecursionError:
+            raise ParameterError(f"{path}: not valid TOML (nested too deeply)") from None
         return cls.from_mapping(data, source=str(path))
 
     # -- views ---------------------------------------------------------------------------------

@@ -176,6 +176,8 @@ class Trajectory:
     def load(cls, path: str | Path) -> Trajectory:
         """Read a file written by :meth:`save`; raises ``ValueError`` for a file that is not one."""
         path = Path(path)
+        if path.exists() and not path.is_file():  # a fifo would block, a device never end
+            raise ValueError(f"{path}: not a regular file")
         try:
             with np.load(path, allow_pickle=False) as data:
                 missing = [n for n in (*ARRAY_FIELDS, "metadata_json") if n not in data.files]

@@ -3,6 +3,7 @@
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -418,3 +419,91 @@ def test_a_killed_runs_temporary_file_is_removed_by_the_next_run(tmp_path):
     with atomic_target(target) as tmp:
         tmp.write_text("done")
     assert target.read_text() == "done" and not dead.exists() and running.exists()
+
+
+def test_a_users_folder_or_changed_file_in_place_of_an_output_is_kept(tmp_path, capsys):
+    """The manifest lists this tool's files with their size and time: a folder the user put in
+    place of summary.json, or a file of theirs in place of a plot, is refused, not deleted."""
+    out = tmp_path / "run"
+    argv = ["simulate", "--duration", "1", "--quiet", "--out", str(out)]
+    assert main(argv) == 0
+    (out / "summary.json").unlink()
+    (out / "summary.json").mkdir()
+    (out / "summary.json" / "notes.txt").write_text("precious")
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2 and (out / "summary.json" / "notes.txt").read_text() == "precious"
+    shutil.rmtree(out / "summary.json")
+    (out / "attitude.png").write_text("my own plot")
+    with pytest.raises(SystemExit):
+        main(argv)
+    assert (out / "attitude.png").read_text() == "my own plot"
+    (out / "attitude.png").unlink()
+    assert main(argv) == 0  # its own unchanged outputs it replaces
+
+
+@pytest.mark.parametrize(
+    "kind", ["a user's file", "a symlink to a user's file", "a device", "a fifo", "a folder"]
+)
+def test_a_sweep_leaves_what_is_not_its_own_alone(tmp_path, kind):
+    out = tmp_path / "sweep"
+    out.mkdir()
+    notes = tmp_path / "notes.txt"
+    notes.write_text("mine")
+    target = out / "results.jsonl"
+    if kind == "a user's file":
+        target.write_text("mine")
+    elif kind == "a symlink to a user's file":
+        target.symlink_to(notes)
+    elif kind == "a device":
+        target.symlink_to(os.devnull)
+    elif kind == "a fifo":
+        os.mkfifo(target)
+    else:
+        target.mkdir()
+    argv = ["sweep", "--grid", "quick", "--engine", "standalone", "--variant", "ball_yaw"]
+    with pytest.raises(SystemExit) as info:
+        main([*argv, "--quiet", "--jobs", "1", "--out", str(out)])
+    assert info.value.code == 2
+    assert notes.read_text() == "mine"
+    if kind == "a user's file":
+        assert target.read_text() == "mine"
+
+
+def test_an_out_that_is_a_mount_point_or_has_a_long_name_works(tmp_path):
+    """The staging folder lies inside an existing --out (the renames stay on its filesystem)
+    and has a short name of its own (a 240-character --out still fits)."""
+    long = tmp_path / ("x" * 240)
+    argv = ["simulate", "--duration", "1", "--quiet"]
+    assert main([*argv, "--out", str(long)]) == 0 and (long / "summary.json").exists()
+    assert main([*argv, "--out", str(long)]) == 0  # and again, inside it
+    assert not [p for p in long.iterdir() if p.name.startswith(".ballbot-partial-")]
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ("x = " + "[" * 1000 + "]" * 1000, "nested too deeply"),
+        ("I_b = [" + ", ".join(["1.0"] * 100_000) + "]", "three principal moments"),
+    ],
+)
+def test_pathological_parameter_files_give_a_short_clear_error(tmp_path, capsys, body, message):
+    path = tmp_path / "p.toml"
+    path.write_text(body)
+    with pytest.raises(SystemExit) as info:
+        main(["mjcf", "--params", str(path), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and message in err and len(err) < 2000
+
+
+def test_a_fifo_or_device_as_an_input_is_refused_at_once(tmp_path, capsys):
+    fifo = tmp_path / "ff"
+    os.mkfifo(fifo)
+    for argv in (
+        ["simulate", "--params", str(fifo), "--out", str(tmp_path / "o")],
+        ["simulate", "--params", "/dev/zero", "--out", str(tmp_path / "o")],
+        ["rrd", "--out", str(tmp_path / "o.rrd"), str(fifo)],
+    ):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        assert info.value.code == 2 and "not a regular file" in capsys.readouterr().err

@@ -196,3 +196,25 @@ def test_the_watchdog_ends_a_process_whose_main_thread_does_not_answer():
     finally:
         if child.poll() is None:
             child.kill()
+
+
+def test_sighup_stops_a_run_like_ctrl_c_and_a_bad_mujoco_gl_is_a_usage_error(tmp_path):
+    """SIGHUP (the terminal closed) takes Ctrl-C's path; MUJOCO_GL=bogus, which mujoco refuses
+    when it is imported, is one line and status 2, even for --help."""
+    out = tmp_path / "run"
+    child = _start(["simulate", "--duration", "100000", "--quiet", "--out", str(out)], tmp_path)
+    try:
+        time.sleep(6.0)
+        assert child.poll() is None
+        child.send_signal(signal.SIGHUP)
+        assert child.wait(timeout=10) == 130
+        assert "Traceback" not in child.stderr.read() and not out.exists()
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+    bad = subprocess.run(
+        [sys.executable, "-c", "from ballbot.validation.entry import main; import sys; "
+         "sys.exit(main())", "--help"],
+        env={**os.environ, "MUJOCO_GL": "bogus"}, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "MUJOCO_GL" in bad.stderr

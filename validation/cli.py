@@ -31,7 +31,7 @@ from .commands import (
     view,
 )
 from .commands.common import EXIT_USAGE, UsageError
-from .entry import interrupt, no_mujoco_log_file
+from .entry import STOP_SIGNALS, interrupt, no_mujoco_log_file
 from .staging import OutputConflict
 
 __all__ = ["EXIT_USAGE", "UsageError", "build_parser", "main"]
@@ -67,7 +67,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, interrupt) if main_thread else None
+    previous = {sig: signal.signal(sig, interrupt) for sig in STOP_SIGNALS} if main_thread else {}
     no_mujoco_log_file()
     try:
         parser = build_parser()
@@ -89,9 +89,13 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # stdout's reader went away (`ballbot … | head`): stop quietly
         _discard_stdout()
         return EXIT_BROKEN_PIPE
+    except OSError as exc:  # a read-only folder, a full disk, a symlink loop, a long name, …
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"ballbot: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
     finally:
-        if main_thread:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":  # pragma: no cover

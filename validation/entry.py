@@ -12,6 +12,7 @@ KeyboardInterrupt, cleanup, exit) takes 0.3-0.5 s here, well inside that grace.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -59,17 +60,31 @@ def start_watchdog() -> None:
     threading.Thread(target=_watchdog, args=(r,), name="ballbot-watchdog", daemon=True).start()
 
 
+#: the signals that stop a command as Ctrl-C does: SIGTERM (kill, a service manager) and
+#: SIGHUP (its terminal closed)
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+
 def main() -> int:
     start_watchdog()
-    previous = signal.signal(signal.SIGTERM, interrupt)
+    for sig in STOP_SIGNALS:  # kept to the end: a signal while exiting is still status 130
+        signal.signal(sig, interrupt)
+    for stream in (sys.stdout, sys.stderr):  # a path in a message never fails to print
+        with contextlib.suppress(AttributeError, ValueError):
+            stream.reconfigure(errors="backslashreplace")
     try:
-        from ballbot.validation.cli import main as run
-    except KeyboardInterrupt:
-        print("ballbot: interrupted while starting; nothing was written", file=sys.stderr)
+        try:
+            from ballbot.validation.cli import main as run
+        except KeyboardInterrupt:
+            print("ballbot: interrupted while starting; nothing was written", file=sys.stderr)
+            return 130
+        except RuntimeError as exc:  # e.g. mujoco refusing MUJOCO_GL=bogus at import
+            print(f"ballbot: error: cannot start: {exc}", file=sys.stderr)
+            return 2
+        status = run()
+    except KeyboardInterrupt:  # a second Ctrl-C during the first one's cleanup, or a late one
+        print("ballbot: interrupted", file=sys.stderr)
         return 130
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-    status = run()
     from ballbot.viz.stream import abandoned
 
     if abandoned():  # rerun's exit hook would wait without end on a stuck viewer connection

@@ -1,10 +1,16 @@
-"""All-or-nothing output folders: files are written to a hidden staging folder beside the
-target and moved into place only when every one of them is complete.
+"""All-or-nothing output folders: files are written to a hidden staging folder and moved into
+place only when every one of them is complete.
 
 Only this tool's own outputs are ever replaced: each output folder keeps a manifest
-(``MANIFEST``) of the names the workbench wrote there. A file or folder of the same name that
-the manifest does not list (the user's own ``attitude.png/`` folder, say) is not touched: the
-command stops with :class:`OutputConflict` and moves nothing.
+(``MANIFEST``) of the files the workbench wrote there, each with its size and modification
+time. A name that the manifest does not list, or whose file has changed since (the user's own
+``attitude.png`` put in its place), or that is a folder (the workbench writes files only), is
+not touched: the command stops with :class:`OutputConflict` and moves nothing.
+
+The staging folder lies inside the output folder when that exists (so the final renames stay
+on its filesystem: a mount point works, and a read-only parent does not matter), else beside
+it, renamed into place whole. Its name is short and fixed (``.ballbot-partial-PID-XXXX``), so
+that a long output name still fits; staging folders of killed runs are removed by the next run.
 """
 
 from __future__ import annotations
@@ -12,47 +18,79 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import stat
 import tempfile
 from pathlib import Path
 
 from ballbot.model.fileio import alive
 
 MANIFEST = ".ballbot-outputs.json"
+STAGE_PREFIX = ".ballbot-partial-"
 
 
 class OutputConflict(Exception):
     """An output name is taken by something this tool did not write."""
 
 
-def _manifest(out: Path) -> set[str]:
+def _fingerprint(path: Path) -> list[int] | None:
+    """[size, mtime_ns] of a regular file (not followed through a symlink), else None."""
     try:
-        return set(json.loads((out / MANIFEST).read_text())["names"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return set()
+        st = path.lstat()
+    except OSError:
+        return None
+    return [st.st_size, st.st_mtime_ns] if stat.S_ISREG(st.st_mode) else None
+
+
+def _manifest(out: Path) -> dict[str, list[int] | None]:
+    """name → fingerprint of this tool's files in ``out`` (None: an older manifest's name,
+    trusted as a regular file only)."""
+    try:
+        data = json.loads((out / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return {}
+    if isinstance(data, dict) and isinstance(data.get("files"), dict):
+        return {str(k): v for k, v in data["files"].items()}
+    if isinstance(data, dict) and isinstance(data.get("names"), list):  # the first format
+        return {str(n): None for n in data["names"]}
+    return {}
+
+
+def _ours(out: Path, name: str, manifest: dict) -> bool:
+    if name not in manifest:
+        return False
+    now = _fingerprint(out / name)
+    return now is not None and (manifest[name] is None or now == list(manifest[name]))
 
 
 def check_outputs(out: str | Path, names) -> None:
     """Raise :class:`OutputConflict` if any of ``names`` exists in ``out`` and is not one of this
-    tool's previous outputs there (call it before the work, to fail early)."""
+    tool's previous outputs there, unchanged (call it before the work, to fail early)."""
     out = Path(out)
     if not out.is_dir():
         return
-    ours = _manifest(out)
+    manifest = _manifest(out)
     taken = sorted(n for n in names if (out / n).exists() or (out / n).is_symlink())
-    foreign = [n for n in taken if n not in ours]
+    foreign = [n for n in taken if not _ours(out, n, manifest)]
     if foreign:
         raise OutputConflict(
-            f"{out} already holds {', '.join(foreign)}, which this tool did not write; not "
-            "replacing it (choose another --out, or move it away)"
+            f"{out} already holds {', '.join(foreign)}, which this tool did not write (or which "
+            "has changed since); not replacing it (choose another --out, or move it away)"
         )
+
+
+def _remove_stale_stages(folder: Path) -> None:
+    for old in [*folder.glob(f"{STAGE_PREFIX}*"), *folder.glob(".*.partial-*-*")]:
+        tail = old.name.split("partial-", 1)[1]
+        if old.is_dir() and not old.is_symlink() and not alive(tail.split("-")[0]):
+            shutil.rmtree(old, ignore_errors=True)  # left by a killed run
 
 
 class StagedOutput:
     """Context manager: ``with StagedOutput(out) as stage: write into stage / "name"``.
 
     On a clean exit every file of the staging folder is renamed into ``out`` (created if
-    needed; this tool's own previous outputs of the same name are replaced, anything else
-    there is left alone, and a name taken by something else stops it with
+    needed; this tool's own unchanged previous outputs of the same name are replaced, anything
+    else there is left alone, and a name taken by something else stops it with
     :class:`OutputConflict` before anything is moved). On an exception the staging folder is
     removed and ``out`` is untouched.
     """
@@ -60,15 +98,15 @@ class StagedOutput:
     def __init__(self, out: str | Path) -> None:
         self.out = Path(out)
         self.stage: Path | None = None
+        self._inside = False
 
     def __enter__(self) -> Path:
-        parent = self.out.resolve().parent
-        parent.mkdir(parents=True, exist_ok=True)
-        for old in parent.glob(f".{self.out.name}.partial-*-*"):
-            if not alive(old.name.split(".partial-")[1].split("-")[0]):  # left by a killed run
-                shutil.rmtree(old, ignore_errors=True)
-        prefix = f".{self.out.name}.partial-{os.getpid()}-"
-        self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=parent))
+        self._inside = self.out.is_dir()
+        home = self.out if self._inside else self.out.resolve().parent
+        home.mkdir(parents=True, exist_ok=True)
+        _remove_stale_stages(home)
+        prefix = f"{STAGE_PREFIX}{os.getpid()}-"
+        self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=home))
         return self.stage
 
     def __exit__(self, exc_type, exc, tb) -> bool:
@@ -77,14 +115,32 @@ class StagedOutput:
             if exc_type is None:
                 names = [item.name for item in sorted(self.stage.iterdir())]
                 check_outputs(self.out, names)
-                self.out.mkdir(parents=True, exist_ok=True)
-                ours = _manifest(self.out) | set(names)
-                for name in names:
-                    target = self.out / name
-                    if target.is_dir() and not target.is_symlink():
-                        shutil.rmtree(target)
-                    os.replace(self.stage / name, target)
-                (self.out / MANIFEST).write_text(json.dumps({"names": sorted(ours)}) + "\n")
+                if not self.out.exists() and not self.out.is_symlink():
+                    self._write_manifest(self.stage, names, {})
+                    os.replace(self.stage, self.out)  # the whole folder at once
+                else:
+                    manifest = _manifest(self.out)
+                    for name in names:
+                        os.replace(self.stage / name, self.out / name)
+                    self._write_manifest(self.out, names, manifest)
         finally:
             shutil.rmtree(self.stage, ignore_errors=True)
         return False
+
+    @staticmethod
+    def _write_manifest(folder: Path, names: list[str], previous: dict) -> None:
+        files = {n: v for n, v in previous.items() if (folder / n).exists()}
+        files.update({n: _fingerprint(folder / n) for n in names})
+        (folder / MANIFEST).write_text(json.dumps({"files": files}, indent=1) + "\n")
+
+
+def claim_outputs(out: str | Path, names, exact: bool = True) -> None:
+    """Record ``names`` in ``out``'s manifest as this tool's, for files written in place rather
+    than staged (a sweep's streamed ``results.jsonl``). ``exact=False`` records the name
+    without its size and time: a file that keeps growing, recognised as ours while it is a
+    regular file."""
+    out = Path(out)
+    manifest = _manifest(out)
+    for name in names:
+        manifest[name] = _fingerprint(out / name) if exact else None
+    StagedOutput._write_manifest(out, [], manifest)

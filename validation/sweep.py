@@ -22,11 +22,16 @@ from ballbot.model.simulation import PACKAGE_VERSION
 from . import experiments as E
 from .progress import ProgressBar
 from .scenarios import Scenario, _Pool, iter_results
+from .staging import check_outputs, claim_outputs
 
 GRIDS = {"thesis": "full", "default": "default", "quick": "quick"}  # grid -> plan level
 VARIANTS = ("ball_yaw", "imd")
 ENGINES = ("standalone", "mujoco")
 FIGURES = ("speed_mps", "radius_m", "yaw_rate_radps", "attitude_error_rms_deg")
+
+
+#: what a sweep writes into its output folder
+OUTPUT_NAMES = ("results.jsonl", "summary.json")
 
 
 def sweep_scenarios(grid: str, engines=ENGINES, variants=VARIANTS) -> list[Scenario]:
@@ -55,7 +60,8 @@ class JsonLines:
 
     def __init__(self, path: Path) -> None:
         self.path = path
-        self.fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_APPEND, 0o666)
+        flags = os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_APPEND | os.O_NOFOLLOW
+        self.fd = os.open(path, flags, 0o666)
         self.count = 0
 
     def write(self, record: dict) -> None:
@@ -78,12 +84,14 @@ def run_sweep(
     meta: dict | None = None,
 ) -> dict:
     """Run the scenarios on ``pool``, streaming results to ``out``; returns the summary."""
+    check_outputs(out, OUTPUT_NAMES)  # a user's file, folder, symlink or fifo: not touched
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     slim: dict[str, dict] = {}
     failures = []
     bar = ProgressBar(label, len(scenarios), quiet=quiet)
     lines = JsonLines(out / "results.jsonl")
+    claim_outputs(out, ["results.jsonl"], exact=False)  # it grows: ours while a regular file
     try:
         for name, result in iter_results(scenarios, cache_dir, pool=pool):
             lines.write({"name": name, **result})
@@ -121,4 +129,5 @@ def run_sweep(
     }
     with atomic_target(out / "summary.json") as tmp:
         tmp.write_text(strict_json(summary, note_nulls=True))
+    claim_outputs(out, ["summary.json"])
     return summary

@@ -75,6 +75,10 @@ FLUSH_SLICE_S = 0.25
 DEFAULT_GRPC_PORT = 9876  # Rerun's
 
 
+class RecordingError(OSError):
+    """The .rrd file could not be written whole (a full disk, say)."""
+
+
 def unreachable(url: str, timeout: float = 2.0) -> str | None:
     """Why nothing accepts connections at a Rerun gRPC ``url``, or None when something does.
 
@@ -104,6 +108,8 @@ def _flush(rec: rr.RecordingStream, deadline_s: float = FLUSH_DEADLINE_S) -> str
             rec.flush(timeout_sec=FLUSH_SLICE_S)
             return None
         except RuntimeError as exc:  # "Flush timed out - not all log messages were sent"
+            if "timed out" not in str(exc):  # a sink failed (a full disk): no use waiting
+                return str(exc)
             if time.monotonic() >= end:
                 return f"{exc} within {deadline_s:g} s"
 
@@ -244,6 +250,8 @@ class LiveSession:
             return False
         try:
             failed = _flush(self.rec)
+            if failed and self.rrd and "timed out" not in failed:
+                raise RecordingError(f"--rrd {self.rrd}: the recording is incomplete ({failed})")
             if failed:  # the run and the file are complete; only a live viewer missed data
                 print(
                     f"ballbot: warning: the live viewer did not take the whole run: {failed}",
@@ -251,6 +259,8 @@ class LiveSession:
                 )
             _disconnect(self.rec)  # closes file sinks (footer written) and connections
         finally:
+            if exc_type is None:  # a failure of the flush itself counts as one
+                exc_type, exc, tb = sys.exc_info()
             if self._tmp is not None:  # renamed into place on success, removed otherwise
                 self._file.__exit__(exc_type, exc, tb)
             if self._server is not None:

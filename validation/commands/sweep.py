@@ -35,9 +35,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from ballbot.validation.sweep import run_sweep, sweep_scenarios
+    from ballbot.validation.staging import check_outputs
+    from ballbot.validation.sweep import OUTPUT_NAMES, run_sweep, sweep_scenarios
 
     check_scenario_flags(args)
+    check_outputs(args.out, OUTPUT_NAMES)  # before the pool: a user's file is not touched
     engines = ENGINES if args.engine == "both" else (args.engine,)
     variants = ("ball_yaw", "imd") if args.variant == "both" else (args.variant,)
     scenarios = sweep_scenarios(args.grid, engines, variants)
