@@ -293,6 +293,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return sim
 
 
+def _write_outputs(out: Path, traj, summary: dict) -> None:
+    with StagedOutput(out) as stage:
+        traj.save(stage / "trajectory.npz")
+        (stage / "summary.json").write_text(strict_json(summary, indent=2, note_nulls=True))
+        window = summary["steady"]["window"] if summary["steady"] else None
+        for name, make in plots.FIGURES.items():
+            plots.save(make(traj, window), stage / name)
+
+
 #: what ``simulate`` writes into --out
 OUTPUT_NAMES = ["trajectory.npz", "summary.json", *plots.FIGURES]
 
@@ -409,17 +418,13 @@ def run(args) -> int:
                 on_samples=session.on_samples if session.active else None,
             )
             session.finish(traj)
+            traj.metadata["command"] = ["ballbot", *args.argv]
+            summary = make_summary(traj, args)
+            # inside the session: the folder is moved into place first and the recording on
+            # leaving it, so that an interrupt while writing leaves neither of them new
+            _write_outputs(args.out, traj, summary)
     except (ModelError, TwinError) as exc:  # inputs that pass the checks but no model can run
         raise UsageError(f"the model cannot run with these inputs: {exc}") from None
-    traj.metadata["command"] = ["ballbot", *args.argv]
-    summary = make_summary(traj, args)
-
-    with StagedOutput(args.out) as stage:
-        traj.save(stage / "trajectory.npz")
-        (stage / "summary.json").write_text(strict_json(summary, indent=2, note_nulls=True))
-        window = summary["steady"]["window"] if summary["steady"] else None
-        for name, make in plots.FIGURES.items():
-            plots.save(make(traj, window), stage / name)
 
     if traj.status != "ok":
         print(
