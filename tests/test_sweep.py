@@ -270,3 +270,16 @@ def test_interrupted_sweep_leaves_valid_lines_and_resumes_from_the_cache(
     assert {n for n, r in again.items() if r.get("marker") == "from cache"} == set(first)
     for name, row in again.items():  # the resumed results equal an uninterrupted sweep's
         assert row["steady"] == local[name]["steady"]
+
+
+def test_a_second_writer_of_a_sweep_folder_is_refused(tmp_path):
+    """Two sweeps into one --out once both exited 0 with their records mixed; the folder's
+    lock (flock, released with the process) now stops the second one."""
+    from ballbot.validation.staging import OutputConflict, exclusive
+
+    with exclusive(tmp_path / "cc"):
+        with pytest.raises(OutputConflict, match="being written by another ballbot command"):
+            with exclusive(tmp_path / "cc"):
+                pass
+    with exclusive(tmp_path / "cc"):  # free again
+        pass

@@ -15,14 +15,21 @@ that a long output name still fits; staging folders of killed runs are removed b
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
 import stat
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 from ballbot.model.fileio import alive
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: no lock
+    fcntl = None
 
 MANIFEST = ".ballbot-outputs.json"
 STAGE_PREFIX = ".ballbot-partial-"
@@ -144,3 +151,28 @@ def claim_outputs(out: str | Path, names, exact: bool = True) -> None:
     for name in names:
         manifest[name] = _fingerprint(out / name) if exact else None
     StagedOutput._write_manifest(out, [], manifest)
+
+
+LOCK = ".ballbot-lock"
+
+
+@contextlib.contextmanager
+def exclusive(out: str | Path) -> Iterator[None]:
+    """Hold ``out``'s lock for a command that writes into it over time (a sweep streams its
+    results): a second such command on the same folder stops with :class:`OutputConflict`
+    instead of mixing its records in. The lock goes with the process (``flock``)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fd = os.open(out / LOCK, os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+    try:
+        try:
+            if fcntl is not None:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputConflict(
+                f"{out} is being written by another ballbot command; wait for it or choose "
+                "another --out"
+            ) from None
+        yield
+    finally:
+        os.close(fd)

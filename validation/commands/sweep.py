@@ -35,7 +35,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from ballbot.validation.staging import check_outputs
+    from ballbot.validation.staging import check_outputs, exclusive
     from ballbot.validation.sweep import OUTPUT_NAMES, run_sweep, sweep_scenarios
 
     check_scenario_flags(args)
@@ -50,7 +50,7 @@ def run(args) -> int:
         "engines": list(engines),
         "variants": list(variants),
     }
-    with _open_pool(args) as pool:  # connect before anything is written
+    with exclusive(args.out), _open_pool(args) as pool:  # connect before anything is written
         try:
             s = run_sweep(
                 scenarios, args.out, cache, pool, f"sweep ({args.grid})", args.quiet, meta
