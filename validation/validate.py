@@ -84,6 +84,7 @@ def validate(
     )
     fig33 = E.fig3_3(engines, twin_params=twin.params)
     checks += pair_checks(results) + fig3_3_checks(fig33)
+    checks.sort(key=lambda c: c["stage"])  # stable: each stage keeps its own order
     speed = E.steady_speed(results)
     by_name = {s.name: s for s in scen}
     headline = {}
