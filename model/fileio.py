@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import glob
 import os
 import stat
 import tempfile
@@ -118,25 +117,29 @@ def _temp_stem(path: Path) -> str:
 
 def _remove_stale_temporaries(path: Path) -> None:
     """Temporaries of ``path`` left by a process that was killed (SIGKILL, a hard exit)."""
-    stem = _temp_stem(path)
-    for old in path.parent.glob(f".{glob.escape(stem)}.*.tmp"):
-        pid = old.name[len(stem) + 2 :].split(".", 1)[0]
+    start = f".{_temp_stem(path)}."
+    with os.scandir(path.parent) as entries:  # plain string tests: no pattern cache grows
+        stale = [e.path for e in entries if e.name.startswith(start) and e.name.endswith(".tmp")]
+    for old in stale:
+        pid = os.path.basename(old)[len(start) :].split(".", 1)[0]
         if not alive(pid):
-            old.unlink(missing_ok=True)
+            Path(old).unlink(missing_ok=True)
 
 
 @contextlib.contextmanager
-def atomic_target(path: str | Path) -> Iterator[Path]:
+def atomic_target(path: str | Path, tidy: bool = True) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it becomes ``path`` (usual file mode),
     on an exception it is removed and ``path`` is untouched. A ``path`` that exists and is not
     a regular file (a device, fifo, socket or folder) or is a dangling symlink is refused with
     :class:`NotAFileError`, before and again just before the rename; a symlink to a file is
-    followed."""
+    followed. ``tidy``: first remove temporaries of ``path`` left by killed processes (a
+    scan of the folder; caches, which write many files into one folder, pass False)."""
     path = Path(path)
     check_file_target(path)
     path = _followed(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale_temporaries(path)
+    if tidy:
+        _remove_stale_temporaries(path)
     fd, tmp = tempfile.mkstemp(
         prefix=f".{_temp_stem(path)}.{os.getpid()}.", suffix=".tmp", dir=path.parent
     )

@@ -204,7 +204,7 @@ def run_scenario(s: Scenario, cache_dir: Path | None = None) -> dict:
         cache_dir.mkdir(parents=True, exist_ok=True)
         if traj is not None and s.keep_trajectory:
             traj.save(cache_dir / f"{s.key()}.npz")
-        with atomic_target(cache_dir / f"{s.key()}.json") as tmp:
+        with atomic_target(cache_dir / f"{s.key()}.json", tidy=False) as tmp:
             tmp.write_text(json.dumps(result))
     return result
 
@@ -259,9 +259,9 @@ def _cached(s: Scenario, cache_dir: Path | None) -> dict | None:
 def _store(s: Scenario, cache_dir: Path, result: dict, npz: bytes | None) -> None:
     """Cache a result, the .npz first: the JSON's presence marks a complete entry."""
     if npz is not None:
-        with atomic_target(cache_dir / f"{s.key()}.npz") as tmp:
+        with atomic_target(cache_dir / f"{s.key()}.npz", tidy=False) as tmp:
             tmp.write_bytes(npz)
-    with atomic_target(cache_dir / f"{s.key()}.json") as tmp:
+    with atomic_target(cache_dir / f"{s.key()}.json", tidy=False) as tmp:
         tmp.write_text(json.dumps(result))
 
 
