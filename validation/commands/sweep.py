@@ -50,7 +50,7 @@ def run(args) -> int:
         "engines": list(engines),
         "variants": list(variants),
     }
-    with exclusive(args.out), _open_pool(args) as pool:  # connect before anything is written
+    with _open_pool(args) as pool, exclusive(args.out):  # connect before anything is written
         try:
             s = run_sweep(
                 scenarios, args.out, cache, pool, f"sweep ({args.grid})", args.quiet, meta
