@@ -14,23 +14,35 @@ class NotAFileError(OSError):
     """The target exists and is not a regular file: a device, fifo, socket or folder."""
 
 
-def check_file_target(path: str | Path) -> None:
-    """Raise :class:`NotAFileError` when ``path`` exists (as itself, not through a symlink) and
-    is not a regular file: writing "into" ``/dev/null``, a fifo or a folder must not replace it."""
+def existing_target(path: str | Path, noun: str = "file") -> os.stat_result | None:
+    """The status of an output target ``path`` (followed through a symlink), None when there
+    is nothing there yet; :class:`NotAFileError` when nothing can be written there: a parent
+    of it is a file, or it is a dangling symlink (the link is the user's, not ours)."""
     path = Path(path)
     try:
         st = path.lstat()
     except FileNotFoundError:
-        return
+        return None
     except NotADirectoryError:  # a parent is a file: nothing can be written there
         raise NotAFileError(f"{path}: a parent of it is a file, not a folder") from None
     if stat.S_ISLNK(st.st_mode):
         try:
             st = path.stat()
-        except FileNotFoundError:  # a dangling symlink: the link is the user's, not ours
+        except FileNotFoundError:
             raise NotAFileError(
-                f"{path} is a symlink to a missing file ({os.readlink(path)}); not replacing the link"
+                f"{path} is a symlink to a missing {noun} ({os.readlink(path)}); not replacing "
+                "the link"
             ) from None
+    return st
+
+
+def check_file_target(path: str | Path) -> None:
+    """Raise :class:`NotAFileError` when ``path`` exists (as itself, not through a symlink) and
+    is not a regular file: writing "into" ``/dev/null``, a fifo or a folder must not replace it
+    (and, as :func:`existing_target`, when nothing can be written there)."""
+    st = existing_target(path)
+    if st is None:
+        return
     if not stat.S_ISREG(st.st_mode):
         kind = (
             "a folder"

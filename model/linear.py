@@ -219,15 +219,16 @@ def linearize(model, x0: np.ndarray | None = None, u0=None) -> Linearization:
     return Linearization(A, B, z0, u0, model.variant, coordinate_names(model.variant), inputs)
 
 
-def planar_linearization(params, damping: str = "ground") -> tuple[np.ndarray, np.ndarray]:
-    """The planar model's analytic linearization about upright rest, (2.19)/(2.21), mapped into
+def planar_linearization(params) -> tuple[np.ndarray, np.ndarray]:
+    """The planar model's analytic linearization about upright rest, (2.19)/(2.21) with the
+    ground reading of the damping (the one the 3D model reduces to), mapped into
     :data:`COORDINATES` for the two sagittal planes, with the yaw rows of a rigid body
     (ψ̈ = τ_z / I_b,z: ball_yaw's ground holds the ball's yaw) — the 3D model's A, B at rest
     must equal these (B's third column is for ball_yaw).
 
-    Plane about x: φ = θ_x, ball rate θ̇ + φ̇ = ω_r,x = −v_y / r, planar τ = −τ_x. Plane about
-    y: φ = θ_y, ω_r,y = v_x / r, τ = −τ_y. At φ = 0 (2.19) reads D0 (θ̈, φ̈) = (τ − D_v
-    (θ̇ + φ̇) [ground reading], m_b g l φ − τ), D0 = [[a, a + c], [c, b + c]]."""
+    Plane about x: φ = θ_x, ball rate α̇ = θ̇ + φ̇ = ω_r,x = −v_y / r, planar τ = −τ_x. Plane
+    about y: φ = θ_y, ω_r,y = v_x / r, τ = −τ_y. At φ = 0 (2.19) reads
+    D0 (θ̈, φ̈) = (τ − D_v α̇, m_b g l φ − τ), D0 = [[a, a + c], [c, b + c]]."""
     p = params
     a = p.I_r + (p.m_r + p.m_b) * p.r**2
     c = p.m_b * p.r * p.l
@@ -237,31 +238,16 @@ def planar_linearization(params, damping: str = "ground") -> tuple[np.ndarray, n
     for axis, (tilt, vel, sign) in enumerate([(0, 9, -1.0), (1, 8, 1.0)]):
         b = p.I_b[axis] + p.m_b * p.l**2
         D0inv = np.linalg.inv(np.array([[a, a + c], [c, b + c]]))
-        # planar state derivatives of (θ̈, φ̈) w.r.t. φ, φ̇, α̇ = θ̇ + φ̇ and τ
+        # (θ̈, φ̈) per unit φ, per unit α̇ (the damping) and per unit τ
         d_phi = D0inv @ np.array([0.0, p.m_b * p.g * p.l])
-        damp = p.D_v if damping == "ground" else 0.0
-        d_alpha_dot = D0inv @ np.array([-damp, 0.0])
+        d_alpha_dot = D0inv @ np.array([-p.D_v, 0.0])
         d_tau = D0inv @ np.array([1.0, -1.0])
-        if damping == "thesis":  # −D_v θ̇ = −D_v (α̇ − φ̇)
-            d_alpha_dot = D0inv @ np.array([-p.D_v, 0.0])
-            d_phi_dot_extra = D0inv @ np.array([p.D_v, 0.0])
-        else:
-            d_phi_dot_extra = np.zeros(2)
-        # φ̈ row (index 1 of the planar pair) → θ̈_tilt; α̈ = θ̈ + φ̈ → v̇ = sign r α̈
-        phi_dd = (d_phi[1], d_phi_dot_extra[1], d_alpha_dot[1], d_tau[1])
-        alpha_dd = tuple(
-            x + y for x, y in zip((d_phi[0], d_phi_dot_extra[0], d_alpha_dot[0], d_tau[0]),
-                                  phi_dd, strict=True)
-        )  # fmt: skip
-        r = p.r
-        for row, (k_phi, k_phid, k_alphad, k_tau), scale in (
-            (5 + tilt, phi_dd, 1.0),
-            (vel, alpha_dd, sign * r),
-        ):
-            A[row, tilt] = scale * k_phi
-            A[row, 5 + tilt] = scale * k_phid
-            A[row, vel] = scale * k_alphad * sign / r  # α̇ = sign v / r
-            B[row, axis] = scale * k_tau * -1.0  # planar τ = −τ_axis
+        # the tilt rate's row takes φ̈ = (0, 1)·(θ̈, φ̈); the velocity's v̇ = sign r α̈, α̈ = (1, 1)·…
+        for row, pick, scale in ((5 + tilt, (0.0, 1.0), 1.0), (vel, (1.0, 1.0), sign * p.r)):
+            w = np.array(pick)
+            A[row, tilt] = scale * (w @ d_phi)
+            A[row, vel] = scale * (w @ d_alpha_dot) * sign / p.r  # α̇ = sign v / r
+            B[row, axis] = -scale * (w @ d_tau)  # planar τ = −τ_axis
     B[7, 2] = 1.0 / p.I_b[2]
     return A, B
 
@@ -271,7 +257,7 @@ def planar_linearization_for(params, variant: str) -> tuple[np.ndarray, np.ndarr
     ψ̇ row or column, no τ_z)."""
     A, B = planar_linearization(params)
     if variant == "imd":
+        # ψ's row held only ψ̇, which is 0 to first order at rest (z_b · ω_r − …, quadratic)
         A = np.delete(np.delete(A, PSI_DOT, axis=0), PSI_DOT, axis=1)
         B = np.delete(B, PSI_DOT, axis=0)[:, :2]
-        A[2, :] = 0.0  # ψ̇ = 0 to first order at rest (it is z_b · ω_r − …, quadratic)
     return A, B

@@ -307,8 +307,8 @@ def test_a_stuck_viewer_is_given_up_on_in_slices(monkeypatch):
     monkeypatch.setattr(stream, "_ABANDONED", [])
     rec = _StuckRecording()
     start = time.monotonic()
-    reason = stream._flush(rec, deadline_s=0.6)
-    assert "Flush timed out" in reason and 0.6 <= time.monotonic() - start < 2.0
+    reason, timed_out = stream._flush(rec, deadline_s=0.6)
+    assert "Flush timed out" in reason and timed_out and 0.6 <= time.monotonic() - start < 2.0
     assert not stream.abandoned()
     start = time.monotonic()
     stream._disconnect(rec, deadline_s=0.6)

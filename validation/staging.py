@@ -105,11 +105,9 @@ class StagedOutput:
     def __init__(self, out: str | Path) -> None:
         self.out = Path(out)
         self.stage: Path | None = None
-        self._inside = False
 
     def __enter__(self) -> Path:
-        self._inside = self.out.is_dir()
-        home = self.out if self._inside else self.out.resolve().parent
+        home = self.out if self.out.is_dir() else self.out.resolve().parent
         home.mkdir(parents=True, exist_ok=True)
         _remove_stale_stages(home)
         prefix = f"{STAGE_PREFIX}{os.getpid()}-"

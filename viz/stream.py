@@ -99,19 +99,22 @@ def unreachable(url: str, timeout: float = 2.0) -> str | None:
         return f"nothing accepts connections at {parts.hostname}:{port} ({exc.strerror or exc})"
 
 
-def _flush(rec: rr.RecordingStream, deadline_s: float = FLUSH_DEADLINE_S) -> str | None:
-    """Flush ``rec`` in short slices (rerun's own wait cannot be interrupted); the reason
-    when it does not complete within ``deadline_s``."""
+def _flush(
+    rec: rr.RecordingStream, deadline_s: float = FLUSH_DEADLINE_S
+) -> tuple[str, bool] | None:
+    """Flush ``rec`` in short slices (rerun's own wait cannot be interrupted). None when it
+    completes; else (reason, timed_out): timed out after ``deadline_s`` (a viewer that stopped
+    reading), or a sink failed (a full disk: no use waiting)."""
     end = time.monotonic() + deadline_s
     while True:
         try:
             rec.flush(timeout_sec=FLUSH_SLICE_S)
             return None
         except RuntimeError as exc:  # "Flush timed out - not all log messages were sent"
-            if "timed out" not in str(exc):  # a sink failed (a full disk): no use waiting
-                return str(exc)
+            if "timed out" not in str(exc):
+                return str(exc), False
             if time.monotonic() >= end:
-                return f"{exc} within {deadline_s:g} s"
+                return f"{exc} within {deadline_s:g} s", True
 
 
 def _disconnect(rec: rr.RecordingStream, deadline_s: float = FLUSH_DEADLINE_S) -> None:
@@ -250,11 +253,11 @@ class LiveSession:
             return False
         try:
             failed = _flush(self.rec)
-            if failed and self.rrd and "timed out" not in failed:
-                raise RecordingError(f"--rrd {self.rrd}: the recording is incomplete ({failed})")
+            if failed and self.rrd and not failed[1]:
+                raise RecordingError(f"--rrd {self.rrd}: the recording is incomplete ({failed[0]})")
             if failed:  # the run and the file are complete; only a live viewer missed data
                 print(
-                    f"ballbot: warning: the live viewer did not take the whole run: {failed}",
+                    f"ballbot: warning: the live viewer did not take the whole run: {failed[0]}",
                     file=sys.stderr,
                 )
             _disconnect(self.rec)  # closes file sinks (footer written) and connections

@@ -5,11 +5,16 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
+import stat
 from pathlib import Path
 
 from ballbot.model import BallbotParams
-from ballbot.model.fileio import NotAFileError, check_file_target, check_own_file
+from ballbot.model.fileio import (
+    NotAFileError,
+    check_file_target,
+    check_own_file,
+    existing_target,
+)
 
 EXIT_USAGE = 2
 ENGINES = ("standalone", "mujoco")
@@ -75,14 +80,10 @@ def require_folder(flag: str, path: Path | None) -> None:
     if path is None:
         return
     try:
-        path.lstat()
-    except NotADirectoryError:
-        raise UsageError(f"{flag} {path}: a parent of it is a file, not a folder") from None
-    except FileNotFoundError:
-        pass
-    if path.is_symlink() and not path.exists():
-        raise UsageError(f"{flag} {path} is a symlink to a missing folder ({os.readlink(path)})")
-    if path.exists() and not path.is_dir():
+        st = existing_target(path, "folder")
+    except NotAFileError as exc:
+        raise UsageError(f"{flag} {exc}") from None
+    if st is not None and not stat.S_ISDIR(st.st_mode):
         raise UsageError(f"{flag} {path} exists and is not a folder")
 
 
