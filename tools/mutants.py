@@ -344,7 +344,7 @@ def _run(cmd: list[str], env: dict, timeout: float) -> tuple[int | None, str]:
         raise
 
 
-def run_killers(m: Mutant | None, copy: Path, python_path: bool, killers: list[str]) -> dict:
+def run_killers(copy: Path, python_path: bool, killers: list[str]) -> dict:
     """Run ``killers`` against the package in ``copy``: which failed, and the output's tail."""
     env = _env(copy, python_path)
     failed: list[str] = []
@@ -384,7 +384,7 @@ def run_mutant(m: Mutant, keep: bool = False) -> dict:
         target.write_text(text.replace(m.old, m.new, 1))
         if m.path.endswith(".c"):
             _build_core(target.parent)
-        result = run_killers(m, copy, m.python_path, m.killers)
+        result = run_killers(copy, m.python_path, m.killers)
     finally:
         if not keep:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -412,7 +412,7 @@ def baseline(mutants: list[Mutant]) -> list[str]:
                 {k for m in mutants if m.python_path == python_path for k in m.killers}
             )
             if killers:
-                failed = run_killers(None, copy, python_path, killers)["failed"]
+                failed = run_killers(copy, python_path, killers)["failed"]
                 problems += [f"{'python' if python_path else 'compiled'}: {f}" for f in failed]
         return problems
 

@@ -52,13 +52,17 @@ def _tangent(model, qpos_a, qpos_b, h) -> np.ndarray:
 
 
 def mujoco_linearization(params: BallbotParams, variant: str, imd: str = "damper",
-                         form: str = "tree") -> tuple[np.ndarray, np.ndarray, dict]:  # fmt: skip
-    """(A, B, details) of the MJCF twin about upright rest in the coordinates of
-    :mod:`ballbot.model.linear`, continuous time (see the module docstring): Richardson's
-    extrapolation dt → 0 of the semi-implicit Euler maps at MJ_TIMESTEPS (mjd_transitionFD does
-    not take RK4; Euler's first-order error in dt cancels)."""
+                         form: str = "tree", chart_params: BallbotParams | None = None,
+                         ) -> tuple[np.ndarray, np.ndarray, dict]:  # fmt: skip
+    """(A, B, details) of the MJCF twin built with ``params`` about upright rest in the
+    coordinates of :mod:`ballbot.model.linear`, continuous time (see the module docstring):
+    Richardson's extrapolation dt → 0 of the semi-implicit Euler maps at MJ_TIMESTEPS
+    (mjd_transitionFD does not take RK4; Euler's first-order error in dt cancels). The
+    coordinates are those of the standalone model of ``chart_params`` (default ``params``),
+    the one the twin is compared with."""
+    chart = SpatialModel(chart_params or params, variant)  # the chart only (no dynamics)
     (A1, B1, d), (A2, B2, _) = (
-        _mujoco_linearization(params, variant, imd, form, dt) for dt in MJ_TIMESTEPS
+        _mujoco_linearization(params, chart, imd, form, dt) for dt in MJ_TIMESTEPS
     )
     d = {**d, "timesteps_s": list(MJ_TIMESTEPS), "extrapolated": "dt -> 0 (Richardson, order 1)"}
     return 2.0 * A2 - A1, 2.0 * B2 - B1, d
@@ -68,11 +72,11 @@ def mujoco_linearization(params: BallbotParams, variant: str, imd: str = "damper
 MJ_TIMESTEPS = (2e-4, 1e-4)
 
 
-def _mujoco_linearization(params, variant, imd, form, timestep):
+def _mujoco_linearization(params, m3, imd, form, timestep):
+    variant = m3.variant
     model = build_model(params, variant, imd=imd, form=form, integrator="Euler", timestep=timestep)
     smap = state_map(model)
     data = mujoco.MjData(model)
-    m3 = SpatialModel(BallbotParams.thesis(), variant)  # the chart only (no dynamics)
     z0 = np.zeros(len(L.coordinate_names(variant)))
     x0 = L.state(m3, z0)
     smap.set_state(data, x0)
@@ -145,8 +149,8 @@ def stage6_linearization(params: BallbotParams | None = None,
     params = params or BallbotParams.thesis()
     twin = params.with_overrides(twin_params or {})
     out = []
-    for variant in ("ball_yaw", "imd"):
-        lin = SpatialModel(params, variant).linearize()
+    lins = {v: SpatialModel(params, v).linearize() for v in L.LINEARIZED_VARIANTS}
+    for variant, lin in lins.items():
         A1, B1 = L.planar_linearization_for(params, variant)
         for what, got, want in (("A", lin.A, A1), ("B", lin.B, B1)):
             out.append(check(
@@ -162,8 +166,8 @@ def stage6_linearization(params: BallbotParams | None = None,
             {"eigenvalues": [[float(e.real), float(e.imag)] for e in lin.eigenvalues]},
         ))  # fmt: skip
     for variant, form, imd in FORMS_6:
-        lin = SpatialModel(params, variant).linearize()
-        A3, B3, details = mujoco_linearization(twin, variant, imd, form)
+        lin = lins[variant]
+        A3, B3, details = mujoco_linearization(twin, variant, imd, form, chart_params=params)
         label = f"{variant} ({form}" + (f", {imd})" if variant == "imd" else ")")
         form = form if (variant, imd) != ("imd", "frictionloss") else "tree_frictionloss"
         for what, got, want in (("A", A3, lin.A), ("B", B3, lin.B)):
