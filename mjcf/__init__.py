@@ -7,6 +7,7 @@
 """
 
 from .builder import (
+    FILE_IMD,
     IMD_FORMS,
     INTEGRATORS,
     OPTION_SETS,
@@ -23,6 +24,7 @@ from .names import FORMS, MJCF_VARIANTS
 from .plant import QUALITY_NAMES, MuJoCoOptions, MuJoCoSimulator
 
 __all__ = [
+    "FILE_IMD",
     "FORMS",
     "IMD_FORMS",
     "INTEGRATORS",

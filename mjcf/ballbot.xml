@@ -20,16 +20,48 @@
 <mujoco model="ballbot">
   <asset>
     <texture name="ballbot_ball" type="cube" builtin="checker" rgb1="0.85 0.35 0.2"
-             rgb2="0.95 0.9 0.8" width="64" height="64"/>
-    <material name="ballbot_ball" texture="ballbot_ball" texuniform="false"/>
-    <material name="ballbot_body" rgba="0.3 0.4 0.7 1"/>
-    <material name="ballbot_heading" rgba="0.95 0.8 0.1 1"/>
+             rgb2="0.95 0.9 0.8" width="64" height="64" mark="none"/>
+    <material name="ballbot_ball" class="ballbot" texture="ballbot_ball" texuniform="false"/>
+    <material name="ballbot_body" class="ballbot" rgba="0.3 0.4 0.7 1"/>
+    <material name="ballbot_heading" class="ballbot" rgba="0.95 0.8 0.1 1"/>
   </asset>
 
   <default>
     <default class="ballbot">
-      <joint damping="0" armature="0" frictionloss="0"/>
-      <motor ctrllimited="false"/>
+      <!-- Immune to an including scene's defaults: an <include>d file's classes are children of
+           the scene's main class, so every attribute left unset here would come from the
+           scene's <default>. This class therefore sets every attribute of MuJoCo 3.2 that a
+           default can supply to MuJoCo's own default (the subclasses and elements set what the
+           robot needs; the actuators stay unlimited), the materials use it too and the texture
+           says mark="none". Orientation as euler="0 0 0": it overrides any orientation of the
+           main class in MuJoCo 3.2 too, where quat did not. Attributes newer than MuJoCo 3.2
+           (polynomial stiffness and damping, adhesion, surfacevel, actuator damping, armature
+           and delay, ...) cannot be set here without dropping 3.2: a scene that sets them in its
+           main class still reaches the robot (tests/test_mjcf_defaults.py). -->
+      <joint type="hinge" group="0" pos="0 0 0" axis="0 0 1" ref="0" springref="0" stiffness="0"
+             springdamper="0 0" damping="0" armature="0" frictionloss="0" limited="false"
+             range="0 0" margin="0" solreflimit="0.02 1" solimplimit="0.9 0.95 0.001 0.5 2"
+             solreffriction="0.02 1" solimpfriction="0.9 0.95 0.001 0.5 2"
+             actuatorfrclimited="false" actuatorfrcrange="0 0" actuatorgravcomp="false"/>
+      <geom type="sphere" contype="1" conaffinity="1" condim="3" group="0" priority="0"
+            size="0 0 0" pos="0 0 0" euler="0 0 0" material="" mesh="" hfield="" fitscale="1"
+            rgba="0.5 0.5 0.5 1" friction="1 0.005 0.0001" solref="0.02 1"
+            solimp="0.9 0.95 0.001 0.5 2" margin="0" gap="0" density="1000"
+            shellinertia="false" fluidshape="none" fluidcoef="0.5 0.25 1.5 1 1"/>
+      <site type="sphere" group="0" pos="0 0 0" euler="0 0 0" size="0.005 0.005 0.005"
+            material="" rgba="0.5 0.5 0.5 1"/>
+      <!-- one actuator default for <motor> and <general>: unlimited (the thesis states no
+           limits), a plain gain, no dynamics, no bias -->
+      <general ctrllimited="false" forcelimited="false" actlimited="false" ctrlrange="0 0"
+               forcerange="0 0" actrange="0 0" gear="1 0 0 0 0 0" group="0" dyntype="none"
+               gaintype="fixed" biastype="none" dynprm="1 0 0 0 0 0 0 0 0 0"
+               gainprm="1 0 0 0 0 0 0 0 0 0" biasprm="0 0 0 0 0 0 0 0 0 0" actdim="-1"
+               actearly="false" cranklength="0"/>
+      <pair condim="3" friction="1 1 0.005 0.0001 0.0001" solref="0.02 1" solreffriction="0 0"
+            solimp="0.9 0.95 0.001 0.5 2" margin="0" gap="0"/>
+      <equality active="true" solref="0.02 1" solimp="0.9 0.95 0.001 0.5 2"/>
+      <material texture="" texrepeat="1 1" texuniform="false" emission="0" specular="0.5"
+                shininess="0.5" reflectance="0" rgba="1 1 1 1"/>
       <default class="ballbot_visual">
         <geom contype="0" conaffinity="0" group="2" density="0"/>
       </default>

@@ -23,16 +23,48 @@
 <mujoco model="ballbot_imd">
   <asset>
     <texture name="ballbot_ball" type="cube" builtin="checker" rgb1="0.85 0.35 0.2"
-             rgb2="0.95 0.9 0.8" width="64" height="64"/>
-    <material name="ballbot_ball" texture="ballbot_ball" texuniform="false"/>
-    <material name="ballbot_body" rgba="0.3 0.4 0.7 1"/>
-    <material name="ballbot_heading" rgba="0.95 0.8 0.1 1"/>
+             rgb2="0.95 0.9 0.8" width="64" height="64" mark="none"/>
+    <material name="ballbot_ball" class="ballbot" texture="ballbot_ball" texuniform="false"/>
+    <material name="ballbot_body" class="ballbot" rgba="0.3 0.4 0.7 1"/>
+    <material name="ballbot_heading" class="ballbot" rgba="0.95 0.8 0.1 1"/>
   </asset>
 
   <default>
     <default class="ballbot">
-      <joint damping="0" armature="0" frictionloss="0"/>
-      <motor ctrllimited="false"/>
+      <!-- Immune to an including scene's defaults: an <include>d file's classes are children of
+           the scene's main class, so every attribute left unset here would come from the
+           scene's <default>. This class therefore sets every attribute of MuJoCo 3.2 that a
+           default can supply to MuJoCo's own default (the subclasses and elements set what the
+           robot needs; the actuators stay unlimited), the materials use it too and the texture
+           says mark="none". Orientation as euler="0 0 0": it overrides any orientation of the
+           main class in MuJoCo 3.2 too, where quat did not. Attributes newer than MuJoCo 3.2
+           (polynomial stiffness and damping, adhesion, surfacevel, actuator damping, armature
+           and delay, ...) cannot be set here without dropping 3.2: a scene that sets them in its
+           main class still reaches the robot (tests/test_mjcf_defaults.py). -->
+      <joint type="hinge" group="0" pos="0 0 0" axis="0 0 1" ref="0" springref="0" stiffness="0"
+             springdamper="0 0" damping="0" armature="0" frictionloss="0" limited="false"
+             range="0 0" margin="0" solreflimit="0.02 1" solimplimit="0.9 0.95 0.001 0.5 2"
+             solreffriction="0.02 1" solimpfriction="0.9 0.95 0.001 0.5 2"
+             actuatorfrclimited="false" actuatorfrcrange="0 0" actuatorgravcomp="false"/>
+      <geom type="sphere" contype="1" conaffinity="1" condim="3" group="0" priority="0"
+            size="0 0 0" pos="0 0 0" euler="0 0 0" material="" mesh="" hfield="" fitscale="1"
+            rgba="0.5 0.5 0.5 1" friction="1 0.005 0.0001" solref="0.02 1"
+            solimp="0.9 0.95 0.001 0.5 2" margin="0" gap="0" density="1000"
+            shellinertia="false" fluidshape="none" fluidcoef="0.5 0.25 1.5 1 1"/>
+      <site type="sphere" group="0" pos="0 0 0" euler="0 0 0" size="0.005 0.005 0.005"
+            material="" rgba="0.5 0.5 0.5 1"/>
+      <!-- one actuator default for <motor> and <general>: unlimited (the thesis states no
+           limits), a plain gain, no dynamics, no bias -->
+      <general ctrllimited="false" forcelimited="false" actlimited="false" ctrlrange="0 0"
+               forcerange="0 0" actrange="0 0" gear="1 0 0 0 0 0" group="0" dyntype="none"
+               gaintype="fixed" biastype="none" dynprm="1 0 0 0 0 0 0 0 0 0"
+               gainprm="1 0 0 0 0 0 0 0 0 0" biasprm="0 0 0 0 0 0 0 0 0 0" actdim="-1"
+               actearly="false" cranklength="0"/>
+      <pair condim="3" friction="1 1 0.005 0.0001 0.0001" solref="0.02 1" solreffriction="0 0"
+            solimp="0.9 0.95 0.001 0.5 2" margin="0" gap="0"/>
+      <equality active="true" solref="0.02 1" solimp="0.9 0.95 0.001 0.5 2"/>
+      <material texture="" texrepeat="1 1" texuniform="false" emission="0" specular="0.5"
+                shininess="0.5" reflectance="0" rgba="1 1 1 1"/>
       <default class="ballbot_visual">
         <geom contype="0" conaffinity="0" group="2" density="0"/>
       </default>
@@ -56,6 +88,12 @@
           <geom condim="6" friction="1 0.005 0.005" margin="0.001"/>
         </default>
       </default>
+      <default class="ballbot_imd">
+        <!-- the two spheres of the IMD contact pair (below): they collide with nothing but each
+             other (contype/conaffinity 0: only the explicit pair), carry no mass, and are hidden
+             (group 4) -->
+        <geom type="sphere" contype="0" conaffinity="0" group="4" density="0"/>
+      </default>
     </default>
   </default>
 
@@ -73,6 +111,7 @@
       <geom name="ballbot_ball" class="ballbot_ball_collision" type="sphere" size="0.106"/>
       <geom name="ballbot_ball_visual" class="ballbot_visual" type="sphere" size="0.106"
             material="ballbot_ball"/>
+      <geom name="ballbot_imd_ball" class="ballbot_imd" size="0.0001"/>
 
       <!-- robot body origin at its COM, l = 0.69 m above the ball centre -->
       <body name="robot" pos="0 0 0.69">
@@ -91,6 +130,8 @@
         <geom name="ballbot_strut_collision" class="ballbot_body_collision" type="capsule"
               size="0.03" fromto="0 0 -0.554 0 0 -0.52"/>
         <site name="ballbot_imu" pos="0 0 0"/>
+        <!-- the robot's sphere of the IMD pair: 1 mm above the ball centre along body z -->
+        <geom name="ballbot_imd_robot" class="ballbot_imd" size="0.0011" pos="0 0 -0.689"/>
       </body>
     </body>
   </worldbody>
@@ -99,22 +140,24 @@
     <!-- the strut reaches into the ball: never collide the robot with its own ball (also when a
          scene disables MuJoCo's parent-child filter) -->
     <exclude name="ballbot_ball_robot" body1="ball" body2="robot"/>
+    <!-- Thesis constraint 4 (3.45), the IMD: no relative yaw about body z, (omega_b - omega_r).z_b = 0,
+         as the torsional friction of a contact pair between two tiny spheres, one on the ball at
+         its centre (r 0.1 mm), one on the robot 1 mm above the ball centre along body z
+         (r 1.1 mm). Both centres are fixed relative to the ball centre, so the contact normal is
+         body z, the contact point is the ball centre itself (the midpoint of the 0.2 mm overlap)
+         and the normal and sliding Jacobian rows are exactly zero: the pair's one live row is
+         its torsional one, the relative spin about body z, a hard velocity constraint solved
+         with the other contacts. Its normal force is constant and does no work; the torque it
+         can hold is the torsional coefficient (1 m) times that force (about 1e3 N m). README.md
+         derives the parameters and what they need of the cone and the solver. -->
+    <pair name="ballbot_imd" class="ballbot" geom1="ballbot_imd_ball" geom2="ballbot_imd_robot"
+          condim="4" friction="1 1 1 0 0" solref="-30 -100" solreffriction="0.002 1"
+          solimp="0.9999 0.9999 0.001 0.5 2" margin="0" gap="0"/>
   </contact>
 
   <actuator>
     <motor name="tau_x" class="ballbot" joint="robot_rot" gear="1 0 0 0 0 0"/>
     <motor name="tau_y" class="ballbot" joint="robot_rot" gear="0 1 0 0 0 0"/>
-    <!-- Constraint 4 as a damper: torque -kv (omega_b - omega_r).z_B about body z, the z entry
-         of robot_rot's qvel (gain 0: its ctrl is ignored). kv = 5 N m s/rad keeps every
-         integrator stable at time steps up to 5 ms in every situation: with the
-         ball off the ground (a fallen robot lies on its body and holds the ball up) the
-         relative yaw has the inertia I_r I_bz / (I_r + I_bz) = 0.0175 kg m2, and explicit
-         Euler needs kv dt / 0.0175 < 2 (kv < 7 at 5 ms; RK4: kv < 9.7). It slips by
-         tau_bz / kv (<= 0.11 rad/s on the thesis manoeuvres), which averages out on a steady
-         circle: with RK4 at 1 ms the steady speed, radius and yaw rate are within 0.06 % of the
-         thesis model over its whole IMD grid (README.md). -->
-    <general name="imd_damper" class="ballbot" joint="robot_rot" gear="0 0 1 0 0 0"
-             gaintype="fixed" gainprm="0" biastype="affine" biasprm="0 0 -5"/>
   </actuator>
 
   <sensor>

@@ -5,14 +5,20 @@ parameters, the time step and the integrator in the spec (no string templating) 
 the ``home`` keyframe's static penetration. :func:`export` writes standalone XML for other
 projects.
 
-Two forms of the IMD constraint 4 (relative yaw about body z held at zero):
+Three forms of the IMD constraint 4 (relative yaw about body z held at zero), docs/mjcf.md;
+``imd=None`` (the default) is the file's own (:data:`FILE_IMD`):
 
-* ``imd="damper"`` (the XML file's, portable): a ``general`` actuator with bias −kv·qvel_z on the
-  z axis of the robot's ball joint, kv = 5 N m s/rad (stable under every integrator to 5 ms);
-  it slips by τ_bz / kv, which averages out on a steady circle (mjcf/README.md).
-* ``imd="frictionloss"`` (Python only, set after compile): a dry-friction constraint on that one
-  dof, solved with the contacts (MJCF's ``frictionloss`` on a ball joint acts on all three axes,
-  so it cannot be written in the file). Exact to the contact softness, also in transients.
+* ``imd="pair"`` (``ballbot_imd.xml``'s): a contact ``<pair>`` between two tiny spheres
+  centred on the ball centre's axis, whose only live Jacobian row is its torsional one, the
+  relative spin about body z: a hard velocity constraint solved with the other contacts.
+* ``imd="frictionloss"`` (Python only, tree form, set after compile): a dry-friction constraint
+  on robot_rot's z dof, the same row by another mechanism (MJCF's ``frictionloss`` on a ball
+  joint acts on all three axes, so it cannot be written in the file): the pair's cross-check.
+* ``imd="damper"`` (``ballbot_freebody_imd.xml``'s, and the tree file's before 0.4.0, kept to
+  measure what a soft IMD costs): a ``general`` actuator with bias −kv·(ω_b − ω_r)·z_b,
+  kv = 5 N m s/rad; it slips by τ_bz / kv, which averages out on a steady circle but not over a
+  spiral-out. The free-body file keeps it: between two free bodies the pair's normal and sliding
+  rows are live and duplicate the joint equality's (docs/mjcf.md measures what that costs).
 """
 
 from __future__ import annotations
@@ -34,7 +40,10 @@ INTEGRATORS = {
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
 }
-IMD_FORMS = ("damper", "frictionloss")
+IMD_FORMS = ("pair", "frictionloss", "damper")
+#: the IMD form each MJCF form's file holds (``imd=None``)
+FILE_IMD = {"tree": "pair", "freebody": "damper"}
+DAMPER_KV = 5.0  # N m s/rad: the 0.3.0 files' imd_damper (stable under every integrator to 5 ms)
 # Physics options: the scene file's (what the model is accurate with), MuJoCo's defaults — what a
 # scene without an <option> gives the included robot file, and what MjSpec.attach keeps when the
 # parent scene sets none (mjcf/README.md, "Options") — or the MJX scene's (scene*_mjx.xml: options
@@ -77,8 +86,7 @@ def _check(params, variant, integrator, imd, form="tree", option_set="scene"):
         raise TwinError(
             f"unknown integrator {integrator!r}; choose one of {', '.join(INTEGRATORS)}"
         )
-    if imd not in IMD_FORMS:
-        raise TwinError(f"unknown IMD form {imd!r}; choose one of {', '.join(IMD_FORMS)}")
+    _check_imd(variant, imd, form)
 
 
 def build_spec(
@@ -89,12 +97,15 @@ def build_spec(
     integrator: str | None = None,
     form: str = "tree",
     option_set: str = "scene",
+    imd: str | None = None,
 ) -> mujoco.MjSpec:
     """The shipped model as an ``MjSpec``, edited to ``params`` (None: Table 3.3 as shipped).
 
     ``option_set="defaults"`` replaces the scene file's ``<option>`` by MuJoCo's defaults (then
-    ``timestep`` and ``integrator`` apply on top, and the gravity of ``params``)."""
-    _check(params, variant, integrator, "damper", form, option_set)
+    ``timestep`` and ``integrator`` apply on top, and the gravity of ``params``). ``imd``: the
+    IMD form (module docstring; None: the file's); the spec of ``frictionloss`` has no IMD
+    mechanism until :func:`set_imd_form` sets the dof's friction on the compiled model."""
+    _check(params, variant, integrator, imd, form, option_set)
     path = xml_path(variant, scene, form)
     if option_set == "mjx":
         if not scene:
@@ -113,7 +124,44 @@ def build_spec(
         _apply_params(spec, params, form)
         if scene:  # a global option: the scene's, never the robot file's
             spec.option.gravity = [0.0, 0.0, -params.g]
+    if variant == "imd" and imd not in (None, FILE_IMD[form]):
+        _replace_imd_pair(spec, imd)
     return spec
+
+
+def _check_imd(variant: str, imd: str | None, form: str) -> None:
+    if imd is None:
+        return
+    if imd not in IMD_FORMS:
+        raise TwinError(f"unknown IMD form {imd!r}; choose one of {', '.join(IMD_FORMS)}")
+    if variant != "imd":
+        raise TwinError("--imd applies to the imd variant only")
+    if form == "freebody" and imd != FILE_IMD[form]:
+        raise TwinError(
+            f"the free-body IMD exists with its file's damper only, not {imd!r} (a contact pair "
+            "between two free bodies duplicates the joint equality's rows; frictionloss needs "
+            "the tree form's relative-yaw dof)"
+        )
+
+
+def _replace_imd_pair(spec: mujoco.MjSpec, imd: str) -> None:
+    """Remove the tree file's IMD pair; for ``damper`` add the 0.3.0 file's damper instead."""
+    spec.delete(spec.pair(N.IMD_PAIR))
+    for name in N.IMD_GEOMS:
+        spec.delete(spec.geom(name))
+    if imd != "damper":
+        return
+    damper = spec.add_actuator(
+        name=N.IMD_DAMPER,
+        gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+        biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+    )
+    damper.gainprm[0] = 0.0  # its ctrl is ignored
+    damper.biasprm[:3] = [0.0, 0.0, -DAMPER_KV]
+    damper.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    damper.trntype = mujoco.mjtTrn.mjTRN_JOINT  # the z entry of robot_rot's qvel, (ω_b − ω_r)·z_b
+    damper.target = N.ROBOT_JOINT
+    damper.gear = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
 
 
 def _apply_params(spec: mujoco.MjSpec, p: BallbotParams, form: str = "tree") -> None:
@@ -140,6 +188,8 @@ def _apply_params(spec: mujoco.MjSpec, p: BallbotParams, form: str = "tree") -> 
             damper.biasprm = [0.0, 0.0, -p.D_v, *list(damper.biasprm)[3:]]
     for name in (N.BALL_GEOM, N.BALL_VISUAL):
         spec.geom(name).size = [p.r, 0.0, 0.0]
+    if spec.geom(N.IMD_GEOMS[1]) is not None:  # the IMD pair's robot sphere: 1 mm above the centre
+        spec.geom(N.IMD_GEOMS[1]).pos = [0.0, 0.0, -p.l + N.IMD_PAIR_OFFSET]
     _place_body_geoms(spec, l0, r0, p)
 
 
@@ -248,14 +298,17 @@ def static_penetration(model: mujoco.MjModel) -> float:
     return static_equilibrium(model)[0]
 
 
-def set_imd_form(model: mujoco.MjModel, imd: str, frictionloss: float = DEFAULT_IMD_FRICTIONLOSS):
-    """Switch a compiled IMD model (tree form) to the ``frictionloss`` form (module docstring)."""
-    if imd == "damper":
+def set_imd_form(
+    model: mujoco.MjModel, imd: str | None, frictionloss: float = DEFAULT_IMD_FRICTIONLOSS
+):
+    """Give a compiled tree-form IMD model built with ``imd="frictionloss"`` (no pair, no damper)
+    its constraint: dry friction on robot_rot's z dof, as stiff as the ball's contact."""
+    if imd != "frictionloss":
         return
     if form_of(model) != "tree":
         raise TwinError(
             "the frictionloss IMD acts on the tree form's relative-yaw dof; the "
-            "free-body form has no such dof (use the damper)"
+            "free-body form has no such dof (use the pair)"
         )
     j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, N.ROBOT_JOINT)
     dof_z = model.jnt_dofadr[j] + 2
@@ -263,8 +316,6 @@ def set_imd_form(model: mujoco.MjModel, imd: str, frictionloss: float = DEFAULT_
     model.dof_frictionloss[dof_z] = frictionloss
     model.dof_solref[dof_z] = model.geom_solref[geom]  # as stiff as the contact
     model.dof_solimp[dof_z] = model.geom_solimp[geom]
-    damper = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, N.IMD_DAMPER)
-    model.actuator_biasprm[damper, :] = 0.0
 
 
 def build_model(
@@ -272,7 +323,7 @@ def build_model(
     variant: str = "ball_yaw",
     timestep: float | None = None,
     integrator: str | None = None,
-    imd: str = "damper",
+    imd: str | None = None,
     scene: bool = True,
     form: str = "tree",
     option_set: str = "scene",
@@ -282,12 +333,7 @@ def build_model(
 
     The ``home`` keyframe is re-placed at this model's static penetration.
     """
-    _check(params, variant, integrator, imd, form, option_set)
-    if imd != "damper" and variant != "imd":
-        raise TwinError("--imd applies to the imd variant only")
-    if imd != "damper" and form != "tree":
-        raise TwinError("the frictionloss IMD exists for the tree form only")
-    spec = build_spec(params, variant, scene, timestep, integrator, form, option_set)
+    spec = build_spec(params, variant, scene, timestep, integrator, form, option_set, imd)
     model = spec.compile()
     if scene:
         _place_home(spec, model)
@@ -363,13 +409,38 @@ def export(params: BallbotParams, variant: str, out: str | Path, form: str = "tr
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     robot_path = out / robot_name
-    robot_path.write_text(_header(params, variant) + _without_globals(robot_spec.to_xml()))
+    robot_xml = _with_shipped_defaults(
+        robot_spec.to_xml(), xml_path(variant, scene=False, form=form)
+    )
+    robot_path.write_text(_header(params, variant) + _without_globals(robot_xml))
     scene_path = out / scene_name
     scene_path.write_text(
         f"<!-- Ballbot scene ({variant}) exported by ballbot-workbench; includes {robot_name} -->\n"
         + _scene_for(xml_path(variant, scene=True, form=form), home, params.g)
     )
     return [robot_path, scene_path]
+
+
+def _with_shipped_defaults(xml: str, shipped: Path) -> str:
+    """``MjSpec.to_xml`` output with the shipped file's ``ballbot`` class restored.
+
+    The shipped class sets every attribute an including scene's ``main`` class could supply, at
+    MuJoCo's own defaults, so that the scene's defaults cannot reach the robot (mjcf/README.md).
+    ``to_xml`` drops every value equal to MuJoCo's default (and a vector's trailing defaults),
+    which would open the exported file to them again. Parameters never edit the classes, so the
+    shipped class is the exported one, spelt out."""
+    root = ET.fromstring(xml)
+    ours = ET.parse(shipped).getroot().find(".//default[@class='ballbot']")
+    theirs = root.find(".//default[@class='ballbot']")
+    for child in ours:
+        if not isinstance(child.tag, str) or child.tag == "default":
+            continue  # comments; the sub-classes (their partial vectors fill up from this one)
+        target = theirs.find(child.tag)
+        if target is None:
+            target = ET.Element(child.tag)
+            theirs.insert(0, target)
+        target.attrib.update(child.attrib)
+    return ET.tostring(root, encoding="unicode")
 
 
 def _without_globals(xml: str) -> str:

@@ -130,6 +130,8 @@ class _Common:
         self.ball_body = _id(model, mujoco.mjtObj.mjOBJ_BODY, N.BALL_BODY)
         self.robot_body = _id(model, mujoco.mjtObj.mjOBJ_BODY, N.ROBOT_BODY)
         self.ball_geom = _id(model, mujoco.mjtObj.mjOBJ_GEOM, N.BALL_GEOM)
+        #: the IMD pair's sphere on the robot (-1: a model without the pair)
+        self.imd_geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, N.IMD_GEOMS[1])
 
     def set_state(self, data: mujoco.MjData, x: np.ndarray) -> None:
         """Write a thesis state into ``data`` (qpos, qvel; call ``mj_forward`` after)."""
@@ -149,6 +151,23 @@ class _Common:
             sign = 1.0 if c.geom2 == gid else -1.0
             return sign * (frame.T @ f6[:3]), sign * (frame.T @ f6[3:]), c
         return np.zeros(3), np.zeros(3), None
+
+    def imd_torque(self, data: mujoco.MjData) -> float:
+        """The IMD pair's constraint torque on the robot about body z (N m): the thesis's τ_bz
+        (constraint 4's torque, +z_b on the body, −z_b on the ball). 0 without the pair or
+        its contact (docs/mjcf.md)."""
+        gid = self.imd_geom
+        for i in range(data.ncon if gid >= 0 else 0):
+            c = data.contact[i]
+            if c.efc_address < 0 or gid not in (c.geom1, c.geom2):
+                continue
+            f6 = np.zeros(6)
+            mujoco.mj_contactForce(self.model, data, i, f6)
+            frame = c.frame.reshape(3, 3)
+            sign = 1.0 if c.geom2 == gid else -1.0
+            z_b = data.xmat[self.robot_body].reshape(3, 3)[:, 2]
+            return float(sign * z_b @ (frame.T @ f6[3:]))
+        return 0.0
 
     def ctrl(self, tau_b: np.ndarray) -> np.ndarray:
         """``data.ctrl`` for the body-frame torque ``tau_b`` (3,), by actuator name."""

@@ -31,7 +31,14 @@ DEFAULT_CLASSES = (
 SENSORS = ("body_quat", "body_gyro", "ball_pos", "ball_linvel")
 FLOOR_GEOM = "floor"  # scene files
 MOTORS = ("tau_x", "tau_y", "tau_z")  # body-frame torques on ROBOT_JOINT
-IMD_DAMPER = "imd_damper"  # IMD: the damper on ROBOT_JOINT's z axis (constraint 4)
+# IMD constraint 4 (robot files since 0.4.0): a contact pair whose only live row is the relative
+# spin about body z (docs/mjcf.md)
+IMD_PAIR = "ballbot_imd"
+IMD_GEOMS = ("ballbot_imd_ball", "ballbot_imd_robot")  # on the ball at its centre; on the robot
+IMD_CLASS = "ballbot_imd"  # the IMD files' default class of the pair's two spheres
+IMD_PAIR_OFFSET = 1e-3  # m: the robot sphere's centre above the ball centre along body z
+# the soft IMD of the 0.3.0 files, built by ballbot.mjcf.builder (imd="damper") only
+IMD_DAMPER = "imd_damper"
 HOME_KEY = "home"  # scene files: upright at rest at the static penetration
 
 # free-body form (two free bodies + an equality connect; mjcf/ballbot_freebody*.xml)

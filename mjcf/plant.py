@@ -56,7 +56,9 @@ class MuJoCoOptions:
     Attributes:
         timestep: s.
         integrator: ``RK4``, ``implicitfast``, ``implicit`` or ``Euler``.
-        imd: IMD constraint form, ``damper`` (the file's) or ``frictionloss`` (tree form only).
+        imd: IMD constraint form (``ballbot.mjcf.builder``): None (the file's: ``pair`` for the
+            tree form, ``damper`` for the free-body form), ``frictionloss`` (tree form) or
+            ``damper`` (tree form: the soft IMD of the 0.3.0 file).
         form: ``tree`` (ball joint at the ball centre) or ``freebody`` (two free bodies and an
             equality constraint; adds the ``joint_gap`` quality column).
         option_set: physics options, ``scene`` (the scene file's) or ``defaults`` (MuJoCo's, as
@@ -70,7 +72,7 @@ class MuJoCoOptions:
 
     timestep: float | None = None
     integrator: str | None = None
-    imd: str = "damper"
+    imd: str | None = None
     form: str = "tree"
     option_set: str = "scene"
     sample_rate: float = 100.0

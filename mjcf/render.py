@@ -10,6 +10,12 @@ process whose ``MUJOCO_GL`` is already headless.
 Views (each a PNG): one per shipped scene in its ``home`` keyframe, plus ``collision.png`` (the
 ball-yaw robot with its collision capsules shown) and ``fallen.png`` (the same robot after a
 passive fall, lying on its body with the ball held off the floor).
+
+Each view compiles its own scene, but the four CPU scenes' pictures are byte-identical, and so
+are the two MJX scenes': the robot files share their visual geoms, materials and home pose (the
+home heights differ by less than 1 um, far below a pixel), and what tells them apart is not
+drawn (the free joints, the connect and the sites lie inside the ball or the body, the IMD
+pair's spheres are 1 mm and in the hidden group 4, and the IMD files have one motor fewer).
 """
 
 from __future__ import annotations

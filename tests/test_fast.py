@@ -249,11 +249,12 @@ def test_bad_buffers_are_refused(params):
 # -- MuJoCo -------------------------------------------------------------------------------------
 
 MJ_CASES = [
-    ("ball_yaw", "tree", "damper", None),
-    ("imd", "tree", "damper", None),
+    ("ball_yaw", "tree", None, None),
+    ("imd", "tree", None, None),
     ("imd", "tree", "frictionloss", "RK4"),
-    ("ball_yaw", "freebody", "damper", None),
-    ("imd", "freebody", "damper", None),
+    ("imd", "tree", "damper", None),
+    ("ball_yaw", "freebody", None, None),
+    ("imd", "freebody", None, None),
 ]
 
 
@@ -289,7 +290,7 @@ def test_mujoco_fall_and_warning_end_both_paths_alike(params):
     ref = LineReference(math.radians(30.0), 2.0)
     weak = Gains(5.0, 1.0)
     a, b = (
-        _mj_run(params, "ball_yaw", "tree", "damper", None, "pd", ref, impl, 5.0, weak)
+        _mj_run(params, "ball_yaw", "tree", None, None, "pd", ref, impl, 5.0, weak)
         for impl in ("compiled", "python")
     )
     assert a.status == b.status == "fell" and a.metadata["reason"] == b.metadata["reason"]
@@ -298,7 +299,7 @@ def test_mujoco_fall_and_warning_end_both_paths_alike(params):
     wild = Gains(1e6, 1e5, 1e6, 1e5)
     ref = CircleReference(math.radians(10.0), 2.0, 0.5)
     a, b = (
-        _mj_run(params, "ball_yaw", "tree", "damper", None, "pd", ref, impl, 2.0, wild)
+        _mj_run(params, "ball_yaw", "tree", None, None, "pd", ref, impl, 2.0, wild)
         for impl in ("compiled", "python")
     )
     assert a.status == b.status == "non_finite"

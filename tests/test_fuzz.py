@@ -66,7 +66,7 @@ CHOICE_FLAGS = {
     "--tilt-rate": ["world", "swing", "body"],
     "--integrator": ["Euler", "RK4", "implicitfast", "euler"],
     "--form": ["tree", "freebody", "forest"],
-    "--imd": ["damper", "frictionloss", "none"],
+    "--imd": ["pair", "damper", "frictionloss", "none"],
 }
 SWITCHES = ["--feedforward", "--quiet", "--spawn"]
 

@@ -19,6 +19,7 @@ from ballbot.mjcf import (
     StateMap,
     TwinError,
     build_model,
+    export,
     state_map,
     xml_path,
 )
@@ -33,7 +34,7 @@ from ballbot.validation.checks import random_states, softness
 
 D_MIN = 0.9999
 SOFT = 2 * (1 - D_MIN)  # relative tolerance from the contact softness (module docstring)
-FORMS = [("ball_yaw", "damper"), ("imd", "damper"), ("imd", "frictionloss")]
+FORMS = [("ball_yaw", None), ("imd", "pair"), ("imd", "frictionloss"), ("imd", "damper")]
 
 
 def random_params(rng) -> BallbotParams:
@@ -111,6 +112,7 @@ def test_names_module_matches_the_xml(variant, form):
         assert named["freejoint"] == {N.BALL_FREE, N.ROBOT_FREE}
         assert named["site"] == {N.IMU_SITE, N.BALL_SITE, N.JOINT_SITE}
         assert [e.get("name") for e in robot.find("equality")] == [N.JOINT_EQUALITY]
+    imd = variant == "imd" and form == "tree"  # the contact pair (the free-body IMD: a damper)
     assert named["geom"] == {
         N.BALL_GEOM,
         N.BALL_VISUAL,
@@ -119,14 +121,18 @@ def test_names_module_matches_the_xml(variant, form):
         N.HEADING_VISUAL,
         N.BODY_COLLISION,
         N.STRUT_COLLISION,
+        *(N.IMD_GEOMS if imd else ()),
     }
     assert named["material"] == set(N.MATERIALS) and named["texture"] == set(N.TEXTURES)
     main = robot.find("default")  # MuJoCo's "main" class: the files must not change it
     assert [e.tag for e in main] == ["default"] and not main.attrib
-    assert {e.get("class") for e in main.iter("default") if e is not main} == set(N.DEFAULT_CLASSES)
-    assert [e.get("name") for e in robot.find("contact")] == [N.BALL_ROBOT_EXCLUDE]
+    classes = {*N.DEFAULT_CLASSES, *((N.IMD_CLASS,) if imd else ())}
+    assert {e.get("class") for e in main.iter("default") if e is not main} == classes
+    assert [e.get("name") for e in robot.find("contact")] == [
+        N.BALL_ROBOT_EXCLUDE, *((N.IMD_PAIR,) if imd else ())]  # fmt: skip
     actuators = [e.get("name") for e in robot.find("actuator")]
-    motors = list(N.MOTORS) if variant == "ball_yaw" else [*N.MOTORS[:2], N.IMD_DAMPER]
+    motors = (list(N.MOTORS) if variant == "ball_yaw" else list(N.MOTORS[:2])
+              + ([N.IMD_DAMPER] if form == "freebody" else []))  # fmt: skip
     assert actuators == (motors if form == "tree" else [*motors, *N.BALL_DAMPERS])
     assert [e.get("name") for e in robot.find("sensor")] == list(N.SENSORS)
     # nothing global in the robot file (mjcf/README.md, "Using it in another project")
@@ -214,7 +220,16 @@ def test_inertial_parameters_equal_the_params(variant, seed):
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     mujoco.mj_forward(model, data)
-    assert data.ncon == 1 and data.nefc > 0
+    contacts = {(model.geom(c.geom1).name, model.geom(c.geom2).name): c
+                for c in data.contact[: data.ncon]}  # fmt: skip
+    assert len(contacts) == (2 if variant == "imd" else 1) and data.nefc > 0
+    assert (N.FLOOR_GEOM, N.BALL_GEOM) in contacts
+    if variant == "imd":  # the IMD pair's contact: at the ball centre, normal along body z
+        c = contacts[N.IMD_GEOMS]
+        centre = data.xpos[ball.id]
+        assert c.dist == pytest.approx(-2e-4, abs=1e-12)
+        assert np.allclose(c.pos, centre, atol=1e-12)
+        assert np.allclose(c.frame[:3], data.xmat[robot.id].reshape(3, 3)[:, 2], atol=1e-12)
     assert np.max(np.abs(data.qacc)) < 1e-6
 
 
@@ -271,20 +286,23 @@ def _rel(a, b):
     return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-12))
 
 
-@pytest.mark.parametrize(("variant", "imd"), [("ball_yaw", "damper"), ("imd", "frictionloss")])
+@pytest.mark.parametrize(
+    ("variant", "imd"), [("ball_yaw", None), ("imd", "pair"), ("imd", "frictionloss")]
+)
 def test_instantaneous_dynamics_agree(variant, imd):
     """mj_forward at random consistent states and torques vs the standalone solve (3.44)/(3.52).
 
     Tolerance 2κ (``ballbot.validation.checks.softness``: MuJoCo's constraint forces are
     f = −(A + R)⁻¹ a₀ against the hard f* = −A⁻¹ a₀, so f − f* ≈ −A⁻¹ R f*): κ ≈ 2e-4 for
     ball_yaw (≈ 1 − d_min: the contact rows
-    are well conditioned), ≈ 8e-3 for the IMD, whose relative-yaw row acts on the small ball yaw
-    inertia (diag A ≈ 1/I_r). Accelerations are compared against κ times the part of them
-    the constraint forces produce (``qacc − qacc_smooth``).
+    are well conditioned), ≈ 8e-3 for the frictionloss IMD, whose relative-yaw row acts on the
+    small ball yaw inertia (diag A ≈ 1/I_r), and as small as the contact's for the files' pair,
+    whose torsional row has the contact's stiffness. Accelerations are compared against κ times
+    the part of them the constraint forces produce (``qacc − qacc_smooth``), τ_bz (constraint
+    4's torque: the pair's torsional friction, or the frictionloss dof's force) against 2κ.
 
-    The IMD damper is a penalty that acts only once the relative yaw rate is non-zero, so at a
-    consistent state it has no instantaneous equivalent; the frictionloss form is a constraint
-    row like the contact's and is compared here."""
+    The 0.3.0 files' damper (``imd="damper"``) is a penalty that acts only once the relative yaw
+    rate is non-zero, so at a consistent state it has no instantaneous equivalent."""
     rng = np.random.default_rng(8)
     model = build_model(None, variant, imd=imd)
     smap = StateMap(model)
@@ -313,9 +331,15 @@ def test_instantaneous_dynamics_agree(variant, imd):
         # F_r ↔ contact force; tau_rz ↔ the torsional friction torque about world z
         assert np.linalg.norm(force - u.F_r) <= 2 * kappa * np.linalg.norm(u.F_r)
         assert abs(torque[2] - u.tau_rz) <= 2 * kappa * max(abs(u.tau_rz), np.linalg.norm(torque))
+        if variant == "imd":
+            dof_z = smap.layout.robot_dof + 2
+            tau_bz = smap.imd_torque(data) if imd == "pair" else data.qfrc_constraint[dof_z]
+            assert abs(tau_bz - u.tau_bz) <= 2 * kappa * max(abs(u.tau_bz), 1.0)
+            if imd == "pair":  # the pair is the only constraint on robot_rot's z dof
+                assert tau_bz == pytest.approx(data.qfrc_constraint[dof_z], rel=1e-9, abs=1e-9)
 
 
-def _passive_fall(variant, imd="damper", integrator=None, timestep=None, duration=0.5):
+def _passive_fall(variant, imd=None, integrator=None, timestep=None, duration=0.5):
     """MuJoCo vs standalone from a 5° tilt at rest (plus a small yaw rate), τ = 0."""
     p = BallbotParams.thesis()
     m = SpatialModel(p, variant)
@@ -344,7 +368,9 @@ def _passive_fall(variant, imd="damper", integrator=None, timestep=None, duratio
     return float(np.max(np.linalg.norm(np.array(tilt) - ref, axis=1))), change
 
 
-@pytest.mark.parametrize(("variant", "imd"), [("ball_yaw", "damper"), ("imd", "frictionloss")])
+@pytest.mark.parametrize(
+    ("variant", "imd"), [("ball_yaw", None), ("imd", "pair"), ("imd", "frictionloss")]
+)
 def test_passive_fall_agrees_with_rk4(variant, imd):
     """The body falls from 5° to ~24° in 0.5 s. With RK4 at 1 ms the integration error is
     negligible and what remains is the contact softness: ≤ 2 (1 − d_min) of the tilt change
@@ -370,7 +396,8 @@ def _scaled_damper(monkeypatch, scale):
 
 
 def test_passive_fall_imd_damper_converges_as_one_over_kv(monkeypatch):
-    """The shipped IMD damper is a penalty for constraint 4: its difference from the thesis
+    """The 0.3.0 files' IMD damper (``imd="damper"``, kept to measure what a soft IMD costs) is
+    a penalty for constraint 4: its difference from the thesis
     model is ∝ 1/kv. Measured on this fall: 5.6e-4 of the 0.33 rad tilt change at the file's
     kv = 5 N m s/rad, then halving with each doubling (ratio 1.97 from 16 to 32 kv); the
     extrapolation 2 e(32 kv) − e(16 kv) leaves the contact softness."""
@@ -390,7 +417,7 @@ def closed_loop_pair():
     p = BallbotParams.thesis()
     ref = CircleReference(np.radians(10.0), 5.0, 5.0)
     out = {}
-    for variant, imd in (("ball_yaw", "damper"), ("imd", "frictionloss")):
+    for variant, imd in (("ball_yaw", None), ("imd", None)):
 
         def make(v=variant):
             return make_controller("id3d", SpatialModel(p, v), Gains(1000, 200, 100, 50))
@@ -418,7 +445,7 @@ def test_plant_returns_a_trajectory_matching_the_standalone_run(closed_loop_pair
     # constraint quality of the MuJoCo run (constraints 2, 3, 4 and the contact)
     assert mj.residual("slip_speed").max() < 1e-6
     assert mj.residual("ball_yaw_rate").max() < 1e-4
-    assert mj.residual("imd_rate").max() < (1e-5 if variant == "imd" else 1e-300)
+    assert mj.residual("imd_rate").max() < (1e-7 if variant == "imd" else 1e-300)
     assert 0 < mj.residual("penetration").max() < 1e-6
     assert np.mean(mj.contact_force[:, 2]) == pytest.approx((51.66 + 2.44) * 9.81, rel=1e-2)
 
@@ -432,21 +459,25 @@ def test_plant_records_a_fall(tmp_path):
     traj.save(tmp_path / "fell.npz")
 
 
-def test_damper_imd_yaw_lags_by_the_spin_up_over_kv():
-    """The damper transmits the torque that spins the body up, I_bz ψ̈, only through a slip
-    (ω_b − ω_r)·z_b = τ_bz / kv: over the spiral-out the body's yaw falls behind the hard
-    (frictionloss) form by ∫ τ_bz / kv dt = I_bz Δψ̇ / kv (0.31 rad at Fig 4.3, kv = 5), and the
-    steady yaw rate is the same (the damper carries no mean torque on the steady circle)."""
+def test_soft_damper_lags_the_hard_imd_forms_which_agree():
+    """The files' pair and the frictionloss dof are two mechanisms for the same hard row: over
+    a spiral-out their body yaw agrees (measured 1e-6 rad after 20 s). The 0.3.0 damper
+    (``imd="damper"``) transmits the torque that spins the body up, I_bz ψ̈, only through a slip
+    (ω_b − ω_r)·z_b = τ_bz / kv: its yaw falls behind the hard forms by ∫ τ_bz / kv dt =
+    I_bz Δψ̇ / kv (0.31 rad at Fig 4.3, kv = 5), while the steady yaw rate is the same (the
+    damper carries no mean torque on the steady circle)."""
     p = BallbotParams.thesis()
     ref = CircleReference(np.radians(10), 5.0, 10.0)
     runs = {}
-    for imd in ("damper", "frictionloss"):
+    for imd in ("damper", "frictionloss", "pair"):
         c = make_controller("id3d", SpatialModel(p, "imd"), Gains(1000, 200, 100, 50))
         opts = MuJoCoOptions(imd=imd, integrator="RK4")
         runs[imd] = MuJoCoSimulator(p, "imd", c, ref, opts).run(20.0)
-    damper, hard = runs["damper"], runs["frictionloss"]
-    assert damper.ok and hard.ok
-    model = build_model(p, "imd")
+    damper, hard, pair = runs["damper"], runs["frictionloss"], runs["pair"]
+    assert damper.ok and hard.ok and pair.ok
+    assert np.max(np.abs(pair.yaw - hard.yaw)) < 1e-3  # a thousandth of the damper's lag
+    assert pair.residual("imd_rate").max() < 1e-7  # measured ~2e-9 rad/s
+    model = build_model(p, "imd", imd="damper")
     kv = -model.actuator_biasprm[model.actuator(N.IMD_DAMPER).id, 2]
     late = damper.times >= 15.0
     yaw_rate = np.mean(hard.yaw_rate[late])
@@ -608,8 +639,9 @@ def test_freebody_mapping_dynamics_and_closed_loop():
     assert free.residual("joint_gap").max() < 1e-6  # measured 9e-8 m
     assert np.max(np.abs(tree.attitude - free.attitude)) < 1e-5  # measured ~3e-8 rad
     assert np.linalg.norm(tree.p_r[-1] - free.p_r[-1]) < 1e-5  # measured 3e-7 m
-    with pytest.raises(TwinError, match="tree form only"):
-        build_model(None, "imd", imd="frictionloss", form="freebody")
+    for imd in ("frictionloss", "pair"):
+        with pytest.raises(TwinError, match=r"free-body IMD exists with its file.s damper only"):
+            build_model(None, "imd", imd=imd, form="freebody")
 
 
 # -- MJX -----------------------------------------------------------------------------------------
@@ -637,3 +669,17 @@ def test_mjx_engine_follows_the_cpu_twin_on_the_mjx_scene(tmp_path):
     assert len(mjx) == len(cpu) == 11
     assert np.max(np.abs(mjx.attitude - cpu.attitude)) < 1e-4
     assert np.max(np.abs(mjx.attitude)) > 1e-3  # it did move
+
+
+@pytest.mark.parametrize("form", ["tree", "freebody"])
+@pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
+def test_an_exported_robot_ignores_an_including_scenes_defaults(tmp_path, variant, form):
+    """``export`` keeps the shipped files' immunity to an including scene's ``main`` class
+    (``MjSpec.to_xml`` alone drops every value equal to MuJoCo's default, and then a hostile
+    scene changed ~270 arrays of the exported robot): the kugle robot exported and included
+    into tests/test_mjcf_defaults.py's hostile scene equals it in a neutral one, array by
+    array."""
+    import test_mjcf_defaults as D
+
+    robot, _ = export(BallbotParams.named("kugle"), variant, tmp_path, form=form)
+    assert D.differences(D.scene(robot), D.scene(robot, D.HOSTILE), D.robot_names(robot)) == []

@@ -2,8 +2,10 @@
 plain MuJoCo user meets them: ``mujoco`` only, no ``ballbot`` import, files read from mjcf/.
 
 * every file compiles and runs 5 s of random controls, and a passive fall, with no warning, NaN
-  or launch, under Euler, implicitfast and RK4 at 1, 2 and 5 ms, with the scene's options and
-  with MuJoCo's defaults (an <include> into a scene without options, and MjSpec.attach);
+  or launch, under Euler, implicitfast and RK4 at 1, 2, 5 and 10 ms, with the scene's options,
+  with MuJoCo's defaults (an <include> into a scene without options, and MjSpec.attach: the
+  pyramidal cone) and attached into a parent with options of its own (elliptic cone, impratio
+  10, sparse Jacobian, no noslip);
 * after the fall the robot lies on its body, comes to rest, and penetrates the floor by no more
   than its collision margin;
 * the files change nothing in a scene that includes them, and two robots attach into one scene;
@@ -28,10 +30,13 @@ INTEGRATORS = {
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
     "RK4": mujoco.mjtIntegrator.mjINT_RK4,
 }
-TIMESTEPS = (1e-3, 2e-3, 5e-3)
+TIMESTEPS = (1e-3, 2e-3, 5e-3, 10e-3)
 # "scene": the scene file with its options; "include"/"attach": the robot file in a scene that
-# sets no options (MuJoCo's defaults: what <include> and MjSpec.attach give the robot)
-SETTINGS = ("scene", "include", "attach")
+# sets no options (MuJoCo's defaults: what <include> and MjSpec.attach give the robot);
+# "attach_options": attached into a parent whose own options attach keeps
+SETTINGS = ("scene", "include", "attach", "attach_options")
+PARENT_OPTIONS = '<option cone="elliptic" impratio="10" jacobian="sparse"/>'
+
 FLOOR = '<geom name="user_floor" type="plane" size="0 0 0.05"/>'
 
 # Launch: a body leaving the ground or flying off. During a fall the ball hops by up to ~3.5 cm
@@ -48,7 +53,10 @@ def model_for(robot: str, setting: str, integrator: str | None = None, timestep=
             f'<mujoco><include file="{MJCF / robot}"/><worldbody>{FLOOR}</worldbody></mujoco>'
         )
     else:
-        spec = mujoco.MjSpec.from_string(f"<mujoco><worldbody>{FLOOR}</worldbody></mujoco>")
+        options = PARENT_OPTIONS if setting == "attach_options" else ""
+        spec = mujoco.MjSpec.from_string(
+            f"<mujoco>{options}<worldbody>{FLOOR}</worldbody></mujoco>"
+        )
         spec.attach(mujoco.MjSpec.from_file(str(MJCF / robot)), frame=spec.worldbody.add_frame())
     model = spec.compile()
     if integrator is not None:
@@ -125,7 +133,9 @@ def _random_controls_and_a_fall(model):
     assert np.max(np.abs(data.qvel)) < 1e-3
     ball_id = _ids(model, "ball")[0]
     ours = {g for g in range(model.ngeom) if model.geom_bodyid[g] in (robot_id, ball_id)}
-    touching = [c for c in data.contact[: data.ncon] if {c.geom1, c.geom2} & ours]
+    # contacts with the scene (the IMD pair's own contact, between two robot geoms, is no rest)
+    touching = [c for c in data.contact[: data.ncon]
+                if {c.geom1, c.geom2} & ours and not {c.geom1, c.geom2} <= ours]  # fmt: skip
     assert touching, "the fallen robot should rest on the floor"
     for c in touching:
         assert -c.dist <= c.includemargin + 1e-12  # the contact's own (geom or pair) margin
@@ -191,8 +201,8 @@ def test_two_robots_attach_into_one_scene_with_prefixes():
         scene.attach(mujoco.MjSpec.from_file(str(MJCF / robot)), frame=frame, prefix=f"bb{i}/")
     model = scene.compile()
     names = [model.actuator(i).name for i in range(model.nu)]
-    assert names == ["bb0/tau_x", "bb0/tau_y", "bb0/tau_z", "bb1/tau_x", "bb1/tau_y",
-                     "bb1/imd_damper"]  # fmt: skip
+    assert names == ["bb0/tau_x", "bb0/tau_y", "bb0/tau_z", "bb1/tau_x", "bb1/tau_y"]
+    assert [model.pair(i).name for i in range(model.npair)] == ["bb1/ballbot_imd"]
     data = mujoco.MjData(model)
     for _ in range(1000):
         mujoco.mj_step(model, data)
@@ -223,4 +233,5 @@ def test_the_readme_attach_snippet_runs_as_printed(monkeypatch):
     exec(compile(_readme_snippet("scene.attach("), "README.md", "exec"), namespace)
     model = namespace["model"]
     assert model.opt.integrator == INTEGRATORS["RK4"] and model.opt.cone == 1
-    assert model.nu == 6 and model.body("imd/robot").id > 0
+    assert model.nu == 5 and model.body("imd/robot").id > 0
+    assert model.pair("imd/ballbot_imd").id == 0  # the IMD constraint came with its robot

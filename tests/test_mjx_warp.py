@@ -5,7 +5,8 @@ them: ``mujoco``, ``mujoco.mjx`` and ``mujoco_warp`` only, no ``ballbot`` import
 * the MJX scenes (scene_mjx.xml, scene_imd_mjx.xml) run a passive fall onto the floor and
   random controls in float32 with no NaN (the CPU scenes' own options do not: float32 cannot
   hold their solimp 0.9999 / impratio 100 contact, see mjcf/README.md);
-* MuJoCo Warp's put_model/put_data/step run the MJX scenes on the CPU device.
+* MuJoCo Warp's put_model/put_data/step run the MJX scenes on the CPU device;
+* the IMD's contact pair holds the relative yaw in MJX and Warp as on the CPU.
 
 JIT compilation dominates the cost (about 20 s per scene on 2 cores); each test compiles once.
 """
@@ -93,3 +94,51 @@ def test_warp_steps_the_mjx_scenes_on_the_cpu():
             qpos = d.qpos.numpy()
             assert qpos.shape == (1, model.nq) and np.all(np.isfinite(qpos))
             assert float(d.time.numpy()[0]) == pytest.approx(50 * model.opt.timestep, rel=1e-5)
+
+
+def _relative_yaw_start(model):
+    """Upright at rest but for a 1 rad/s relative yaw rate (ω_b − ω_r)·z_b, which the IMD's
+    contact pair (ballbot_imd.xml) forbids."""
+    data = _start(model)
+    dz = model.joint("robot_rot").dofadr[0] + 2
+    data.qvel[dz] = 1.0
+    mujoco.mj_forward(model, data)
+    return data, dz
+
+
+def test_the_imd_pair_holds_in_mjx_and_warp_as_on_the_cpu():
+    """The IMD's contact pair is a constraint in MJX and Warp too (both support its condim-4
+    sphere pair): a 1 rad/s relative yaw is removed within 10 steps, as CPU MuJoCo removes it
+    (measured 0.375 rad/s after one step and 5.5e-5 after ten on all three); without the pair
+    it would persist (nothing else acts on that dof)."""
+    import mujoco_warp as mjw
+    import warp as wp
+
+    model = mujoco.MjModel.from_xml_path(str(MJCF / "scene_imd_mjx.xml"))
+    data, dz = _relative_yaw_start(model)
+    cpu = mujoco.MjData(model)
+    cpu.qpos[:], cpu.qvel[:] = data.qpos, data.qvel
+    expected = []
+    for _ in range(10):
+        mujoco.mj_step(model, cpu)
+        expected.append(cpu.qvel[dz])
+    assert abs(expected[0]) < 0.5 and abs(expected[-1]) < 1e-3
+
+    mx, dx = mjx.put_model(model), mjx.put_data(model, data)
+
+    def body(dx, _):
+        dx = mjx.step(mx, dx)
+        return dx, dx.qvel[dz]
+
+    got = np.asarray(jax.jit(lambda dx: jax.lax.scan(body, dx, None, length=10)[1])(dx))
+    assert np.allclose(got, expected, rtol=1e-3, atol=1e-5)  # float32
+
+    wp.config.quiet = True
+    wp.init()
+    with wp.ScopedDevice("cpu"):
+        m, d = mjw.put_model(model), mjw.put_data(model, data)
+        warp = []
+        for _ in range(10):
+            mjw.step(m, d)
+            warp.append(float(d.qvel.numpy()[0, dz]))
+    assert np.allclose(warp, expected, rtol=1e-3, atol=1e-5)

@@ -50,7 +50,7 @@ def _fake(name, engine="standalone", variant="imd", **steady):
             "variant": variant,
             "amplitude_deg": 10.0,
             "mujoco_form": "tree",
-            "mujoco_imd": "damper",
+            "mujoco_imd": None,
             "mujoco_timestep": None,
         },
         "steady": {**base, **steady},
@@ -118,7 +118,7 @@ def test_a_run_that_ends_early_against_one_that_does_not_fails():
 
 
 def test_tolerances_follow_the_form():
-    sc = {"variant": "imd", "mujoco_form": "tree", "mujoco_imd": "damper", "mujoco_timestep": 2e-3}
+    sc = {"variant": "imd", "mujoco_form": "tree", "mujoco_imd": None, "mujoco_timestep": 2e-3}
     assert tolerance(sc, "speed", -4.0)[0] == pytest.approx(1e-3)
     tol, why = tolerance(sc, "attitude_error_rms", -4.0)
     assert tol == pytest.approx(1e-3 + 4.0 * 2e-3 / 2) and "zero-order hold" in why
@@ -145,3 +145,31 @@ def test_a_twin_one_percent_off_fails_at_every_grid_point(wrong_param):
         for c in checks:
             if c["details"]["quantity"] in ("speed", "radius"):
                 assert c["passed"] is should_pass, (c["id"], c["measured"], c["tolerance"])
+
+
+def test_the_default_reports_shipped_imd_passes_its_spiral_out_transients(tmp_path):
+    """The default report's IMD tracking cases on the shipped ``ballbot_imd.xml`` (its contact
+    pair) pass stage 4, the spiral-out transients included (the 0.3.0 file's damper failed
+    ``tracking/imd/id25/A15``: 0.0119 against 0.0031). Teeth: the same cases with the damper in
+    the file's place fail there (measured 0.0119), since the check is the file's, not widened."""
+    from ballbot.validation.experiments import plan, scenarios
+
+    chosen = [
+        s
+        for s in scenarios(plan("default"))
+        if s.name.startswith("tracking/imd/id") and s.name.endswith(("/standalone", "/mujoco"))
+    ]
+    assert {s.name.split("/")[2] for s in chosen} == {"id25", "id3d"} and len(chosen) == 8
+    damper = [s.with_(mujoco_imd="damper") for s in chosen if s.engine == "mujoco"]
+    results = run_all(chosen, tmp_path / "cache", jobs=2, quiet=True)
+    checks = pair_checks(results)
+    assert len(checks) >= 4 and all(c["passed"] for c in checks), [
+        (c["id"], c["measured"], c["tolerance"]) for c in checks if not c["passed"]
+    ]
+    # the damper stands in for the file: named as the file's runs, so stage 4 checks it
+    soft = run_all(damper, tmp_path / "cache", jobs=2, quiet=True)
+    for name, r in soft.items():
+        r["scenario"]["mujoco_imd"] = None
+        results[name] = r
+    failed = {c["id"] for c in pair_checks(results) if not c["passed"]}
+    assert "pair/tracking/imd/id25/A15/mujoco/trajectory" in failed

@@ -34,9 +34,9 @@ def test_two_percent_heavier_body_fails_the_relevant_checks():
         "instant_ball_yaw_wdot_b",
         "instant_ball_yaw_a_r",
         "instant_ball_yaw_F_r",
-        "horizon_ball_yaw_damper",
+        "horizon_ball_yaw",
         "horizon_imd_frictionloss",
-        "horizon_imd_damper",
+        "horizon_imd",
         # a twin that is wrong does not converge to the standalone model as dt → 0: the fitted
         # order is ~0.1, not 1 (a signed comparison of the order would let it pass)
         "convergence_ball_yaw",
@@ -163,6 +163,14 @@ def test_validate_quick_writes_complete_reports(tmp_path):
     for case in ("sweep/imd/A4/T5", "sweep/imd/A8/T10"):
         assert {(case, "mujoco"), (case, "mujoco-frictionloss")} <= pairs
     assert ("sweep/ball_yaw/A6/T3", "mujoco") in pairs and ("fig3_3", "mujoco") in pairs
+    # the 0.3.0 file's soft IMD damper is measured in the forms table, never checked; the
+    # shipped pair's row is far closer to the standalone model over the spiral-out
+    assert not [c["id"] for c in m["checks"] if "damper" in c["id"]]
+    forms = {r["form"]: r for r in m["forms"]["rows"]}
+    soft = forms["tree IMD, soft damper kv = 5 (the 0.3.0 file; measured, not checked)"]
+    pair = forms["tree IMD, contact pair (ballbot_imd.xml)"]
+    assert pair["fig4_3_transient_over_A"] < soft["fig4_3_transient_over_A"] / 10
+    assert pair["quality_max"]["imd_rate"] < 1e-6 < soft["quality_max"]["imd_rate"]
     assert report.headline(s) in (out / "report.md").read_text()
     assert m["provenance"]["level"] == "quick" and m["provenance"]["command"][:2] == [
         "ballbot",
@@ -284,5 +292,6 @@ def test_a_wrong_yaw_inertia_fails_stage_2_in_the_states_that_see_it():
     checks = _by_id(
         stage2_instantaneous(Twin(params={"I_b": (I_b[0], I_b[1], I_b[2] * 1.05)}), n=8)
     )
-    for cid in ("instant_imd_wdot_r", "instant_imd_F_r"):
+    for cid in ("instant_imd_wdot_r", "instant_imd_F_r", "instant_imd_frictionloss_wdot_r",
+                "instant_imd_frictionloss_F_r"):  # fmt: skip
         assert not checks[cid]["passed"], cid

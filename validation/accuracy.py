@@ -7,6 +7,9 @@ which is what a robot file included into, or attached to, a scene without option
 integrator and time step are then set on top, so the ``defaults`` rows show what each integrator
 does with MuJoCo's contact settings.
 
+The IMD also runs in the 0.3.0 file's soft form (``imd="damper"``, kv = 5 N m s/rad), measured
+and never checked, so that the table shows what a soft IMD costs next to the shipped pair.
+
 Figures per run (maxima over the run; steady figures over the steady window):
 slip speed of the contact point (constraint 2), ball yaw rate (constraint 3), IMD violation
 (constraint 4), penetration, and the steady speed, radius and yaw rate against the standalone
@@ -15,14 +18,19 @@ run of the same scenario (relative; the ball-yaw body's yaw rate, zero by symmet
 
 from __future__ import annotations
 
+import itertools
 import math
+
+from ballbot.mjcf.builder import FILE_IMD
 
 from .scenarios import Scenario, run_all
 
 INTEGRATORS = ("Euler", "implicitfast", "RK4")
-TIMESTEPS = (1e-3, 2e-3, 5e-3)
+TIMESTEPS = (1e-3, 2e-3, 5e-3, 10e-3)
 OPTION_SETS = ("scene", "defaults")
 VARIANTS = ("ball_yaw", "imd")
+#: the IMD forms of the table: the file's (None) and the 0.3.0 file's soft damper
+IMD_FORMS = (None, "damper")
 
 
 def accuracy_scenarios(
@@ -44,18 +52,20 @@ def accuracy_scenarios(
             duration=duration,
         )
         out.append(base)
-        for option_set in OPTION_SETS:
-            for integrator in integrators:
-                for dt in timesteps:
-                    out.append(
-                        base.with_(
-                            name=f"accuracy/{variant}/{option_set}/{integrator}/{dt * 1e3:g}ms",
-                            engine="mujoco",
-                            mujoco_integrator=integrator,
-                            mujoco_timestep=dt,
-                            mujoco_option_set=option_set,
-                        )
-                    )
+        for imd, option_set, integrator, dt in itertools.product(
+            IMD_FORMS if variant == "imd" else (None,), OPTION_SETS, integrators, timesteps
+        ):
+            form = f"-{imd}" if imd else ""
+            out.append(
+                base.with_(
+                    name=f"accuracy/{variant}/mujoco{form}/{option_set}/{integrator}/{dt * 1e3:g}ms",
+                    engine="mujoco",
+                    mujoco_imd=imd,
+                    mujoco_integrator=integrator,
+                    mujoco_timestep=dt,
+                    mujoco_option_set=option_set,
+                )
+            )
     return out
 
 
@@ -70,17 +80,18 @@ def accuracy_rows(results: dict[str, dict], variants=VARIANTS) -> list[dict]:
     rows = []
     for variant in variants:
         ref = results[f"accuracy/{variant}/standalone"].get("steady")
-        for name, r in results.items():
-            parts = name.split("/")
-            if parts[1] != variant or parts[2] == "standalone":
+        for r in results.values():
+            sc = r["scenario"]
+            if sc["variant"] != variant or sc["engine"] == "standalone":
                 continue
             steady = r.get("steady") if r.get("status") == "ok" else None
             q = r.get("residuals_max", {})
             row = {
                 "variant": variant,
-                "option_set": parts[2],
-                "integrator": parts[3],
-                "timestep_s": float(parts[4].removesuffix("ms")) * 1e-3,
+                "imd": (sc["mujoco_imd"] or FILE_IMD["tree"]) if variant == "imd" else None,
+                "option_set": sc["mujoco_option_set"],
+                "integrator": sc["mujoco_integrator"],
+                "timestep_s": sc["mujoco_timestep"],
                 "status": r.get("status"),
                 "reason": r.get("reason", ""),
                 "slip_mps": q.get("slip_speed"),
@@ -153,9 +164,9 @@ def markdown(table: dict) -> str:
         f"Scenario: A = {s['amplitude_deg']:g}°, T = {s['period_s']:g} s, {s['controller']}, "
         f"D_v {s['D_v']:g}, {s['duration_s']:g} s; steady figures against the standalone model.",
         "",
-        "| variant | options | integrator | dt | status | slip (m/s) | ball yaw (rad/s) "
+        "| variant | IMD | options | integrator | dt | status | slip (m/s) | ball yaw (rad/s) "
         "| IMD violation (rad/s) | speed | radius | yaw rate |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in table["rows"]:
         yaw = (
@@ -169,7 +180,7 @@ def markdown(table: dict) -> str:
         )
         status = r["status"] if r["status"] == "ok" else f"**{r['status']}**"
         lines.append(
-            f"| {r['variant']} | {r['option_set']} | {r['integrator']} | "
+            f"| {r['variant']} | {r['imd'] or '–'} | {r['option_set']} | {r['integrator']} | "
             f"{r['timestep_s'] * 1e3:g} ms | {status} | {_fmt(r['slip_mps'], 'abs')} | "
             f"{_fmt(r['ball_yaw_radps'], 'abs')} | {_fmt(r['imd_violation_radps'], 'abs')} | "
             f"{_fmt(r['speed_rel'], 'pct')} | {_fmt(r['radius_rel'], 'pct')} | {yaw} |"

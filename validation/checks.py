@@ -18,18 +18,20 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ballbot.mjcf import build_model, state_map
-from ballbot.mjcf import names as N
+from ballbot.mjcf.builder import FILE_IMD
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 
 D_MIN = 0.9999  # solimp of the shipped contact (mjcf/ballbot.xml)
 
-# (variant, IMD form, integrator, MJCF form): the forms compared with the thesis model
+# (variant, IMD form (None: the file's), integrator, MJCF form): the forms compared with the
+# thesis model. The free-body IMD is not among them: its file's damper is a penalty, with no
+# instantaneous equivalent; stage 4 compares its runs.
 FORMS = (
-    ("ball_yaw", "damper", None, "tree"),
+    ("ball_yaw", None, None, "tree"),
     ("imd", "frictionloss", "RK4", "tree"),
-    ("imd", "damper", None, "tree"),
-    ("ball_yaw", "damper", None, "freebody"),
+    ("imd", None, None, "tree"),
+    ("ball_yaw", None, None, "freebody"),
 )
 
 
@@ -54,7 +56,7 @@ class Twin:
         """The parameters of the robot being validated (both sides, before ``params``)."""
         return BallbotParams.thesis().with_overrides(self.robot)
 
-    def build(self, variant, imd="damper", integrator=None, timestep=None, form="tree"):
+    def build(self, variant, imd=None, integrator=None, timestep=None, form="tree"):
         p = self.robot_params.with_overrides(self.params)
         model = build_model(
             p, variant, timestep=timestep, integrator=integrator, imd=imd, form=form
@@ -143,28 +145,46 @@ def stage1_mapping(twin: Twin, n: int = 50, seed: int = 1) -> list[dict]:
 # -- stage 2 ------------------------------------------------------------------------------------
 
 
-def softness(model, data) -> float:
-    """κ = ‖A⁻¹ diag(R)‖₂, A = J M⁻¹ Jᵀ, R = efc_R: MuJoCo's soft constraint forces are
-    f = −(A + R)⁻¹ a₀ against the hard f* = −A⁻¹ a₀, so f − f* ≈ −A⁻¹ R f*."""
+def live_rows(model, data) -> np.ndarray:
+    """Indices of the constraint rows whose Jacobian is not zero. The IMD pair's normal and
+    sliding rows are zero to round-off (≤ 3e-16) in the tree form (docs/mjcf.md): they act on
+    nothing (1e3 N × 1e-16 is 1e-13 N), and their constant normal force is no part of any force
+    the checks compare."""
     J = data.efc_J.reshape(data.nefc, model.nv)
-    MinvJT = np.zeros((model.nv, data.nefc))
-    for i in range(data.nefc):
+    return np.flatnonzero(np.abs(J).max(axis=1) > 1e-12) if data.nefc else np.zeros(0, int)
+
+
+def softness(model, data) -> float:
+    """κ = ‖A⁻¹ diag(R)‖₂ over the live rows, A = J M⁻¹ Jᵀ, R = efc_R: MuJoCo's soft constraint
+    forces are f = −(A + R)⁻¹ a₀ against the hard f* = −A⁻¹ a₀, so f − f* ≈ −A⁻¹ R f*."""
+    rows = live_rows(model, data)
+    J = data.efc_J.reshape(data.nefc, model.nv)[rows]
+    MinvJT = np.zeros((model.nv, len(rows)))
+    for i in range(len(rows)):
         row = np.zeros((1, model.nv))
         mujoco.mj_solveM(model, data, row, J[i : i + 1])
         MinvJT[:, i] = row[0]
-    return float(np.linalg.norm(np.linalg.solve(J @ MinvJT, np.diag(data.efc_R)), 2))
+    R = np.diag(data.efc_R[rows])
+    return float(np.linalg.norm(np.linalg.solve(J @ MinvJT, R), 2))
+
+
+#: the quantities stage 2 compares (its check ids end in them)
+INSTANT_KEYS = ("wdot_b", "wdot_r", "a_r", "F_r", "tau_rz", "tau_bz")
+
+
+def _suffix(imd: str, form: str) -> str:
+    """A check id's form part: none for the shipped tree file."""
+    return ("" if form == "tree" else "_freebody") + (f"_{imd}" if imd else "")
 
 
 def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
     out = []
-    # the IMD damper has no instantaneous equivalent (a penalty)
-    for variant, imd, _, form in (f for f in FORMS if not (f[0] == "imd" and f[1] == "damper")):
+    for variant, imd, _, form in FORMS:
         model, smap, data = twin.build(variant, imd, form=form)
         m, cases = random_states(variant, np.random.default_rng(seed), n, twin.robot_params)
         ratios: dict[str, list] = {}
         rel: dict[str, list] = {}
         kappas = []
-        dof_z = smap.layout.robot_dof + 2 if form == "tree" else None
         for x, tau in cases:
             smap.set_state(data, x)
             data.ctrl[:] = twin.torque_sign * smap.ctrl(tau)
@@ -179,7 +199,7 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
             force, torque, _ = smap.ball_contact(data)
             u = m.solve(x, tau)
             # the bound holds for the constraint-force vector as a whole: |δf_i| ≤ κ ‖f‖
-            f_norm = float(np.linalg.norm(data.efc_force))
+            f_norm = float(np.linalg.norm(data.efc_force[live_rows(model, data)]))
             pairs = {
                 "wdot_b": (acc["wdot_b"], u.wdot_b, np.linalg.norm(acc["wdot_b"] - free["wdot_b"])),
                 "wdot_r": (acc["wdot_r"], u.wdot_r, np.linalg.norm(acc["wdot_r"] - free["wdot_r"])),
@@ -191,15 +211,19 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
                 "F_r": (force, u.F_r, f_norm),
                 "tau_rz": (torque[2], u.tau_rz, f_norm),
             }
-            if dof_z is not None and variant == "imd":  # the dof constraint's force is τ_bz
-                pairs["tau_bz"] = (data.qfrc_constraint[dof_z], u.tau_bz, f_norm)
+            if variant == "imd":  # constraint 4's torque: the pair's torsional friction, or the
+                # frictionloss dof's force (the only constraint force on robot_rot's z dof)
+                dof_z = smap.layout.robot_dof + 2
+                pair = (imd or FILE_IMD[form]) == "pair"
+                got = smap.imd_torque(data) if pair else data.qfrc_constraint[dof_z]
+                pairs["tau_bz"] = (got, u.tau_bz, f_norm)
             for key, (got, want, scale) in pairs.items():
                 err = float(np.linalg.norm(np.atleast_1d(got) - np.atleast_1d(want)))
                 ratios.setdefault(key, []).append(err / (2 * kappa * scale + 1e-12))
                 rel.setdefault(key, []).append(
                     err / max(float(np.linalg.norm(np.atleast_1d(want))), 1e-12)
                 )
-        names = {
+        names = {  # INSTANT_KEYS
             "wdot_b": "body angular acceleration",
             "wdot_r": "ball angular acceleration",
             "a_r": "ball acceleration",
@@ -210,9 +234,10 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
         for key, values in ratios.items():
             out.append(
                 check(
-                    f"instant_{variant}{'' if form == 'tree' else '_freebody'}_{key}",
+                    f"instant_{variant}{_suffix(imd, form)}_{key}",
                     2,
-                    f"instantaneous {names[key]}, {variant} ({form}, {imd})",
+                    f"instantaneous {names[key]}, {variant} ({form}"
+                    + (f", {imd or FILE_IMD[form]})" if variant == "imd" else ")"),
                     max(values),
                     1.0,
                     "error as a fraction of the soft-constraint bound 2κ·(constraint part), "
@@ -231,13 +256,8 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
 # -- stages 3 and 5 -----------------------------------------------------------------------------
 
 
-def _open_loop(
-    twin: Twin, variant, imd, integrator, timestep, x0, tau, horizon, form="tree", kv_scale=1.0
-):
+def _open_loop(twin: Twin, variant, imd, integrator, timestep, x0, tau, horizon, form="tree"):
     model, smap, data = twin.build(variant, imd, integrator, timestep, form)
-    if kv_scale != 1.0:
-        damper = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, N.IMD_DAMPER)
-        model.actuator_biasprm[damper, 2] *= kv_scale
     smap.set_state(data, x0)
     data.ctrl[:] = twin.torque_sign * smap.ctrl(tau)
     n = round(horizon / model.opt.timestep)
@@ -270,26 +290,12 @@ def _reference(m, x0, tau, horizon):
     return quat.swing_twist(x[6:10])[0], x[13:15], tilt
 
 
-# The IMD damper is a penalty: its difference from constraint 4 is ∝ 1/kv (measured: halves with
-# every doubling of kv from 40 N m s/rad up). Stage 3 runs it at these multiples of the file's kv
-# and extrapolates to kv → ∞ (Richardson, ratio 2: removes the 1/kv and 1/kv² terms).
-DAMPER_KV_SCALES = (16.0, 32.0, 64.0)
-
-
-def damper_kv_scales(params: BallbotParams) -> tuple[float, ...]:
-    """:data:`DAMPER_KV_SCALES` for a robot: a body lighter in yaw than Table 3.3's (I_b,z
-    0.66 kg m²) gets them in proportion, keeping kv·dt/I_b,z (0.48 at ×64 and 1 ms: RK4 is
-    stable to ~2.8) where Table 3.3 has it; kugle's 0.10 kg m² at ×64 would be 3.2 and diverge."""
-    ratio = min(1.0, params.I_b[2] / BallbotParams.thesis().I_b[2])
-    return tuple(k * ratio for k in DAMPER_KV_SCALES)
-
-
 def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> list[dict]:
     """From the same state with the same constant torque, the tilt after 0.1–0.5 s.
 
     Every form runs its file's (or the stated) integrator at 1 ms; all are RK4, so what may
-    remain is the contact softness. The IMD damper's own compliance is removed by extrapolating
-    in 1/kv (``DAMPER_KV_SCALES``); the file's raw difference is in the details. A horizon on
+    remain is the contact softness (the IMD's contact pair is a hard constraint, as hard as the
+    ball's contact: no extrapolation, as the 0.3.0 files' damper needed). A horizon on
     which the standalone body tilts beyond ``MAX_COMPARED_TILT`` is not compared: there the MJCF
     body meets the floor, which the thesis model does not have (counted in the details).
     """
@@ -297,9 +303,7 @@ def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> lis
     rng = np.random.default_rng(seed)
     for variant, imd, integrator, form in FORMS:
         m, cases = random_states(variant, rng, 3, twin.robot_params)
-        damper = variant == "imd" and imd == "damper"
-        kv_scales = damper_kv_scales(twin.robot_params)
-        worst, worst_ball, worst_raw, compared, skipped = 0.0, 0.0, 0.0, 0, 0
+        worst, worst_ball, compared, skipped = 0.0, 0.0, 0, 0
         for x0, tau in cases:
             tau = tau * 0.25
             theta0 = quat.swing_twist(x0[6:10])[0]
@@ -313,38 +317,29 @@ def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> lis
                     continue
                 compared += 1
                 change = np.linalg.norm(theta_ref - theta0) + 1e-9
-                worst_raw = max(worst_raw, np.linalg.norm(theta - theta_ref) / change)
-                if damper:
-                    runs = [
-                        _open_loop(twin, variant, imd, integrator, None, x0, tau, h, form, k)
-                        for k in kv_scales
-                    ]
-                    theta = (8 * runs[2][0] - 6 * runs[1][0] + runs[0][0]) / 3
-                    ball = (8 * runs[2][1] - 6 * runs[1][1] + runs[0][1]) / 3
                 worst = max(worst, np.linalg.norm(theta - theta_ref) / change)
                 worst_ball = max(worst_ball, np.linalg.norm(ball - ball_ref))
-        label = f"{variant} ({form}, {imd}, {integrator or 'file integrator'})"
+        label = (
+            f"{variant} ({form}, "
+            + (f"{imd or FILE_IMD[form]}, " if variant == "imd" else "")
+            + (f"{integrator or 'file integrator'})")
+        )
         details = {
             "max_ball_position_error_m": worst_ball,
             "horizons_s": list(horizons),
             "compared": compared,
             "not_compared_body_at_floor": skipped,
         }
-        if damper:
-            details["raw_error_over_change_at_file_kv"] = worst_raw
-            details["kv_scales"] = list(kv_scales)
         tolerance = 10 * (1 - D_MIN)
         out.append(
             check(
-                f"horizon_{variant}_{imd}" + ("" if form == "tree" else "_freebody"),
+                f"horizon_{variant}{_suffix(imd, form)}",
                 3,
-                f"open-loop tilt after 0.1–0.5 s, {label}"
-                + (", extrapolated to kv → ∞" if damper else ""),
+                f"open-loop tilt after 0.1–0.5 s, {label}",
                 worst,
                 tolerance,
                 "tilt error / tilt change; what may remain is the contact softness, O(1 − d_min) "
-                "relative, ×10 for its accumulation over the horizon"
-                + ("; the damper's 1/kv compliance extrapolated away" if damper else ""),
+                "relative, ×10 for its accumulation over the horizon",
                 details,
                 passed=bool(worst <= tolerance and compared >= len(horizons)),
             )
@@ -355,7 +350,7 @@ def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> lis
 def stage5_convergence(twin: Twin, timesteps=(4e-3, 2e-3, 1e-3, 5e-4), horizon=0.5) -> list[dict]:
     """MuJoCo − standalone difference vs time step, implicitfast: the order is ~1."""
     out = []
-    for variant, imd in (("ball_yaw", "damper"), ("imd", "damper")):
+    for variant, imd in (("ball_yaw", None), ("imd", None)):
         m = SpatialModel(twin.robot_params, variant)
         x0 = m.consistent_state(quat.from_axis_angle([1.0, 0.6, 0.0], np.radians(5.0)), (0, 0, 0.5))
         tau = np.zeros(3)

@@ -22,6 +22,8 @@ from ballbot.model.planar import PlanarModel
 from ballbot.model.references import LineReference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 
+from .checks import INSTANT_KEYS
+from .pairs import HORIZON_S, tilt_difference
 from .scenarios import Scenario
 
 LEVELS = ("quick", "default", "full")
@@ -141,6 +143,17 @@ def _scenarios(p: Plan) -> list[Scenario]:
                     duration=60.0 if p.level != "quick" else 30.0,
                 )
             )
+            # the soft damper of the 0.3.0 files: measured for the forms table, never checked
+            # (pairs.MEASURED_ONLY), so that a user sees what a soft IMD costs
+            out.append(
+                Scenario(
+                    "fig4_3/imd/mujoco-damper",
+                    engine="mujoco",
+                    variant="imd",
+                    mujoco_imd="damper",
+                    duration=60.0 if p.level != "quick" else 30.0,
+                )
+            )
     # Figs 4.4–4.11: tracking error per controller × model × amplitude, T = 5 s
     for variant, gains in p.tracking_pd.items():
         for kp, kd in gains:
@@ -222,8 +235,8 @@ def grid_scenarios(grid: dict, engines: tuple[str, ...]) -> list[Scenario]:
 
 def sweep_forms(variant: str, engines: tuple[str, ...]):
     """(label, Scenario fields) of the forms a sweep or tracking run uses: each engine, and for
-    the IMD on MuJoCo both forms: the shipped file (damper) and the hard frictionloss IMD under
-    RK4."""
+    the IMD on MuJoCo both hard forms: the shipped file (its contact pair) and the frictionloss
+    IMD under RK4."""
     for engine in engines:
         yield engine, {"engine": engine}
         if engine == "mujoco" and variant == "imd":
@@ -636,32 +649,50 @@ def claims(
 
 
 def forms_table(results: dict, checks: list[dict], trajectories: dict) -> dict:
-    """Tree vs free-body vs standalone: stage-2 errors, Fig 4.3 agreement, constraint quality."""
+    """Tree vs free-body vs standalone: stage-2 errors, Fig 4.3 agreement (steady speed, and the
+    tilt over the spiral-out's first 10 s relative to A), constraint quality. The soft IMD
+    damper's row is measured only: no check depends on it."""
     rows = []
     for label, prefix, scen in (
-        ("tree (ball_yaw.xml)", "instant_ball_yaw_", "fig4_3/ball_yaw/mujoco"),
+        ("tree (ballbot.xml)", "instant_ball_yaw_", "fig4_3/ball_yaw/mujoco"),
         (
             "free-body (ballbot_freebody.xml)",
             "instant_ball_yaw_freebody_",
             "fig4_3/ball_yaw/mujoco-freebody",
         ),
-        ("tree IMD, frictionloss + RK4", "instant_imd_", "fig4_3/imd/mujoco-frictionloss"),
-        ("tree IMD, damper (ballbot_imd.xml)", None, "fig4_3/imd/mujoco"),
-        ("free-body IMD, damper (ballbot_freebody_imd.xml)", None, "fig4_3/imd/mujoco-freebody"),
+        ("tree IMD, contact pair (ballbot_imd.xml)", "instant_imd_", "fig4_3/imd/mujoco"),
+        (
+            "tree IMD, frictionloss + RK4",
+            "instant_imd_frictionloss_",
+            "fig4_3/imd/mujoco-frictionloss",
+        ),
+        (
+            "free-body IMD, damper kv = 3 (ballbot_freebody_imd.xml)",
+            None,
+            "fig4_3/imd/mujoco-freebody",
+        ),
+        (
+            "tree IMD, soft damper kv = 5 (the 0.3.0 file; measured, not checked)",
+            None,
+            "fig4_3/imd/mujoco-damper",
+        ),
     ):
-        inst = [
-            c
-            for c in checks
-            if prefix
-            and c["id"].startswith(prefix)
-            and (prefix.endswith("freebody_") or "freebody" not in c["id"])
-        ]
+        inst = [c for c in checks if prefix and c["id"].startswith(prefix)
+                and c["id"].removeprefix(prefix) in INSTANT_KEYS]  # fmt: skip
         r = results.get(scen, {})
+        if not r:
+            continue  # a level or engine set without this form
         variant = scen.split("/")[1]
         a, b = _steady(results, f"fig4_3/{variant}/standalone"), _steady(results, scen)
+        amplitude = math.radians(r["scenario"]["amplitude_deg"]) if r.get("scenario") else None
+        standalone = results.get(f"fig4_3/{variant}/standalone", {})
+        transient = tilt_difference(standalone, r, HORIZON_S) / amplitude if amplitude else None
         rows.append(
             {
                 "form": label,
+                "fig4_3_transient_over_A": transient
+                if transient is not None and math.isfinite(transient)
+                else None,
                 "instantaneous_max_relative_error": max(
                     (c["details"]["max_relative_error"] for c in inst), default=None
                 ),

@@ -22,8 +22,8 @@ Tolerances, with their reasons:
   O(1 − d_min) relative) and what the extrapolation in dt leaves (O(dt²)). Measured on the
   thesis parameters: 1.3e-7 (tree form), 9e-5 in A and 5.3e-4 in B (free-body form, its soft
   equality); LINEAR_MJ_TOL = 2e-3 relative to the largest entry. A 1 % longer l in the twin
-  gives 1.1e-2 in A. The IMD's damper (kv) and frictionloss forms agree alike at rest: their
-  difference from a hard IMD is in the relative yaw, which the chart keeps at zero.
+  gives 1.1e-2 in A. The IMD's two hard forms, the files' contact pair and the frictionloss dof,
+  are both checked; at rest they hold the relative yaw, which the chart keeps at zero.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ import mujoco
 import numpy as np
 from scipy.linalg import logm
 
-from ballbot.mjcf import build_model, state_map
+from ballbot.mjcf import FILE_IMD, build_model, state_map
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import linear as L
 
@@ -51,7 +51,7 @@ def _tangent(model, qpos_a, qpos_b, h) -> np.ndarray:
     return dq
 
 
-def mujoco_linearization(params: BallbotParams, variant: str, imd: str = "damper",
+def mujoco_linearization(params: BallbotParams, variant: str, imd: str | None = None,
                          form: str = "tree", chart_params: BallbotParams | None = None,
                          ) -> tuple[np.ndarray, np.ndarray, dict]:  # fmt: skip
     """(A, B, details) of the MJCF twin built with ``params`` about upright rest in the
@@ -133,13 +133,13 @@ def _eig_worst(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(ea - eb))) / max(float(np.max(np.abs(eb))), 1e-12)
 
 
-#: (variant, MJCF form, IMD form) of the MuJoCo side
+#: (variant, MJCF form, IMD form; None: the file's) of the MuJoCo side
 FORMS_6 = (
-    ("ball_yaw", "tree", "damper"),
-    ("imd", "tree", "damper"),
+    ("ball_yaw", "tree", None),
+    ("imd", "tree", None),
     ("imd", "tree", "frictionloss"),
-    ("ball_yaw", "freebody", "damper"),
-    ("imd", "freebody", "damper"),
+    ("ball_yaw", "freebody", None),
+    ("imd", "freebody", None),
 )
 
 
@@ -168,7 +168,7 @@ def stage6_linearization(params: BallbotParams | None = None,
     for variant, form, imd in FORMS_6:
         lin = lins[variant]
         A3, B3, details = mujoco_linearization(twin, variant, imd, form, chart_params=params)
-        label = f"{variant} ({form}" + (f", {imd})" if variant == "imd" else ")")
+        label = f"{variant} ({form}" + (f", {imd or FILE_IMD[form]})" if variant == "imd" else ")")
         form = form if (variant, imd) != ("imd", "frictionloss") else "tree_frictionloss"
         for what, got, want in (("A", A3, lin.A), ("B", B3, lin.B)):
             out.append(check(

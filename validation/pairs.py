@@ -48,15 +48,24 @@ BALL_YAW_YAW_FLOOR = 1e-6
 
 def form_of(scenario: dict) -> str:
     """The engine-and-form label of a scenario (as in its name): standalone, mujoco,
-    mujoco-freebody, mujoco-frictionloss (mjx likewise)."""
+    mujoco-freebody, mujoco-frictionloss, mujoco-damper (mjx likewise)."""
     if scenario["engine"] == "standalone":
         return "standalone"
     label = scenario["engine"]
     if scenario.get("mujoco_form") == "freebody":
         label += "-freebody"
-    if scenario.get("mujoco_imd") == "frictionloss":
-        label += "-frictionloss"
+    if scenario.get("mujoco_imd"):  # not the file's own
+        label += "-" + scenario["mujoco_imd"]
     return label
+
+
+#: forms that are measured and shown, never checked: the soft IMD damper of the 0.3.0 files,
+#: kept so that a user sees what a soft IMD costs (the report's forms section, ballbot accuracy)
+MEASURED_ONLY = ("-damper",)
+
+
+def measured_only(form: str) -> bool:
+    return form.endswith(MEASURED_ONLY)
 
 
 def groups(results: dict) -> dict[str, dict[str, dict]]:
@@ -69,7 +78,7 @@ def groups(results: dict) -> dict[str, dict[str, dict]]:
             continue
         form = form_of(sc)
         parts = name.split("/")
-        if form not in parts:
+        if form not in parts or measured_only(form):
             continue  # a single-engine scenario (its name has no form segment)
         case = "/".join(p for p in parts if p != form)
         out.setdefault(case, {})[form] = r
@@ -102,18 +111,11 @@ def tolerance(scenario: dict, quantity: str, yaw_rate: float) -> tuple[float, st
     else:
         tol = 10 * (1 - D_MIN)
         why = "the contact softness, 1e-4 relative, accumulated in the closed loop (×10)"
-    damper = variant == "imd" and scenario.get("mujoco_imd", "damper") == "damper"
     if variant == "imd":
         why += (
-            "; the IMD damper's slip τ_bz/kv averages out over a steady period"
-            if damper
-            else "; the hard (frictionloss) IMD"
-        )
-    if damper and quantity == "trajectory":
-        why += (
-            "; not widened for the shipped damper's transient: during a spiral-out the body's yaw "
-            "lags a hard IMD by I_bz Δψ̇/kv (mjcf/README.md), so a failure here is the shipped "
-            "file's (the frictionloss form of the same case shows what the model gives)"
+            "; the hard frictionloss IMD"
+            if scenario.get("mujoco_imd") == "frictionloss"
+            else "; the files' IMD contact pair, a hard constraint"
         )
     if quantity in ("attitude_error_rms", "trajectory") and abs(yaw_rate) > 0:
         dt = scenario.get("mujoco_timestep") or _scene_timestep(
@@ -157,7 +159,7 @@ def _not_steady(cid, name, reason, details) -> dict:
     }
 
 
-def _tilt_difference(a: dict, b: dict, horizon: float) -> float:
+def tilt_difference(a: dict, b: dict, horizon: float) -> float:
     """Largest |θ_b − θ_a| (rad) over the first ``horizon`` seconds of two results' series."""
     sa, sb = a.get("series", {}), b.get("series", {})
     if "theta_x" not in sa or "theta_x" not in sb:
@@ -228,7 +230,7 @@ def pair_checks(results: dict) -> list[dict]:
                 yaw = a["yaw_rate_radps"] if a else 0.0
                 tol, reason = tolerance(sc, "trajectory", yaw)
                 amplitude = math.radians(sc["amplitude_deg"])
-                d = _tilt_difference(a_res, b_res, HORIZON_S) / amplitude
+                d = tilt_difference(a_res, b_res, HORIZON_S) / amplitude
                 out.append(
                     check(
                         _cid(case, form, "trajectory"),

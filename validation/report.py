@@ -336,6 +336,7 @@ def _tables(m: dict) -> list[tuple[str, str, list[str], list[list[str]]]]:
                 _fmt(r["instantaneous_max_relative_error"]),
                 _fmt(r["kappa_max"]),
                 _fmt(r["fig4_3_speed_relative_difference"]),
+                _fmt(r.get("fig4_3_transient_over_A")),
                 _fmt(q.get("joint_gap")),
                 _fmt(q.get("slip_speed")),
                 _fmt(q.get("ball_yaw_rate")),
@@ -348,6 +349,7 @@ def _tables(m: dict) -> list[tuple[str, str, list[str], list[list[str]]]]:
         forms.append(
             [
                 "tree − free-body after 10 s of Fig 4.3",
+                "–",
                 "–",
                 "–",
                 "–",
@@ -456,6 +458,7 @@ def _tables(m: dict) -> list[tuple[str, str, list[str], list[list[str]]]]:
                 "stage-2 max rel. error",
                 "κ max",
                 "Fig 4.3 speed rel. diff.",
+                "Fig 4.3 tilt diff. over 10 s / A",
                 "joint gap (m)",
                 "slip (m/s)",
                 "ball yaw (rad/s)",

@@ -73,7 +73,7 @@ class Scenario:
     twin_params: dict = field(default_factory=dict)
     sample_rate: float = 100.0
     mujoco_integrator: str | None = None
-    mujoco_imd: str = "damper"
+    mujoco_imd: str | None = None  # None: the file's (ballbot.mjcf.builder.FILE_IMD)
     mujoco_timestep: float | None = None
     mujoco_form: str = "tree"
     mujoco_option_set: str = "scene"  # "defaults": MuJoCo's options instead of the scene file's

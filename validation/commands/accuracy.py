@@ -22,7 +22,8 @@ from .common import (
 def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "accuracy",
-        help="the MJCF twin under Euler/implicitfast/RK4 x 1/2/5 ms x scene/MuJoCo-default options",
+        help="the MJCF twin under Euler/implicitfast/RK4 x 1/2/5/10 ms x scene/MuJoCo-default "
+        "options (the IMD also as the soft damper)",
         description="Run one thesis scenario (default Fig 4.3: A = 10 deg, T = 5 s, 3D ID, "
         "60 s) on the standalone model and on the MJCF twin under every integrator, time step "
         "and option set (the scene file's, or MuJoCo's defaults as <include> and MjSpec.attach "
@@ -46,7 +47,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         type=positive,
         default=None,
         metavar="S",
-        help="only these time steps (repeat the flag; default: 0.001, 0.002 and 0.005)",
+        help="only these time steps (repeat the flag; default: 0.001, 0.002, 0.005 and 0.01)",
     )
     add_scenario_flags(p)
     p.set_defaults(func=run)

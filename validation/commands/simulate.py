@@ -315,8 +315,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--imd",
         choices=IMD_FORMS,
         default=None,
-        help="MuJoCo form of the IMD constraint (engine mujoco, variant imd): damper (the XML "
-        "file's, default) or frictionloss (a hard dof constraint set from Python)",
+        help="MuJoCo form of the IMD constraint (engine mujoco, variant imd; default: the "
+        "file's): pair (ballbot_imd.xml's contact pair, hard), frictionloss (a hard dof "
+        "constraint set from Python, tree form) or damper (the soft kv = 5 damper: "
+        "ballbot_freebody_imd.xml's, and the tree file's before 0.4.0)",
     )
     sim.add_argument(
         "--form",
@@ -404,7 +406,7 @@ def make_simulator(args, params, model, controller, reference):
             timestep=args.timestep,
             integrator=args.integrator,
             option_set=args.option_set or ("mjx" if mjx else "scene"),
-            imd=args.imd or "damper",
+            imd=args.imd,
             form=args.form or "tree",
             sample_rate=args.sample_rate,
             fall_tilt_deg=args.fall_tilt,
