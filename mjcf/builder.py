@@ -16,8 +16,9 @@ Three forms of the IMD constraint 4 (relative yaw about body z held at zero), do
   joint acts on all three axes, so it cannot be written in the file): the pair's cross-check.
 * ``imd="damper"`` (``ballbot_freebody_imd.xml``'s, and the tree file's before 0.4.0, kept to
   measure what a soft IMD costs): a ``general`` actuator with bias −kv·(ω_b − ω_r)·z_b,
-  kv = 5 N m s/rad; it slips by τ_bz / kv, which averages out on a steady circle but not over a
-  spiral-out. The free-body file keeps it: between two free bodies the pair's normal and sliding
+  kv = 5 N m s/rad as built here (the 0.3.0 tree file's), 3 in the free-body file; it slips
+  by τ_bz / kv, which averages out on a steady circle but not over a spiral-out. The free-body
+  file keeps it: between two free bodies the pair's normal and sliding
   rows are live and duplicate the joint equality's (docs/mjcf.md measures what that costs).
 """
 

@@ -235,3 +235,24 @@ def test_the_readme_attach_snippet_runs_as_printed(monkeypatch):
     assert model.opt.integrator == INTEGRATORS["RK4"] and model.opt.cone == 1
     assert model.nu == 5 and model.body("imd/robot").id > 0
     assert model.pair("imd/ballbot_imd").id == 0  # the IMD constraint came with its robot
+
+
+@pytest.mark.parametrize("setting", SETTINGS)
+def test_the_imd_pair_touches_at_the_ball_centre_along_body_z(setting):
+    """The IMD's contact pair (ballbot_imd.xml) is a constraint on the relative spin alone only
+    if its contact point is the ball centre and its normal is body z (README.md, "Constraint 4"):
+    checked in the home pose and tilted, for every way of loading the file."""
+    model = model_for("ballbot_imd.xml", setting)
+    data = mujoco.MjData(model)
+    if model.nkey:
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+    robot, ball = _ids(model, "robot")[0], _ids(model, "ball")[0]
+    pair = [g for g in range(model.ngeom) if model.geom(g).name.endswith("ballbot_imd_robot")]
+    rotation = model.jnt_qposadr[model.body_jntadr[robot]]
+    for tilt in (0.0, 0.4):
+        data.qpos[rotation : rotation + 4] = [math.cos(tilt / 2), math.sin(tilt / 2), 0, 0]
+        mujoco.mj_forward(model, data)
+        (c,) = [c for c in data.contact[: data.ncon] if c.geom2 in pair or c.geom1 in pair]
+        assert c.dist == pytest.approx(-2e-4, abs=1e-12) and c.dim == 4
+        assert np.allclose(c.pos, data.xpos[ball], atol=1e-12)
+        assert np.allclose(c.frame[:3], data.xmat[robot].reshape(3, 3)[:, 2], atol=1e-12)

@@ -25,27 +25,42 @@ SCENES = ("scene.xml", "scene_imd.xml", "scene_freebody.xml", "scene_freebody_im
 MJX_SCENES = ("scene_mjx.xml", "scene_imd_mjx.xml")
 
 
-def _start(model, nudge=0.0):
+def _start(model, nudge=0.0, relative_yaw=0.0):
+    """The home pose with a tilt rate ``nudge`` and a relative yaw rate (ω_b − ω_r)·z_b, which
+    the IMD's contact pair (ballbot_imd.xml) forbids (rad/s)."""
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
-    if nudge:
-        data.qvel[model.joint("robot_rot").dofadr[0]] = nudge
+    if nudge or relative_yaw:  # the tree form's robot_rot (the free-body scenes start at rest)
+        dof = model.joint("robot_rot").dofadr[0]
+        data.qvel[dof] = nudge
+        data.qvel[dof + 2] = relative_yaw
     mujoco.mj_forward(model, data)
     return data
 
 
 def _rollout(model, data, ctrls):
-    """float32 MJX: jit(scan(mjx.step)); returns qpos and the robot's z axis per step."""
+    """float32 MJX: jit(scan(mjx.step)); returns qpos, qvel and the robot's z axis per step."""
     mx, dx = mjx.put_model(model), mjx.put_data(model, data)
     robot = model.body("robot").id
 
     def body(dx, u):
         dx = mjx.step(mx, dx.replace(ctrl=u))
-        return dx, (dx.qpos, dx.xmat[robot, :, 2])
+        return dx, (dx.qpos, dx.qvel, dx.xmat[robot, :, 2])
 
     run = jax.jit(lambda dx, us: jax.lax.scan(body, dx, us)[1])
-    qpos, z_axis = run(dx, jnp.asarray(ctrls, dtype=jnp.float32))
-    return np.asarray(qpos), np.asarray(z_axis)
+    qpos, qvel, z_axis = run(dx, jnp.asarray(ctrls, dtype=jnp.float32))
+    return np.asarray(qpos), np.asarray(qvel), np.asarray(z_axis)
+
+
+def _cpu_relative_yaw(model, data, steps=10):
+    """CPU MuJoCo's relative yaw rate over the first ``steps`` steps from ``data`` (zero ctrl)."""
+    cpu = mujoco.MjData(model)
+    cpu.qpos[:], cpu.qvel[:] = data.qpos, data.qvel
+    out = []
+    for _ in range(steps):
+        mujoco.mj_step(model, cpu)
+        out.append(cpu.qvel[model.joint("robot_rot").dofadr[0] + 2])
+    return np.array(out)
 
 
 def test_jax_runs_in_float32_here():
@@ -64,15 +79,25 @@ def test_every_scene_goes_into_mjx(scene):
 @pytest.mark.parametrize("scene", MJX_SCENES)
 def test_mjx_scene_falls_and_runs_random_controls_without_nan(scene):
     """A 3 s passive fall from a 0.3 rad/s nudge (the robot ends on the floor) and 3 s of
-    ±5 N m random controls held 10 ms, in one float32 rollout."""
+    ±5 N m random controls held 10 ms, in one float32 rollout. The IMD scene starts with a
+    1 rad/s relative yaw as well: its contact pair is a constraint in MJX too (MJX supports the
+    condim-4 sphere pair), and removes it as CPU MuJoCo does (0.375 rad/s after one step,
+    5.5e-5 after ten, measured on both); without the pair it would persist."""
     model = mujoco.MjModel.from_xml_path(str(MJCF / scene))
     n = round(3.0 / model.opt.timestep)
     hold = round(0.01 / model.opt.timestep)
     rng = np.random.default_rng(0)
     random = np.repeat(rng.uniform(-5, 5, size=(n // hold, model.nu)), hold, axis=0)
     ctrls = np.concatenate([np.zeros((n, model.nu)), random])
-    qpos, z_axis = _rollout(model, _start(model, nudge=0.3), ctrls)
+    imd = "imd" in scene
+    start = _start(model, nudge=0.3, relative_yaw=1.0 if imd else 0.0)
+    qpos, qvel, z_axis = _rollout(model, start, ctrls)
     assert np.all(np.isfinite(qpos))
+    if imd:
+        expected = _cpu_relative_yaw(model, start)
+        assert abs(expected[0]) < 0.5 and abs(expected[-1]) < 1e-3
+        dz = model.joint("robot_rot").dofadr[0] + 2
+        assert np.allclose(qvel[:10, dz], expected, rtol=1e-3, atol=1e-5)  # float32
     tilt_after_fall = np.degrees(np.arccos(np.clip(z_axis[n - 1, 2], -1, 1)))
     assert tilt_after_fall > 80.0  # lying on its body
     assert np.max(qpos[:, 2]) < 0.1  # ball_z: never launched
@@ -87,58 +112,18 @@ def test_warp_steps_the_mjx_scenes_on_the_cpu():
     with wp.ScopedDevice("cpu"):
         for scene in MJX_SCENES:
             model = mujoco.MjModel.from_xml_path(str(MJCF / scene))
+            imd = "imd" in scene  # with a relative yaw its pair must remove (MJX test above)
+            start = _start(model, nudge=0.3, relative_yaw=1.0 if imd else 0.0)
             m = mjw.put_model(model)
-            d = mjw.put_data(model, _start(model, nudge=0.3))
+            d = mjw.put_data(model, start)
+            dz = model.joint("robot_rot").dofadr[0] + 2
+            relative_yaw = []
             for _ in range(50):
                 mjw.step(m, d)
+                relative_yaw.append(float(d.qvel.numpy()[0, dz]))
+            if imd:
+                expected = _cpu_relative_yaw(model, start)
+                assert np.allclose(relative_yaw[:10], expected, rtol=1e-3, atol=1e-5)
             qpos = d.qpos.numpy()
             assert qpos.shape == (1, model.nq) and np.all(np.isfinite(qpos))
             assert float(d.time.numpy()[0]) == pytest.approx(50 * model.opt.timestep, rel=1e-5)
-
-
-def _relative_yaw_start(model):
-    """Upright at rest but for a 1 rad/s relative yaw rate (ω_b − ω_r)·z_b, which the IMD's
-    contact pair (ballbot_imd.xml) forbids."""
-    data = _start(model)
-    dz = model.joint("robot_rot").dofadr[0] + 2
-    data.qvel[dz] = 1.0
-    mujoco.mj_forward(model, data)
-    return data, dz
-
-
-def test_the_imd_pair_holds_in_mjx_and_warp_as_on_the_cpu():
-    """The IMD's contact pair is a constraint in MJX and Warp too (both support its condim-4
-    sphere pair): a 1 rad/s relative yaw is removed within 10 steps, as CPU MuJoCo removes it
-    (measured 0.375 rad/s after one step and 5.5e-5 after ten on all three); without the pair
-    it would persist (nothing else acts on that dof)."""
-    import mujoco_warp as mjw
-    import warp as wp
-
-    model = mujoco.MjModel.from_xml_path(str(MJCF / "scene_imd_mjx.xml"))
-    data, dz = _relative_yaw_start(model)
-    cpu = mujoco.MjData(model)
-    cpu.qpos[:], cpu.qvel[:] = data.qpos, data.qvel
-    expected = []
-    for _ in range(10):
-        mujoco.mj_step(model, cpu)
-        expected.append(cpu.qvel[dz])
-    assert abs(expected[0]) < 0.5 and abs(expected[-1]) < 1e-3
-
-    mx, dx = mjx.put_model(model), mjx.put_data(model, data)
-
-    def body(dx, _):
-        dx = mjx.step(mx, dx)
-        return dx, dx.qvel[dz]
-
-    got = np.asarray(jax.jit(lambda dx: jax.lax.scan(body, dx, None, length=10)[1])(dx))
-    assert np.allclose(got, expected, rtol=1e-3, atol=1e-5)  # float32
-
-    wp.config.quiet = True
-    wp.init()
-    with wp.ScopedDevice("cpu"):
-        m, d = mjw.put_model(model), mjw.put_data(model, data)
-        warp = []
-        for _ in range(10):
-            mjw.step(m, d)
-            warp.append(float(d.qvel.numpy()[0, dz]))
-    assert np.allclose(warp, expected, rtol=1e-3, atol=1e-5)

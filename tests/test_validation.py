@@ -295,3 +295,23 @@ def test_a_wrong_yaw_inertia_fails_stage_2_in_the_states_that_see_it():
     for cid in ("instant_imd_wdot_r", "instant_imd_F_r", "instant_imd_frictionloss_wdot_r",
                 "instant_imd_frictionloss_F_r"):  # fmt: skip
         assert not checks[cid]["passed"], cid
+
+
+@pytest.mark.parametrize("order", [0.9, 1.1])
+def test_stage_5_passes_an_order_within_a_quarter_of_one_on_either_side(monkeypatch, order):
+    """Stage 5 compares |fitted order − 1| with 0.25: an order of 0.9 or 1.1 passes, 0.6 fails.
+    A signed comparison would fail every order below 1 (a negative measure fails), which the
+    correct twin's orders (measured 1.007 and 1.010) would not show."""
+    import ballbot.validation.checks as C
+
+    def stage5(p):  # the standalone tilt at 0, MuJoCo's off by dt**p
+        monkeypatch.setattr(C, "_reference", lambda m, x0, tau, h: (np.zeros(2), None, 0.0))
+        monkeypatch.setattr(
+            C, "_open_loop", lambda twin, v, imd, i, dt, *a: (np.array([dt**p, 0.0]), None, 0.0)
+        )
+        return C.stage5_convergence(Twin(), timesteps=(2e-3, 1e-3, 5e-4))
+
+    checks = stage5(order)
+    assert [c["details"]["order"] for c in checks] == pytest.approx([order, order])
+    assert all(c["passed"] for c in checks)
+    assert not any(c["passed"] for c in stage5(0.6))

@@ -259,11 +259,25 @@ CATALOGUE: list[Mutant] = [
        '<geom condim="4" friction="2 1 0"/>', '<geom condim="3" friction="2 1 0"/>',
        "the ball's contact without torsional friction: constraint 3 (no ball yaw) is gone",
        [CHECKS]),
+    _m("mjcf-imd-pair-apart", "mjcf", "mjcf/ballbot_imd.xml",
+       '<geom name="ballbot_imd_robot" class="ballbot_imd" size="0.0011" pos="0 0 -0.689"/>',
+       '<geom name="ballbot_imd_robot" class="ballbot_imd" size="0.0011" pos="0 0 -0.688"/>',
+       "the IMD pair's robot sphere 2 mm above the ball centre in the shipped file: the spheres "
+       "no longer touch, so a pure-MJCF user's constraint 4 is gone (the harness builds the "
+       "sphere's place from the parameters, so the file's own tests must catch it)",
+       ["tests/test_mjcf_asset.py::test_the_imd_pair_touches_at_the_ball_centre_along_body_z",
+        "tests/test_mjcf.py::test_thesis_parameters_rebuild_the_shipped_file"]),
+    _m("mjcf-imd-pair-weak-spin", "mjcf", "mjcf/ballbot_imd.xml",
+       'condim="4" friction="1 1 1 0 0" solref="-30 -100"',
+       'condim="4" friction="1 1 1e-4 0 0" solref="-30 -100"',
+       "the IMD pair's torsional coefficient 1e-4 m: it holds ~0.1 N m and the relative yaw "
+       "slips under the torques the checks apply", [CHECKS]),
     # -- the checks (killed by the teeth tests) -------------------------------------------------
     _m("stage5-order-signed", "checks", "validation/checks.py",
        "                abs(slope - 1.0),", "                slope - 1.0,",
-       "stage 5 compares the fitted order signed: an order that does not converge passes",
-       [f"{T_VAL}::test_two_percent_heavier_body_fails_the_relevant_checks",
+       "stage 5 compares the fitted order signed: every order below 1 fails, however close",
+       [f"{T_VAL}::test_stage_5_passes_an_order_within_a_quarter_of_one_on_either_side",
+        f"{T_VAL}::test_two_percent_heavier_body_fails_the_relevant_checks",
         f"{T_VAL}::test_correct_twin_passes_every_check"]),
     _m("stage1-error-signed", "checks", "validation/checks.py",
        "np.max(np.abs(y - x) / np.maximum(1.0, np.abs(x)))",

@@ -52,8 +52,8 @@ PUSH_MAX_NS = 1000.0
 TILT_MAX_DEG = 59.0  # the fall is at 60°
 ROUNDS = {"quick": 6, "default": 9, "full": 12}
 #: stage 7's allowance for the engines' difference beyond the bisection's resolution: the
-#: contact's softness (1e-4 relative, stage 2) and the IMD damper's yaw slip move a recovery
-#: boundary by far less than this; measured differences are given in the report
+#: contact's softness (1e-4 relative, stage 2; the IMD's contact pair is as hard) moves a
+#: recovery boundary by far less than this; measured differences are given in the report
 THRESHOLD_REL = 0.02
 #: the peak torque sits where the spiral-out starts and ends; the engines' steps (RK45 against
 #: a 1 ms zero-order hold) and the contact's softness move it: measured ≤ 0.3 % (the IMD's PD)
@@ -281,7 +281,7 @@ def _checks(row: dict, rounds: int, tops: dict | None = None) -> list[dict]:
                 tol,
                 f"two bisection steps ({width:.3g} {unit} each: either boundary may fall anywhere "
                 f"in its last bracket) + {THRESHOLD_REL:.0%} of the threshold for the engines' "
-                "difference (contact softness, the IMD damper's slip)",
+                "difference (contact softness)",
                 {"standalone": a["threshold"], "mujoco": b["threshold"], "unit": unit},
             )
         )
