@@ -523,3 +523,52 @@ def test_a_fifo_or_device_as_an_input_is_refused_at_once(tmp_path, capsys):
         with pytest.raises(SystemExit) as info:
             main(argv)
         assert info.value.code == 2 and "not a regular file" in capsys.readouterr().err
+
+
+def test_an_output_folder_of_this_tools_is_replaced_and_a_changed_one_is_not(tmp_path):
+    """A report's ``figures/`` is recorded in the manifest with every file in it, so the next
+    run replaces it (``make report`` twice); a file added to it, or one of its files changed,
+    makes it the user's: refused before anything moves."""
+    from ballbot.validation.staging import OutputConflict, StagedOutput, check_outputs
+
+    out = tmp_path / "report"
+
+    def write(text):
+        with StagedOutput(out) as stage:
+            (stage / "figures").mkdir()
+            (stage / "figures" / "a.png").write_text(text)
+            (stage / "metrics.json").write_text(text)
+
+    write("first")
+    write("second")  # its own folder, unchanged: replaced
+    assert (out / "figures" / "a.png").read_text() == "second"
+    assert sorted(p.name for p in out.iterdir()) == [
+        ".ballbot-outputs.json",
+        "figures",
+        "metrics.json",
+    ]
+    (out / "figures" / "mine.txt").write_text("notes")
+    with pytest.raises(OutputConflict, match="figures"):
+        check_outputs(out, ["figures"])
+    with pytest.raises(OutputConflict):
+        write("third")
+    assert (out / "figures" / "mine.txt").read_text() == "notes"
+    assert (out / "figures" / "a.png").read_text() == "second"
+    (out / "figures" / "mine.txt").unlink()
+    (out / "figures" / "a.png").write_text("edited by hand")
+    with pytest.raises(OutputConflict):
+        write("fourth")
+    assert (out / "figures" / "a.png").read_text() == "edited by hand"
+
+
+def test_validate_refuses_at_once_an_out_that_another_command_is_writing(tmp_path, capsys):
+    """Two reports into one --out do not mix: the second stops before any work (exit 2; no
+    scenario ran, so its cache was never made)."""
+    from ballbot.validation.staging import exclusive
+
+    out = tmp_path / "report"
+    with exclusive(out):
+        with pytest.raises(SystemExit) as info:
+            main(["validate", "--quick", "--quiet", "--out", str(out)])
+    assert info.value.code == 2 and "being written by another" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == [".ballbot-lock"]

@@ -201,6 +201,12 @@ def test_validate_quick_writes_complete_reports(tmp_path):
         rows["speed/Dv0.5/mujoco"]["speed_simulated_mps"],
         rtol=1e-3,
     )
+    # run again into the same --out (``make report`` twice): its own report, figures included,
+    # is replaced, from the cache
+    before = (out / "figures" / figures[0]).stat().st_mtime_ns
+    assert main(["validate", "--quick", "--quiet", "--out", str(out)]) == 0
+    assert (out / "figures" / figures[0]).stat().st_mtime_ns > before
+    assert sorted(p.name for p in (out / "figures").glob("*.png")) == figures
 
 
 def test_validate_exit_status_and_bad_input(tmp_path, capsys, monkeypatch):

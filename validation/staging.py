@@ -3,9 +3,11 @@ place only when every one of them is complete.
 
 Only this tool's own outputs are ever replaced: each output folder keeps a manifest
 (``MANIFEST``) of the files the workbench wrote there, each with its size and modification
-time. A name that the manifest does not list, or whose file has changed since (the user's own
-``attitude.png`` put in its place), or that is a folder (the workbench writes files only), is
-not touched: the command stops with :class:`OutputConflict` and moves nothing.
+time, and of the folders it wrote (a report's ``figures/``) with those of every file in them. A
+name that the manifest does not list, or whose file or folder has changed since (the user's own
+``attitude.png`` put in its place, a file added to ``figures/``), is not touched: the command
+stops with :class:`OutputConflict` and moves nothing. A folder recorded by a manifest of before
+this rule (as ``null``) cannot be proved this tool's and is refused likewise.
 
 The staging folder lies inside the output folder when that exists (so the final renames stay
 on its filesystem: a mount point works, and a read-only parent does not matter), else beside
@@ -39,13 +41,35 @@ class OutputConflict(Exception):
     """An output name is taken by something this tool did not write."""
 
 
-def _fingerprint(path: Path) -> list[int] | None:
-    """[size, mtime_ns] of a regular file (not followed through a symlink), else None."""
+def _fingerprint(path: Path) -> list[int] | dict | None:
+    """[size, mtime_ns] of a regular file (not followed through a symlink); for a folder that
+    holds regular files only, {"folder": {name: [size, mtime_ns]}}; else None."""
     try:
         st = path.lstat()
     except OSError:
         return None
-    return [st.st_size, st.st_mtime_ns] if stat.S_ISREG(st.st_mode) else None
+    if stat.S_ISREG(st.st_mode):
+        return [st.st_size, st.st_mtime_ns]
+    if not stat.S_ISDIR(st.st_mode):
+        return None
+    try:
+        files = {child.name: _fingerprint(child) for child in path.iterdir()}
+    except OSError:
+        return None
+    if any(not isinstance(f, list) for f in files.values()):
+        return None  # a subfolder, link, fifo, …: never written by this tool
+    return {"folder": dict(sorted(files.items()))}
+
+
+def _same(now, recorded) -> bool:
+    """A fingerprint against the manifest's (a list from JSON for a file, a dict for a folder;
+    None: a name of the first manifest format, trusted as a regular file only)."""
+    if recorded is None:
+        return isinstance(now, list)
+    if isinstance(now, dict) and isinstance(recorded, dict):
+        folder = recorded.get("folder")
+        return isinstance(folder, dict) and {k: list(v) for k, v in folder.items()} == now["folder"]
+    return isinstance(now, list) and isinstance(recorded, list) and now == list(recorded)
 
 
 def _manifest(out: Path) -> dict[str, list[int] | None]:
@@ -66,7 +90,7 @@ def _ours(out: Path, name: str, manifest: dict) -> bool:
     if name not in manifest:
         return False
     now = _fingerprint(out / name)
-    return now is not None and (manifest[name] is None or now == list(manifest[name]))
+    return now is not None and _same(now, manifest[name])
 
 
 def check_outputs(out: str | Path, names) -> None:
@@ -79,9 +103,16 @@ def check_outputs(out: str | Path, names) -> None:
     taken = sorted(n for n in names if (out / n).exists() or (out / n).is_symlink())
     foreign = [n for n in taken if not _ours(out, n, manifest)]
     if foreign:
+        older = [n for n in foreign if n in manifest and manifest[n] is None and (out / n).is_dir()]
         raise OutputConflict(
             f"{out} already holds {', '.join(foreign)}, which this tool did not write (or which "
             "has changed since); not replacing it (choose another --out, or move it away)"
+            + (
+                f"; {', '.join(older)}: a folder recorded by an older version without its "
+                "contents, so it cannot be proved this tool's (move it away once)"
+                if older
+                else ""
+            )
         )
 
 
@@ -126,7 +157,10 @@ class StagedOutput:
                 else:
                     manifest = _manifest(self.out)
                     for name in names:
-                        os.replace(self.stage / name, self.out / name)
+                        old = self.out / name
+                        if old.is_dir() and not old.is_symlink():  # ours (checked): into the
+                            os.replace(old, self.stage / f".replaced-{name}")  # stage, removed
+                        os.replace(self.stage / name, old)
                     self._write_manifest(self.out, names, manifest)
         finally:
             shutil.rmtree(self.stage, ignore_errors=True)

@@ -26,7 +26,10 @@ from .figures import figures
 from .linearization import stage6_linearization
 from .pairs import fig3_3_checks, pair_checks
 from .scenarios import load_trajectory, run_all
-from .staging import StagedOutput
+from .staging import StagedOutput, check_outputs, exclusive
+
+#: what a report writes into its --out (staged, renamed into place at the end)
+OUTPUTS = ("figures", "fig4_3.rrd", "metrics.json", "report.md", "report.html")
 
 
 def git_revision() -> str:
@@ -68,7 +71,20 @@ def validate(
     """Run everything and write the reports into ``out``; returns the metrics. The scenarios
     run on ``jobs`` local processes, the Dask cluster at ``scheduler``, or an open ``pool``.
     ``params``: the robot (default Table 3.3), named ``params_name`` in the reports; for
-    another robot the thesis's claims about its own robot are "not applicable"."""
+    another robot the thesis's claims about its own robot are "not applicable".
+
+    An earlier report of this tool in ``out`` is replaced (figures included); a name there
+    that is not this tool's, unchanged, stops it before any work (``OutputConflict``), and so
+    does another command writing into ``out`` (its lock)."""
+    out = Path(out)
+    check_outputs(out, OUTPUTS)
+    with exclusive(out):
+        return _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler, pool,
+                         params, params_name)  # fmt: skip
+
+
+def _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler, pool, params,
+              params_name) -> dict:  # fmt: skip
     t0 = time.perf_counter()
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
     engines = tuple(engines)
