@@ -54,3 +54,17 @@ def bounded(fun, max_nfev: int = 50_000):
         return fun(t, x, *args)
 
     return wrapped
+
+
+def remark(path):
+    """Add ``"marker": "from cache"`` to a cache entry and renew its digest, so that the entry
+    is one the cache accepts (validation/scenarios.py checks the digest): a test can then tell
+    a result read from the cache from a recomputed one."""
+    import json
+
+    from ballbot.validation.scenarios import _digest
+
+    entry = json.loads(path.read_text())
+    entry["marker"] = "from cache"
+    entry["digest"] = _digest(entry)
+    path.write_text(json.dumps(entry))

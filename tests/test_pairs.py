@@ -2,6 +2,7 @@
 that is not steady is compared on its trajectory, and a wrong twin fails at the grid points."""
 
 import copy
+import json
 import math
 
 import pytest
@@ -173,3 +174,94 @@ def test_the_default_reports_shipped_imd_passes_its_spiral_out_transients(tmp_pa
         results[name] = r
     failed = {c["id"] for c in pair_checks(results) if not c["passed"]}
     assert "pair/tracking/imd/id25/A15/mujoco/trajectory" in failed
+
+
+# -- the cache is checked before it is trusted ---------------------------------------------------
+
+_SHORT = Scenario("cache/circle/standalone", period=2.0, t_setup=2.0, settle=2.0, duration=10.0,
+                  sample_rate=20.0)  # fmt: skip
+_OTHER = _SHORT.with_(name="cache/circle/other", amplitude_deg=5.0)
+
+
+def _corrupt(path, how, other):
+    import os
+
+    text = path.read_text()
+    if how == "bad utf-8":
+        path.write_bytes(b"\xff\xfe" + text.encode()[2:])
+    elif how in ("list", "number", "string", "empty object"):
+        path.write_text({"list": "[1, 2]", "number": "5", "string": '"x"', "empty object": "{}"}[how])
+    elif how == "steady 5":
+        entry = json.loads(text)
+        entry["steady"] = 5
+        path.write_text(json.dumps(entry))
+    elif how == "bit flip":
+        entry = json.loads(text)
+        entry["steady"]["speed_mps"] *= 1 + 2**-40
+        path.write_text(json.dumps(entry))
+    elif how == "deep nesting":
+        path.write_text("[" * 100_000 + "]" * 100_000)
+    elif how == "another scenario's":
+        path.write_text(other.read_text())
+    elif how == "truncated":
+        path.write_text(text[: len(text) // 2])
+    elif how == "symlink to /dev/zero":
+        path.unlink()
+        path.symlink_to("/dev/zero")
+    elif how == "fifo":
+        path.unlink()
+        os.mkfifo(path)
+    elif how == "oversized":
+        with path.open("a") as f:
+            f.truncate(17 * 2**20)
+
+
+@pytest.mark.parametrize(
+    "how",
+    ["bad utf-8", "list", "number", "string", "empty object", "steady 5", "bit flip",
+     "deep nesting", "another scenario's", "truncated", "symlink to /dev/zero", "fifo",
+     "oversized"],
+)  # fmt: skip
+def test_a_damaged_cache_entry_is_recomputed_with_a_warning(tmp_path, capsys, how):
+    """Any unreadable, malformed, special, oversized or foreign entry is a cache miss: the run
+    is recomputed, its result is the clean run's, a warning line names the entry, and nothing
+    blocks (a fifo is passed over, not opened for reading). A special file in the entry's place
+    is left as it is (not the tool's to replace): the result is then not cached."""
+    cache = tmp_path / "cache"
+    clean = run_all([_SHORT, _OTHER], cache, jobs=1, quiet=True)
+    path = cache / f"{_SHORT.key()}.json"
+    _corrupt(path, how, cache / f"{_OTHER.key()}.json")
+    capsys.readouterr()
+    again = run_all([_SHORT], cache, jobs=1, quiet=True)[_SHORT.name]
+    err = capsys.readouterr().err
+    assert f"cache entry {path}" in err and "recomputing it" in err
+    assert {k: v for k, v in again.items() if k != "wall_time_s"} == {
+        k: v for k, v in clean[_SHORT.name].items() if k != "wall_time_s"
+    }
+    special = how in ("symlink to /dev/zero", "fifo")
+    assert path.is_symlink() or path.is_fifo() if special else path.is_file()
+    if not special:  # stored again, and now read back clean
+        assert run_all([_SHORT], cache, jobs=1, quiet=True)[_SHORT.name] == again
+        assert "warning" not in capsys.readouterr().err
+
+
+def test_a_kept_trajectory_that_does_not_match_its_entry_is_recomputed(tmp_path, capsys):
+    """A kept trajectory (the report's headline .npz) is checked against the digest its entry
+    recorded: a changed byte makes the entry a miss, recomputed; a missing .npz a plain miss."""
+    from ballbot.validation.scenarios import load_trajectory
+
+    kept = _SHORT.with_(keep_trajectory=True)
+    cache = tmp_path / "cache"
+    first = run_all([kept], cache, jobs=1, quiet=True)[kept.name]
+    npz = cache / f"{kept.key()}.npz"
+    data = bytearray(npz.read_bytes())
+    data[len(data) // 2] ^= 1
+    npz.write_bytes(bytes(data))
+    capsys.readouterr()
+    again = run_all([kept], cache, jobs=1, quiet=True)[kept.name]
+    assert "trajectory that does not match" in capsys.readouterr().err
+    assert again["steady"] == first["steady"]
+    assert len(load_trajectory(kept, cache)) == len(load_trajectory(kept, cache).times) > 0
+    npz.unlink()
+    run_all([kept], cache, jobs=1, quiet=True)
+    assert "warning" not in capsys.readouterr().err and npz.is_file()

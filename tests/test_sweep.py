@@ -17,6 +17,7 @@ import tracemalloc
 from pathlib import Path
 
 import pytest
+from conftest import remark
 
 from ballbot.validation import sweep as sweep_mod
 from ballbot.validation.cli import main
@@ -259,10 +260,10 @@ def test_interrupted_sweep_leaves_valid_lines_and_resumes_from_the_cache(
     assert len(list(cache.glob("*.json"))) == 2
 
     monkeypatch.setattr(sweep_mod, "ProgressBar", original)
-    # mark the cached entries: the resumed sweep must read them, not recompute
+    # mark the cached entries (with their digests renewed, as the cache writes them): the
+    # resumed sweep must read them, not recompute
     for path in cache.glob("*.json"):
-        data = json.loads(path.read_text())
-        path.write_text(json.dumps({**data, "marker": "from cache"}))
+        remark(path)
     assert main(flags) == 0
     s = json.loads((out / "summary.json").read_text())
     assert (s["runs"], s["cached"], s["computed"], s["ok"]) == (4, 2, 2, 4)

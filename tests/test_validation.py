@@ -5,6 +5,7 @@ import re
 
 import numpy as np
 import pytest
+from conftest import remark
 from rerun.chunk import RrdReader
 
 from ballbot.validation import report
@@ -103,10 +104,7 @@ def test_sweep_records_failures_and_resumes_from_its_cache(tmp_path):
         and "m_b must be positive" in results["broken"]["reason"]
     )
     # cached by scenario: a resumed sweep reads the stored result instead of simulating
-    cached = tmp_path / f"{ok.key()}.json"
-    data = json.loads(cached.read_text())
-    data["marker"] = "from cache"
-    cached.write_text(json.dumps(data))
+    remark(tmp_path / f"{ok.key()}.json")  # with its digest renewed, as the cache writes it
     again = run_all([ok], tmp_path, jobs=1, quiet=True)
     assert again["ok"]["marker"] == "from cache"
     # the key ignores the name, follows everything that changes the result

@@ -7,6 +7,15 @@ cores (or on an existing Dask cluster), shows progress, records a failing run wi
 carries on, and caches every result under its scenario's hash, so an interrupted sweep resumes
 where it stopped. :func:`iter_results` yields the results as they complete, for sweeps that
 stream them to disk.
+
+The cache is checked before it is trusted (:func:`read_cached`): an entry is used only if it is
+a regular file of at most ``MAX_CACHE_BYTES`` (read without following a link and without
+blocking: a fifo or device in its place is passed over), holds a JSON object whose digest
+matches its contents, and names this very scenario (its stored key and scenario fields); a kept
+trajectory must match the digest recorded with it. Anything else is a cache miss, recomputed,
+with a one-line warning. The digest catches damage (a bit flip, a truncated or copied entry),
+not a deliberate edit that also recomputes it: the cache is this tool's working data, not a
+signed record.
 """
 
 from __future__ import annotations
@@ -21,6 +30,8 @@ import multiprocessing
 import os
 import signal
 import socket
+import stat
+import sys
 import tempfile
 import time
 import traceback
@@ -34,7 +45,7 @@ import numpy as np
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model.analysis import steady_metrics_for
 from ballbot.model.controllers import Gains, make_controller
-from ballbot.model.fileio import atomic_target
+from ballbot.model.fileio import NotAFileError, atomic_target
 from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator, starting_state
 from ballbot.model.trajectory import Trajectory
@@ -43,8 +54,11 @@ from .entry import no_mujoco_log_file
 from .progress import ProgressBar
 
 # 2: MuJoCo results depend on the MJCF files and MuJoCo; 3: steadiness, tilt series;
-# 4: the LQR, torque limits, initial tilts and pushes; peak torque and final tilt in the result
-CACHE_VERSION = 4
+# 4: the LQR, torque limits, initial tilts and pushes; peak torque and final tilt in the result;
+# 5: entries carry a digest of their contents (and of a kept trajectory's bytes)
+CACHE_VERSION = 5
+MAX_CACHE_BYTES = 16 * 2**20  # a result is ~50 kB (series at 10 Hz)
+MAX_NPZ_BYTES = 512 * 2**20  # a kept 60 s trajectory at 100 Hz is ~2 MB
 SERIES_RATE = 10.0  # Hz of the time series kept in a result (plots)
 
 
@@ -213,13 +227,9 @@ def summarize(s: Scenario, traj: Trajectory) -> dict:
 
 def run_scenario(s: Scenario, cache_dir: Path | None = None) -> dict:
     """Run one scenario (or return its cached result). Never raises for a failing run."""
-    if cache_dir is not None:
-        cached = cache_dir / f"{s.key()}.json"
-        if cached.exists() and (not s.keep_trajectory or cached.with_suffix(".npz").exists()):
-            try:
-                return json.loads(cached.read_text())
-            except (OSError, json.JSONDecodeError):
-                pass  # a damaged cache entry is recomputed
+    cached = read_cached(s, cache_dir)
+    if cached is not None:
+        return cached
     t0 = time.perf_counter()
     try:
         traj = make_simulator(s).run(s.duration, initial_state_of(s))
@@ -236,11 +246,12 @@ def run_scenario(s: Scenario, cache_dir: Path | None = None) -> dict:
     result["key"] = s.key()
     result["wall_time_s"] = time.perf_counter() - t0
     if cache_dir is not None:
-        cache_dir.mkdir(parents=True, exist_ok=True)
+        npz = None
         if traj is not None and s.keep_trajectory:
-            traj.save(cache_dir / f"{s.key()}.npz")
-        with atomic_target(cache_dir / f"{s.key()}.json", tidy=False) as tmp:
-            tmp.write_text(json.dumps(result))
+            with tempfile.TemporaryDirectory(prefix="ballbot-") as tmp:
+                traj.save(Path(tmp) / "t.npz")
+                npz = (Path(tmp) / "t.npz").read_bytes()
+        _store(s, cache_dir, result, npz)
     return result
 
 
@@ -278,26 +289,99 @@ def _compute(s: Scenario) -> tuple[str, dict, bytes | None]:
         return s.name, result, npz.read_bytes() if npz.exists() else None
 
 
-def _cached(s: Scenario, cache_dir: Path | None) -> dict | None:
-    """The cached result of ``s``, or None (missing, damaged, or its .npz missing)."""
+class _Damaged(Exception):
+    """A cache entry that cannot be trusted (the message says why)."""
+
+
+def _digest(entry: dict) -> str:
+    body = {k: v for k, v in entry.items() if k != "digest"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
+
+
+def _read_regular(path: Path, limit: int) -> bytes | None:
+    """The bytes of a regular file of at most ``limit`` bytes (None: there is none), read
+    without following a link and without blocking; anything else raises :class:`_Damaged`."""
+    try:
+        st = path.lstat()
+    except FileNotFoundError:
+        return None
+    if not stat.S_ISREG(st.st_mode):
+        raise _Damaged("is not a regular file")
+    if st.st_size > limit:
+        raise _Damaged(f"has {st.st_size} bytes, more than a result can have ({limit})")
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise _Damaged("is not a regular file")
+        chunks, size = [], 0
+        while chunk := os.read(fd, 1 << 20):
+            chunks.append(chunk)
+            size += len(chunk)
+            if size > limit:
+                raise _Damaged(f"has more than {limit} bytes")
+    finally:
+        os.close(fd)
+    return b"".join(chunks)
+
+
+def read_cached(s: Scenario, cache_dir: Path | None, warn: bool = True) -> dict | None:
+    """The cached result of ``s``, or None: missing (its kept trajectory too), or damaged, which
+    ``warn`` reports on stderr (module docstring)."""
     if cache_dir is None:
         return None
-    cached = cache_dir / f"{s.key()}.json"
-    if not cached.exists() or (s.keep_trajectory and not cached.with_suffix(".npz").exists()):
-        return None
+    path = Path(cache_dir) / f"{s.key()}.json"
     try:
-        return json.loads(cached.read_text())
-    except (OSError, json.JSONDecodeError):
+        data = _read_regular(path, MAX_CACHE_BYTES)
+        if data is None:
+            return None
+        try:
+            entry = json.loads(data.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            raise _Damaged("is not JSON") from None
+        if not isinstance(entry, dict):
+            raise _Damaged("is not a JSON object")
+        if entry.get("digest") != _digest(entry):
+            raise _Damaged("does not match its digest")
+        if entry.get("key") != s.key() or entry.get("scenario") != _plain(asdict(s)):
+            raise _Damaged("is another scenario's")
+        if s.keep_trajectory:
+            npz = _read_regular(path.with_suffix(".npz"), MAX_NPZ_BYTES)
+            if npz is None:
+                return None
+            if hashlib.sha256(npz).hexdigest() != entry.get("npz_sha256"):
+                raise _Damaged("has a trajectory that does not match its digest")
+    except (_Damaged, OSError) as exc:
+        if warn:
+            why = exc if isinstance(exc, _Damaged) else f"cannot be read ({exc.strerror or exc})"
+            print(f"ballbot: warning: cache entry {path} {why}; recomputing it", file=sys.stderr)
         return None
+    entry.pop("digest")
+    entry.pop("npz_sha256", None)
+    return entry
+
+
+def _plain(obj):
+    """``obj`` as JSON gives it back (tuples as lists)."""
+    return json.loads(json.dumps(obj))
 
 
 def _store(s: Scenario, cache_dir: Path, result: dict, npz: bytes | None) -> None:
-    """Cache a result, the .npz first: the JSON's presence marks a complete entry."""
+    """Cache a result with its digest, the .npz first: the JSON's presence marks a complete
+    entry. A place taken by something that is not a regular file (a fifo, a folder) is left
+    alone: the result is not cached (said on stderr)."""
+    entry = _plain(result)
     if npz is not None:
-        with atomic_target(cache_dir / f"{s.key()}.npz", tidy=False) as tmp:
-            tmp.write_bytes(npz)
-    with atomic_target(cache_dir / f"{s.key()}.json", tidy=False) as tmp:
-        tmp.write_text(json.dumps(result))
+        entry["npz_sha256"] = hashlib.sha256(npz).hexdigest()
+    entry["digest"] = _digest(entry)
+    try:
+        Path(cache_dir).mkdir(parents=True, exist_ok=True)
+        if npz is not None:
+            with atomic_target(Path(cache_dir) / f"{s.key()}.npz", tidy=False) as tmp:
+                tmp.write_bytes(npz)
+        with atomic_target(Path(cache_dir) / f"{s.key()}.json", tidy=False) as tmp:
+            tmp.write_text(json.dumps(entry))
+    except NotAFileError as exc:
+        print(f"ballbot: warning: not caching {s.name}: {exc}", file=sys.stderr)
 
 
 def _not_run(s: Scenario, exc: BaseException) -> dict:
@@ -537,7 +621,7 @@ def iter_results(
     try:
         todo = []
         for s in scenarios:
-            cached = _cached(s, cache_dir)
+            cached = read_cached(s, cache_dir)
             if cached is None:
                 todo.append(s)
             else:
