@@ -11,7 +11,7 @@
   Actuators: ctrl u = (tau_x, tau_y) (N m, in the robot frame B) on robot_rot act +R_b u on the
   robot and -R_b u on the ball (thesis (3.50), (3.49)). Unlimited: the thesis states no limits.
   The body's yaw relative to the ball about body z is not actuated and not allowed to slip
-  (thesis constraint 4, (3.45)): the damper imd_damper holds it (see below and README.md).
+  (thesis constraint 4, (3.45)): the contact pair ballbot_imd holds it (see below and README.md).
 
   Drop-in asset: this file sets nothing global (no compiler, option, size or keyframe) and every
   name it defines besides the documented bodies, joints, actuators and sensors starts with
@@ -149,7 +149,8 @@
          its torsional one, the relative spin about body z, a hard velocity constraint solved
          with the other contacts. Its normal force is constant and does no work; the torque it
          can hold is the torsional coefficient (1 m) times that force (about 1e3 N m). README.md
-         derives the parameters and what they need of the cone and the solver. -->
+         ("Constraint 4") gives the parameters' reasons and what they need of the cone and the
+         solver. -->
     <pair name="ballbot_imd" class="ballbot" geom1="ballbot_imd_ball" geom2="ballbot_imd_robot"
           condim="4" friction="1 1 1 0 0" solref="-30 -100" solreffriction="0.002 1"
           solimp="0.9999 0.9999 0.001 0.5 2" margin="0" gap="0"/>

@@ -5,7 +5,8 @@
 
   <!-- Rolling without slip and the ball's yaw are contact constraints (ballbot_imd.xml): the
        elliptic friction cone, a large impratio and noslip iterations make them near-hard. RK4 at
-       1 ms tracks the thesis model to ~2e-4 in steady speed. What other options do (MuJoCo's
+       1 ms tracks the thesis model to ~5e-5 in steady speed (Fig 4.3; the IMD held by the robot
+       file's contact pair). What other options do (MuJoCo's
        defaults, which MjSpec.attach keeps) is tabulated in README.md. -->
   <option timestep="0.001" integrator="RK4" cone="elliptic" impratio="100" solver="Newton"
           iterations="100" tolerance="1e-12" noslip_iterations="20" noslip_tolerance="1e-12"/>

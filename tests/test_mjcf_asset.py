@@ -256,3 +256,19 @@ def test_the_imd_pair_touches_at_the_ball_centre_along_body_z(setting):
         assert c.dist == pytest.approx(-2e-4, abs=1e-12) and c.dim == 4
         assert np.allclose(c.pos, data.xpos[ball], atol=1e-12)
         assert np.allclose(c.frame[:3], data.xmat[robot].reshape(3, 3)[:, 2], atol=1e-12)
+
+
+@pytest.mark.parametrize("scene", ("scene.xml", "scene_imd.xml"))
+def test_the_readme_first_snippet_runs_as_printed(monkeypatch, scene):
+    """The README's first snippet, on the scene it names and on the IMD scene it offers (whose
+    two motors take the first two of its three torques, as its comment says)."""
+    monkeypatch.chdir(MJCF)
+    code = _readme_snippet("mj_resetDataKeyframe")
+    if scene != "scene.xml":
+        code = code.replace('"scene.xml"', f'"{scene}"').replace(
+            "[1.0, 0.0, 0.0]", "[1.0, 0.0]"
+        )
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)
+    data = namespace["data"]
+    assert data.time > 0 and np.all(np.isfinite(data.qacc)) and warnings_of(data) == []
