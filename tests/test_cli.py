@@ -369,13 +369,32 @@ def test_a_users_file_or_folder_in_out_is_never_replaced(tmp_path, capsys):
     assert not list(tmp_path.glob(".*partial*"))
 
 
-def test_a_staging_folder_left_by_a_killed_run_is_cleaned_up(tmp_path):
+def test_a_staging_folder_left_by_a_killed_run_is_cleaned_up_and_a_users_is_not(tmp_path):
+    """A stage of a killed run is removed only with the proof it carries (the marker written at
+    its creation, naming it, and its process gone); folders that merely look like stages, a dead
+    pid in their names, are the user's and kept, with their files."""
+    import json
+    import secrets
+
+    from ballbot.validation.staging import STAGE_MARKER
+
     out = tmp_path / "run"
-    dead = tmp_path / ".run.partial-999999999-abc"  # no such process
+    dead = tmp_path / ".ballbot-partial-999999999-abcd1234"  # no such process
     dead.mkdir()
     (dead / "summary.json").write_text("{}")
+    marker = {"stage": dead.name, "pid": 999999999, "token": secrets.token_hex(16)}
+    (dead / STAGE_MARKER).write_text(json.dumps(marker))
+    users = [tmp_path / ".notes.partial-999999-keep", tmp_path / ".ballbot-partial-999998-mine"]
+    for folder in users:
+        folder.mkdir()
+        (folder / "notes.txt").write_text("mine")
+    other = tmp_path / ".ballbot-partial-999997-copied"  # a marker naming another folder
+    other.mkdir()
+    (other / STAGE_MARKER).write_text(json.dumps({**marker, "stage": dead.name}))
     assert main(["simulate", *FAST, "--quiet", "--out", str(out)]) == 0
     assert not dead.exists()
+    assert all((f / "notes.txt").read_text() == "mine" for f in users) and other.is_dir()
+    assert not (out / STAGE_MARKER).exists()
 
 
 @pytest.mark.parametrize(
@@ -572,3 +591,24 @@ def test_validate_refuses_at_once_an_out_that_another_command_is_writing(tmp_pat
             main(["validate", "--quick", "--quiet", "--out", str(out)])
     assert info.value.code == 2 and "being written by another" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == [".ballbot-lock"]
+
+
+def test_a_users_file_that_looks_like_a_recording_is_not_replaced(tmp_path, capsys):
+    """Ownership is proved by the manifest, not by content: a user's file that begins with a
+    recording's magic bytes is refused by ``rrd --out`` and ``simulate --rrd`` (exit 2, the
+    file as it was); the tool's own recording is replaced."""
+    argv = ["simulate", "--duration", "1", "--quiet", "--out", str(tmp_path / "run")]
+    assert main([*argv, "--rrd", str(tmp_path / "own.rrd")]) == 0
+    mine = tmp_path / "mine.rrd"
+    mine.write_bytes(b"RRF2 my own notes")
+    for cmd in (["rrd", str(tmp_path / "run" / "trajectory.npz"), "--out", str(mine)],
+                [*argv, "--rrd", str(mine)]):  # fmt: skip
+        with pytest.raises(SystemExit) as info:
+            main(cmd)
+        assert info.value.code == 2 and "is not a Rerun recording this tool wrote" in (
+            capsys.readouterr().err
+        )
+        assert mine.read_bytes() == b"RRF2 my own notes"
+    own = tmp_path / "own.rrd"
+    assert main(["rrd", str(tmp_path / "run" / "trajectory.npz"), "--out", str(own)]) == 0
+    assert main(["rrd", str(tmp_path / "run" / "trajectory.npz"), "--out", str(own)]) == 0

@@ -12,7 +12,10 @@ this rule (as ``null``) cannot be proved this tool's and is refused likewise.
 The staging folder lies inside the output folder when that exists (so the final renames stay
 on its filesystem: a mount point works, and a read-only parent does not matter), else beside
 it, renamed into place whole. Its name is short and fixed (``.ballbot-partial-PID-XXXX``), so
-that a long output name still fits; staging folders of killed runs are removed by the next run.
+that a long output name still fits. The staging folder of a killed run is removed by the next
+run only if it is provably this tool's: it holds the marker (``STAGE_MARKER``) written at its
+creation, naming that very folder with a random token, and its process is gone. A name that
+merely looks like a stage (a user's ``.notes.partial-999999-keep/``) is never touched.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import secrets
 import shutil
 import stat
 import tempfile
@@ -35,6 +39,7 @@ except ImportError:  # pragma: no cover - not POSIX: no lock
 
 MANIFEST = ".ballbot-outputs.json"
 STAGE_PREFIX = ".ballbot-partial-"
+STAGE_MARKER = ".ballbot-stage.json"  # inside a staging folder: {"stage": its name, "pid", "token"}
 
 
 class OutputConflict(Exception):
@@ -116,11 +121,31 @@ def check_outputs(out: str | Path, names) -> None:
         )
 
 
+def _stage_owner(folder: Path) -> str | None:
+    """The pid recorded in a staging folder's marker, if the folder is provably one of this
+    tool's stages (a real folder, not a link, whose regular marker file names it); else None."""
+    if folder.is_symlink() or not folder.is_dir():
+        return None
+    marker = folder / STAGE_MARKER
+    try:
+        if not stat.S_ISREG(marker.lstat().st_mode) or marker.lstat().st_size > 4096:
+            return None
+        data = json.loads(marker.read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    if not isinstance(data, dict) or data.get("stage") != folder.name:
+        return None
+    token, pid = data.get("token"), data.get("pid")
+    if not (isinstance(token, str) and len(token) == 32 and isinstance(pid, int)):
+        return None
+    return str(pid)
+
+
 def _remove_stale_stages(folder: Path) -> None:
-    for old in [*folder.glob(f"{STAGE_PREFIX}*"), *folder.glob(".*.partial-*-*")]:
-        tail = old.name.split("partial-", 1)[1]
-        if old.is_dir() and not old.is_symlink() and not alive(tail.split("-")[0]):
-            shutil.rmtree(old, ignore_errors=True)  # left by a killed run
+    for old in folder.glob(f"{STAGE_PREFIX}*"):
+        pid = _stage_owner(old)
+        if pid is not None and not alive(pid):
+            shutil.rmtree(old, ignore_errors=True)  # left by a killed run of this tool
 
 
 class StagedOutput:
@@ -143,12 +168,15 @@ class StagedOutput:
         _remove_stale_stages(home)
         prefix = f"{STAGE_PREFIX}{os.getpid()}-"
         self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=home))
+        marker = {"stage": self.stage.name, "pid": os.getpid(), "token": secrets.token_hex(16)}
+        (self.stage / STAGE_MARKER).write_text(json.dumps(marker))
         return self.stage
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         assert self.stage is not None
         try:
             if exc_type is None:
+                (self.stage / STAGE_MARKER).unlink()
                 names = [item.name for item in sorted(self.stage.iterdir())]
                 check_outputs(self.out, names)
                 if not self.out.exists() and not self.out.is_symlink():
@@ -183,6 +211,23 @@ def claim_outputs(out: str | Path, names, exact: bool = True) -> None:
     for name in names:
         manifest[name] = _fingerprint(out / name) if exact else None
     StagedOutput._write_manifest(out, [], manifest)
+
+
+def owns_file(path: str | Path) -> bool:
+    """Whether ``path`` is a file this tool wrote and nobody changed since: its folder's
+    manifest lists it with its size and time (:func:`claim_file`). Content that merely looks
+    like an output (a Rerun recording's magic bytes) proves nothing. A symlink is judged by
+    the file it leads to (which is what gets replaced)."""
+    path = Path(path).resolve()
+    return _ours(path.parent, path.name, _manifest(path.parent))
+
+
+def claim_file(path: str | Path) -> None:
+    """Record a single file this tool has just written (``--rrd``, ``rrd --out``) in its
+    folder's manifest, so that a later run may replace it (through a symlink: the file it leads
+    to, which is what was written)."""
+    path = Path(path).resolve()
+    claim_outputs(path.parent, [path.name])
 
 
 LOCK = ".ballbot-lock"

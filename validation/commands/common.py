@@ -105,6 +105,23 @@ def require_file_target(flag: str, path: Path | None, own=None, what: str = "") 
         raise UsageError(f"{flag} {exc}") from None
 
 
+def require_own_file(flag: str, path: Path | None, what: str) -> None:
+    """Reject, before any work, an output file for ``flag`` that cannot be written (as
+    :func:`require_file_target`) or that exists, holds something, and is not ``what`` this tool
+    wrote there (its folder's manifest does not list it unchanged: ``staging.owns_file``). Call
+    ``staging.claim_file`` once it is written."""
+    require_file_target(flag, path)
+    if path is None or not (path.exists() or path.is_symlink()):
+        return
+    from ballbot.validation.staging import owns_file
+
+    if path.is_file() and path.stat().st_size and not owns_file(path):
+        raise UsageError(
+            f"{flag} {path} exists and is not {what} this tool wrote (its folder's manifest does "
+            "not list it, unchanged); not writing over it (remove it or pick another name)"
+        )
+
+
 PARAMS_METAVAR = "NAME|FILE.toml"
 
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ballbot.model.fileio import is_rrd
 from ballbot.model.trajectory import Trajectory
+from ballbot.validation.staging import claim_file
 from ballbot.viz import save_rrd
 
-from .common import UsageError, output_path, require_file_target
+from .common import UsageError, output_path, require_own_file
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -45,7 +45,8 @@ def run(args) -> int:
         runs[label] = traj
     if args.ghost is not None and args.ghost not in runs:
         raise UsageError(f"--ghost {args.ghost}: not one of the runs ({', '.join(runs)})")
-    require_file_target("--out", args.out, is_rrd, "a Rerun recording")
+    require_own_file("--out", args.out, "a Rerun recording")
     save_rrd(runs, args.out, ghost=args.ghost)
+    claim_file(args.out)
     print(f"wrote {args.out} ({', '.join(runs)})")
     return 0

@@ -33,13 +33,13 @@ from ballbot.model.controllers import (
     Gains,
     make_controller,
 )
-from ballbot.model.fileio import is_rrd, strict_json
+from ballbot.model.fileio import strict_json
 from ballbot.model.references import REFERENCES, make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator, starting_state
 from ballbot.model.spatial import RESIDUAL_NAMES, ModelError
 from ballbot.validation import plots
 from ballbot.validation.progress import Progress
-from ballbot.validation.staging import StagedOutput, check_outputs
+from ballbot.validation.staging import StagedOutput, check_outputs, claim_file
 from ballbot.viz.stream import LiveSession, unreachable
 
 from .common import (
@@ -54,8 +54,8 @@ from .common import (
     output_path,
     params_help,
     positive,
-    require_file_target,
     require_folder,
+    require_own_file,
 )
 
 
@@ -476,7 +476,7 @@ def run(args) -> int:
     require_folder("--out", args.out)
     check_outputs(args.out, OUTPUT_NAMES)  # fail early
 
-    require_file_target("--rrd", args.rrd, is_rrd, "a Rerun recording")
+    require_own_file("--rrd", args.rrd, "a Rerun recording")
     if args.rrd is not None:
         rrd, out = args.rrd.resolve(), args.out.resolve()
         if rrd == out or (rrd.parent == out and rrd.name in OUTPUT_NAMES):
@@ -514,6 +514,8 @@ def run(args) -> int:
             _write_outputs(args.out, traj, summary)
     except (ModelError, TwinError) as exc:  # inputs that pass the checks but no model can run
         raise UsageError(f"the model cannot run with these inputs: {exc}") from None
+    if args.rrd is not None and args.rrd.is_file():
+        claim_file(args.rrd)  # ours now: a later run may replace it
 
     if traj.status != "ok":
         print(
