@@ -612,3 +612,42 @@ def test_a_users_file_that_looks_like_a_recording_is_not_replaced(tmp_path, caps
     own = tmp_path / "own.rrd"
     assert main(["rrd", str(tmp_path / "run" / "trajectory.npz"), "--out", str(own)]) == 0
     assert main(["rrd", str(tmp_path / "run" / "trajectory.npz"), "--out", str(own)]) == 0
+
+
+def test_a_negative_number_in_exponent_form_is_a_value(tmp_path):
+    """``--push -1e-3`` is the number, as ``--push=-1e-3`` is (argparse alone reads ``-1e-3``
+    as an unknown option)."""
+    out = tmp_path / "run"
+    assert main(["simulate", "--duration", "1", "--push", "-1e-3", "--quiet", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert "-0.001" in json.dumps(summary) or "-1e-03" in json.dumps(summary)
+
+
+@pytest.mark.parametrize("jobs", ["0", "99999999999999999999"])
+@pytest.mark.parametrize("command", [["sweep", "--grid", "quick"], ["bench", "--quick"]])
+def test_jobs_out_of_bounds_is_a_usage_error(tmp_path, capsys, command, jobs):
+    out = ["--out", str(tmp_path / "o")] if command[0] == "sweep" else []
+    with pytest.raises(SystemExit) as info:
+        main([*command, "--jobs", jobs, *out])
+    assert info.value.code == 2 and "--jobs must be from 1 to" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_bad_mplbackend_is_one_line_and_status_2(tmp_path):
+    """matplotlib refuses MPLBACKEND=bogus when it is imported: one line naming it, status 2,
+    nothing written (it was a traceback from the first plot)."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    bad = subprocess.run(
+        [sys.executable, "-c", "from ballbot.validation.entry import main; import sys; "
+         "sys.exit(main())", "simulate", "--duration", "1", "--quiet", "--out", str(out)],
+        env={**os.environ, "MPLBACKEND": "bogus"}, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert bad.stderr.strip().splitlines() == [
+        "ballbot: error: MPLBACKEND='bogus' is not a matplotlib backend; unset it or set it to "
+        "Agg (every plot of this tool is written to a file)"
+    ]
+    assert not out.exists()

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import signal
 import sys
 import threading
@@ -62,7 +63,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for command in COMMANDS:
         command.add_parser(sub)
+    for p in (parser, *sub.choices.values()):
+        # argparse reads "-1e3" as an option (its pattern knows -1 and -1.5 only): every number
+        # form the flags accept, so that "--push -1e3" means what "--push=-1e3" does
+        p._negative_number_matcher = NEGATIVE_NUMBER
     return parser
+
+
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -65,6 +65,24 @@ def start_watchdog() -> None:
 STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 
 
+def _bad_mplbackend() -> str | None:
+    """What is wrong with ``MPLBACKEND``, if it is set to something matplotlib refuses (it
+    would do so only when the first plot is drawn, as a traceback)."""
+    backend = os.environ.get("MPLBACKEND")
+    if not backend:
+        return None
+    try:  # matplotlib validates MPLBACKEND when it is imported (a ValueError)
+        from matplotlib import rcsetup
+
+        rcsetup.validate_backend(backend)
+    except ValueError:
+        return (
+            f"MPLBACKEND={backend!r} is not a matplotlib backend; unset it or set it to Agg "
+            "(every plot of this tool is written to a file)"
+        )
+    return None
+
+
 def main() -> int:
     start_watchdog()
     for sig in STOP_SIGNALS:  # kept to the end: a signal while exiting is still status 130
@@ -72,6 +90,9 @@ def main() -> int:
     for stream in (sys.stdout, sys.stderr):  # a path in a message never fails to print
         with contextlib.suppress(AttributeError, ValueError):
             stream.reconfigure(errors="backslashreplace")
+    if problem := _bad_mplbackend():
+        print(f"ballbot: error: {problem}", file=sys.stderr)
+        return 2
     try:
         try:
             from ballbot.validation.cli import main as run

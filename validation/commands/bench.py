@@ -7,7 +7,7 @@ import argparse
 
 from ballbot.model.fileio import json_with_keys
 
-from .common import UsageError, output_path, require_file_target
+from .common import check_jobs, output_path, require_file_target
 
 #: a previous `ballbot bench --json` record, which --json may replace
 BENCH_RECORD = json_with_keys("versions", "machine", "step_cost")
@@ -46,8 +46,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args) -> int:
     from ballbot.validation.bench import bench, table, write_json
 
-    if args.jobs is not None and args.jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    check_jobs(args.jobs)
     require_file_target("--json", args.json, BENCH_RECORD, "a benchmark record")
     result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid)
     print(table(result))

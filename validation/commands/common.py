@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import stat
 import sys
 from pathlib import Path
@@ -122,6 +123,22 @@ def require_own_file(flag: str, path: Path | None, what: str) -> None:
         )
 
 
+#: --jobs at most this many times the cores: more processes than that only cost memory
+JOBS_PER_CORE = 16
+
+
+def check_jobs(jobs: int | None) -> None:
+    """--jobs: at least 1, at most ``JOBS_PER_CORE`` × the cores."""
+    if jobs is None:
+        return
+    cap = JOBS_PER_CORE * (os.cpu_count() or 1)
+    if not 1 <= jobs <= cap:
+        raise UsageError(
+            f"--jobs must be from 1 to {cap} ({JOBS_PER_CORE} x the {os.cpu_count() or 1} cores), "
+            f"got {jobs}"
+        )
+
+
 PARAMS_METAVAR = "NAME|FILE.toml"
 
 
@@ -218,8 +235,7 @@ def _executor_flags(args) -> None:
     """--jobs and --scheduler: well-formed, and not both (the cluster has its own workers)."""
     from ballbot.validation.scenarios import SchedulerError, parse_scheduler
 
-    if args.jobs is not None and args.jobs < 1:
-        raise UsageError(f"--jobs must be >= 1, got {args.jobs}")
+    check_jobs(args.jobs)
     if args.scheduler is not None:
         if args.jobs is not None:
             raise UsageError(
