@@ -40,6 +40,42 @@ import numpy as np
 from . import quaternion as quat
 from .fileio import atomic_target
 
+#: metadata entries that readers use, and the JSON types they must have
+_TEXT_METADATA = ("engine", "status", "reason", "variant", "implementation")
+_GEOMETRY_LENGTHS = {"size": 3, "pos": 3, "quat": 4, "rgba": 4}
+
+
+def _number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v)
+
+
+def _metadata_problem(meta) -> str | None:
+    """What makes a trajectory file's metadata unusable by its readers (None: nothing)."""
+    if not isinstance(meta, dict):
+        return f"its metadata is {type(meta).__name__}, not an object"
+    for key in _TEXT_METADATA:
+        if key in meta and not isinstance(meta[key], str):
+            return f"metadata {key!r} is {type(meta[key]).__name__}, not text"
+    params = meta.get("parameters", {})
+    if not isinstance(params, dict):
+        return f"metadata 'parameters' is {type(params).__name__}, not an object"
+    for key in ("r", "l"):
+        if key in params and not (_number(params[key]) and params[key] > 0):
+            return f"metadata parameter {key!r} is {params[key]!r}, not a positive number"
+    geometry = meta.get("geometry") or []
+    if not isinstance(geometry, list):
+        return f"metadata 'geometry' is {type(geometry).__name__}, not a list"
+    for shape in geometry:
+        if not isinstance(shape, dict) or not all(
+            isinstance(shape.get(k), list)
+            and len(shape[k]) >= n
+            and all(_number(v) for v in shape[k])
+            for k, n in _GEOMETRY_LENGTHS.items()
+        ):
+            return f"metadata 'geometry' holds {str(shape)[:60]!r}, not a shape"
+    return None
+
+
 ARRAY_FIELDS = (
     "times",
     "q_b",
@@ -194,7 +230,17 @@ class Trajectory:
             if isinstance(exc, ValueError) and str(exc).startswith(str(path)):
                 raise
             raise ValueError(f"{path}: not a ballbot trajectory file ({exc})") from None
-        return cls(**arrays, residual_names=names, metadata=meta)
+        problem = _metadata_problem(meta) or (
+            f"times has shape {np.shape(arrays['times'])}, not (N,)"
+            if np.ndim(arrays["times"]) != 1
+            else None
+        )
+        if problem:
+            raise ValueError(f"{path}: not a ballbot trajectory ({problem})")
+        try:
+            return cls(**arrays, residual_names=names, metadata=meta)
+        except (TypeError, ValueError) as exc:  # shapes that do not fit together
+            raise ValueError(f"{path}: not a ballbot trajectory ({exc})") from None
 
     @classmethod
     def concatenate(cls, parts: list[Trajectory], metadata: dict | None = None) -> Trajectory:

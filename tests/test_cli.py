@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ballbot.model.trajectory import Trajectory
@@ -651,3 +652,39 @@ def test_a_bad_mplbackend_is_one_line_and_status_2(tmp_path):
         "Agg (every plot of this tool is written to a file)"
     ]
     assert not out.exists()
+
+
+_BAD_TRAJECTORIES = {
+    "metadata a list": ("metadata_json", "[1, 2]"),
+    "metadata a number": ("metadata_json", "5"),
+    "metadata NaN": ("metadata_json", "NaN"),
+    "engine a dict": ("metadata_json", '{"engine": {"a": 1}}'),
+    "engine a list": ("metadata_json", '{"engine": [1]}'),
+    "engine an int": ("metadata_json", '{"engine": 3}'),
+    "parameters a list": ("metadata_json", '{"parameters": [1]}'),
+    "a negative radius": ("metadata_json", '{"parameters": {"r": -1}}'),
+    "geometry a dict": ("metadata_json", '{"geometry": {"a": 1}}'),
+    "a shape without sizes": ("metadata_json", '{"geometry": [{"body": "ball"}]}'),
+    "times a scalar": ("times", 0.0),
+    "times 2-D": ("times", [[0.0, 0.1]]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(_BAD_TRAJECTORIES))
+def test_a_malformed_trajectory_file_is_a_message_not_a_traceback(tmp_path, capsys, case):
+    """``ballbot rrd`` on a .npz whose metadata or arrays are not a trajectory's (as the second
+    campaign of issue 23 found them): status 2, "not a ballbot trajectory" and what is wrong,
+    no output written."""
+    out = tmp_path / "run"
+    assert main(["simulate", "--duration", "1", "--quiet", "--out", str(out)]) == 0
+    with np.load(out / "trajectory.npz", allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files}
+    key, value = _BAD_TRAJECTORIES[case]
+    arrays[key] = np.array(value)
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, **arrays)
+    with pytest.raises(SystemExit) as info:
+        main(["rrd", str(bad), "--out", str(tmp_path / "x.rrd")])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "not a ballbot trajectory" in err and "Traceback" not in err
+    assert not (tmp_path / "x.rrd").exists()
