@@ -146,6 +146,14 @@ class BallbotParams:
                 "(each principal moment must not exceed the sum of the other two)"
             )
         object.__setattr__(self, "I_b", moments)
+        # A ball of mass m_r within radius r: I = (2/3) ∫ ρ |x|² dV <= (2/3) m_r r², the thin
+        # hollow sphere's (all its mass at r); no rigid ball can have more.
+        shell = 2.0 / 3.0 * self.m_r * self.r**2
+        if self.I_r > shell * (1.0 + 1e-12):
+            raise ParameterError(
+                f"I_r = {self.I_r:g} kg m² exceeds 2/3 m_r r² = {shell:g} kg m², the thin hollow "
+                "sphere's, the most a ball of mass m_r and radius r can have"
+            )
         object.__setattr__(self, "_arrays", {"I_b": np.diag(moments)})
 
     # -- constructors -------------------------------------------------------------------------

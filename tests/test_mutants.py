@@ -23,6 +23,8 @@ def test_the_catalogue_matches_the_code_and_covers_every_area():
             assert m.python_path, m.name  # the same slip in both: physics must catch it
         if m.area == "mjcf":
             assert m.killers == [mutants.CHECKS], m.name  # the harness's own checks
+        if m.area == "mjcf-file":  # what the builder overwrites: the shipped file's own tests
+            assert all(k.startswith("tests/test_mjcf") for k in m.killers), m.name
 
 
 def test_the_fast_mutants_are_killed():

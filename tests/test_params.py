@@ -39,6 +39,8 @@ def test_replace_works_and_revalidates(params):
         ("I_b", (1.0, 1.0), "I_b must be three"),
         ("I_b", (1.0, 1.0, 3.0), "triangle inequality"),
         ("I_b", (1.0, -1.0, 1.0), r"I_b\[1\] must be positive"),
+        # Table 3.3's ball (2.44 kg, 0.106 m) can have at most 2/3 m_r r² = 0.018277 kg m²
+        ("I_r", 0.019, "exceeds 2/3 m_r r² = 0.0182772 kg m², the thin hollow sphere"),
     ],
 )
 def test_invalid_values_name_the_field(field, value, message):

@@ -17,7 +17,9 @@ working tree is never touched), and runs only its named killers against that cop
   closed-loop behaviour), never the compiled-vs-Python comparison of ``tests/test_fast.py``.
 - C mutants rebuild ``_core`` in the copy and run the same physics tests on the compiled path.
 - MJCF mutants (the builder, the state map) are killed by the harness itself:
-  ``run_checks(Twin(), quick=True)`` (stages 1, 2, 3, 5) must fail some check.
+  ``run_checks(Twin(), quick=True)`` (stages 1, 2, 3, 5) must fail some check. A slip in a
+  shipped file that the builder overwrites from the parameters (area ``mjcf-file``) is invisible
+  to the harness: the file's own tests must catch it.
 - Check mutants (``validation/checks.py``, ``validation/pairs.py``) are killed by the teeth
   tests: wrong twins that the checks must fail.
 - Logging mutants are killed by the Rerun tests, which read the written .rrd back.
@@ -259,7 +261,7 @@ CATALOGUE: list[Mutant] = [
        '<geom condim="4" friction="2 1 0"/>', '<geom condim="3" friction="2 1 0"/>',
        "the ball's contact without torsional friction: constraint 3 (no ball yaw) is gone",
        [CHECKS]),
-    _m("mjcf-imd-pair-apart", "mjcf", "mjcf/ballbot_imd.xml",
+    _m("mjcf-imd-pair-apart", "mjcf-file", "mjcf/ballbot_imd.xml",
        '<geom name="ballbot_imd_robot" class="ballbot_imd" size="0.0011" pos="0 0 -0.689"/>',
        '<geom name="ballbot_imd_robot" class="ballbot_imd" size="0.0011" pos="0 0 -0.688"/>',
        "the IMD pair's robot sphere 2 mm above the ball centre in the shipped file: the spheres "
