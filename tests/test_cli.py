@@ -688,3 +688,37 @@ def test_a_malformed_trajectory_file_is_a_message_not_a_traceback(tmp_path, caps
     err = capsys.readouterr().err
     assert info.value.code == 2 and "not a ballbot trajectory" in err and "Traceback" not in err
     assert not (tmp_path / "x.rrd").exists()
+
+
+def test_every_flag_of_every_command_says_what_it_is():
+    """``--help`` of each command explains every argument (help text present) and each
+    command has a description or a help line of its own."""
+    import argparse
+
+    from ballbot.validation.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    silent = []
+    for name, parser in sub.choices.items():
+        for action in parser._actions:
+            if isinstance(action, argparse._HelpAction):
+                continue
+            if not (action.help and action.help.strip()) or action.help == argparse.SUPPRESS:
+                silent.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
+    assert silent == []
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_an_output_folder_gets_the_users_umask(tmp_path, umask):
+    """Every command's new --out folder has the mode the user's umask gives a folder (simulate,
+    mjcf, render and rrd made theirs 0700 through the staging folder, validate 0755)."""
+    previous = os.umask(umask)
+    try:
+        out = tmp_path / "run"
+        assert main(["simulate", "--duration", "1", "--quiet", "--out", str(out)]) == 0
+        exported = tmp_path / "mjcf"
+        assert main(["mjcf", "--out", str(exported)]) == 0
+    finally:
+        os.umask(previous)
+    for folder in (out, exported):
+        assert folder.stat().st_mode & 0o777 == 0o777 & ~umask

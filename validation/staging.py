@@ -168,6 +168,9 @@ class StagedOutput:
         _remove_stale_stages(home)
         prefix = f"{STAGE_PREFIX}{os.getpid()}-"
         self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=home))
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self.stage, 0o777 & ~umask)  # mkdtemp makes 0700: the folder gets the user's umask
         marker = {"stage": self.stage.name, "pid": os.getpid(), "token": secrets.token_hex(16)}
         (self.stage / STAGE_MARKER).write_text(json.dumps(marker))
         return self.stage

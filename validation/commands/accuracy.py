@@ -30,10 +30,34 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "give them); write DIR/accuracy.json and DIR/accuracy.md (mjcf/README.md quotes it). "
         "Results are cached (--cache), so an interrupted run resumes.",
     )
-    p.add_argument("--variant", choices=("ball_yaw", "imd", "both"), default="both")
-    p.add_argument("--amplitude", type=non_negative, default=10.0, metavar="DEG")
-    p.add_argument("--period", type=positive, default=5.0, metavar="S")
-    p.add_argument("--duration", type=positive, default=60.0, metavar="S")
+    p.add_argument(
+        "--variant",
+        choices=("ball_yaw", "imd", "both"),
+        default="both",
+        help="the twin's variant (default: both; the IMD also as the 0.3.0 file's soft damper)",
+    )
+    p.add_argument(
+        "--amplitude",
+        type=non_negative,
+        default=10.0,
+        metavar="DEG",
+        help="the circle's amplitude A in degrees (default 10, Fig 4.3's)",
+    )
+    p.add_argument(
+        "--period",
+        type=positive,
+        default=5.0,
+        metavar="S",
+        help="the circle's period T in seconds (default 5, Fig 4.3's)",
+    )
+    p.add_argument(
+        "--duration",
+        type=positive,
+        default=60.0,
+        metavar="S",
+        help="seconds simulated (default 60; at least the 10 s spiral-out, 10 s of settling and "
+        "one period)",
+    )
     p.add_argument(
         "--integrator",
         action="append",

@@ -34,7 +34,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "no tau_z). Central differences through the exact solve, entries good to ~1e-9 "
         "relative.",
     )
-    p.add_argument("--variant", choices=LINEARIZED_VARIANTS, default="ball_yaw")
+    p.add_argument(
+        "--variant",
+        choices=LINEARIZED_VARIANTS,
+        default="ball_yaw",
+        help="the model variant to linearize about upright rest (default: ball_yaw)",
+    )
     add_param_flags(p)
     p.add_argument("--json", type=output_path, default=None, metavar="FILE", help="write it here")
     p.set_defaults(func=run)

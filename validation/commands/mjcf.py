@@ -18,7 +18,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description="Write DIR/ballbot.xml (or ballbot_imd.xml), the robot edited to the given "
         "parameters, and its scene file with floor and light.",
     )
-    exp.add_argument("--variant", choices=MJCF_VARIANTS, default="ball_yaw")
+    exp.add_argument(
+        "--variant",
+        choices=MJCF_VARIANTS,
+        default="ball_yaw",
+        help="ball_yaw (default; three body-frame torques) or imd (two, the relative yaw held by "
+        "the contact pair)",
+    )
     add_param_flags(exp)
     exp.add_argument(
         "--form",

@@ -19,8 +19,20 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         description="One run, or several overlaid on a shared sim-time timeline (e.g. the "
         "standalone and MuJoCo runs of one scenario), with a default blueprint.",
     )
-    rrd.add_argument("trajectories", type=Path, nargs="+", metavar="TRAJECTORY.npz")
-    rrd.add_argument("--out", type=output_path, required=True, metavar="FILE.rrd")
+    rrd.add_argument(
+        "trajectories",
+        type=Path,
+        nargs="+",
+        metavar="TRAJECTORY.npz",
+        help="runs saved by simulate (trajectory.npz), one or more",
+    )
+    rrd.add_argument(
+        "--out",
+        type=output_path,
+        required=True,
+        metavar="FILE.rrd",
+        help="the recording to write (an existing file only if this tool wrote it)",
+    )
     rrd.add_argument(
         "--ghost",
         default=None,

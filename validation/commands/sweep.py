@@ -27,8 +27,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "A 1-10 deg, T 5-20 s); default: the report's coarser grid; quick: 2 x 2 (default: "
         "default)",
     )
-    sw.add_argument("--engine", choices=("both", *ENGINES), default="both")
-    sw.add_argument("--variant", choices=("ball_yaw", "imd", "both"), default="both")
+    sw.add_argument(
+        "--engine",
+        choices=("both", *ENGINES),
+        default="both",
+        help="the engines to run the grid on (default: both; on MuJoCo the IMD grid runs in "
+        "both hard forms, the file's contact pair and the frictionloss IMD)",
+    )
+    sw.add_argument(
+        "--variant",
+        choices=("ball_yaw", "imd", "both"),
+        default="both",
+        help="the variants whose grids to run (default: both)",
+    )
     add_scenario_flags(sw)
     sw.set_defaults(func=run)
     return sw

@@ -14,8 +14,14 @@ from .common import UsageError
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    view = subparsers.add_parser("view", help="open a saved .rrd in the Rerun viewer")
-    view.add_argument("file", type=Path, metavar="FILE.rrd")
+    view = subparsers.add_parser(
+        "view",
+        help="open a saved .rrd in the Rerun viewer",
+        description="Open FILE.rrd (from simulate --rrd, rrd or validate) in the Rerun viewer "
+        "of the installed rerun-sdk. It needs a display; without one, serve the recording to a "
+        "browser instead: ballbot simulate ... --serve, or rerun --serve-web FILE.rrd.",
+    )
+    view.add_argument("file", type=Path, metavar="FILE.rrd", help="the recording to open")
     view.set_defaults(func=run)
     return view
 
