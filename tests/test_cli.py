@@ -722,3 +722,18 @@ def test_an_output_folder_gets_the_users_umask(tmp_path, umask):
         os.umask(previous)
     for folder in (out, exported):
         assert folder.stat().st_mode & 0o777 == 0o777 & ~umask
+
+
+def test_a_run_without_steady_figures_says_where_it_ended(tmp_path, capsys):
+    """The README's LQR push: no steady window, so the summary and the last line say where
+    the robot ended (station kept: back near its start, upright) instead of only "steady
+    metrics unavailable"."""
+    out = tmp_path / "push"
+    argv = ["simulate", "--controller", "lqr", "--reference", "upright", "--push", "100",
+            "--torque-limit", "50", "--duration", "10", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    end = json.loads((out / "summary.json").read_text())["end"]
+    assert end["t_s"] == pytest.approx(10.0) and end["max_tilt_deg"] > 5.0
+    assert end["tilt_deg"] < 0.1 and end["ball_travel_m"] < 0.01 and end["ball_speed_mps"] < 0.01
+    assert f"at 10 s: tilt {end['tilt_deg']:.3g} deg" in printed

@@ -537,8 +537,31 @@ def run(args) -> int:
             )
         else:
             print(f"steady metrics unavailable: {summary['steady_note']}")
+        if (e := summary["end"]) and not s:
+            print(
+                f"at {e['t_s']:.3g} s: tilt {e['tilt_deg']:.3g} deg (largest {e['max_tilt_deg']:.3g}"
+                f" deg), ball {e['ball_travel_m']:.3g} m from its start at "
+                f"{e['ball_speed_mps']:.3g} m/s; largest torque {summary['max_torque_Nm']:.3g} N m"
+            )
         print(f"wrote {args.out}/trajectory.npz, summary.json, {', '.join(plots.FIGURES)}")
     return 0
+
+
+def _end_state(traj) -> dict | None:
+    """The last sample's tilt, ball position, distance from the start and speed, and the
+    largest tilt on the way (None for a run with no samples)."""
+    if not len(traj):
+        return None
+    tilt = np.degrees(np.linalg.norm(traj.attitude, axis=1))
+    xy = traj.p_r[-1, :2]
+    return {
+        "t_s": float(traj.times[-1]),
+        "tilt_deg": float(tilt[-1]),
+        "max_tilt_deg": float(tilt.max()),
+        "ball_xy_m": [float(v) for v in xy],
+        "ball_travel_m": float(np.linalg.norm(xy - traj.p_r[0, :2])),
+        "ball_speed_mps": float(np.linalg.norm(traj.v_r[-1, :2])),
+    }
 
 
 def make_summary(traj, args) -> dict:
@@ -607,6 +630,8 @@ def make_summary(traj, args) -> dict:
         "options": meta.get("options"),
         # how the run started and the motors' limit (also in "command")
         "start": {"initial_tilt_deg": args.initial_tilt, "push_ns": args.push},
+        # where the run ended: what a push or a tilt leaves (a run without steady figures)
+        "end": _end_state(traj),
         "torque_limit_nm": args.torque_limit,
         "versions": meta.get("versions"),
         "command": meta.get("command"),
