@@ -315,3 +315,19 @@ def test_a_stuck_viewer_is_given_up_on_in_slices(monkeypatch):
     assert 0.6 <= time.monotonic() - start < 2.0
     assert stream.abandoned()  # the console script then skips rerun's exit hook
     rec.release.set()
+
+
+def test_view_without_a_display_says_how_to_serve_instead(tmp_path, capsys, monkeypatch):
+    """No display (a server, CI): ``view`` stops before starting a viewer, exit 2, and names
+    the browser route, bound to this machine only."""
+    from ballbot.validation.cli import main
+
+    out = tmp_path / "run"
+    assert main(["simulate", "--duration", "1", "--quiet", "--out", str(out),
+                 "--rrd", str(tmp_path / "run.rrd")]) == 0  # fmt: skip
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(SystemExit) as info:
+        main(["view", str(tmp_path / "run.rrd")])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "no display" in err and "--serve-web --bind 127.0.0.1" in err

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
+import sys
 from pathlib import Path
 
 from rerun.chunk import RrdReader
@@ -28,7 +30,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     _check_rrd(args.file)
-    return subprocess.call([*rerun_cli(), str(args.file)])
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise UsageError(
+            "no display to open the viewer on (neither DISPLAY nor WAYLAND_DISPLAY is set); "
+            f"serve it to a browser instead: {Path(rerun_cli()[0]).name} --serve-web --bind "
+            f"127.0.0.1 {args.file}, or run the scenario with ballbot simulate ... --serve"
+        )
+    # the viewer's own gRPC server binds to this machine only, not every interface
+    return subprocess.call([*rerun_cli(), "--bind", "127.0.0.1", str(args.file)])
 
 
 def _check_rrd(path: Path) -> None:
