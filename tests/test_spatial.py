@@ -268,3 +268,60 @@ def test_bad_input_fails_alike_on_both_paths(params):
     assert outcomes["project zeros"][0][0] is ModelError
     assert "must be real" in outcomes["complex state"][0][1]
     assert "shape (3,), got (3, 1)" in outcomes["torque (3, 1)"][0][1]
+
+
+# -- physics checks that stand on their own on either path (issue 23's held-out mutants) ------
+
+
+def test_consistent_state_holds_the_body_angular_momentum_by_its_definition(params, rng):
+    """L_b = R_b I_b R_bᵀ ω_b (thesis (3.13): momenta in W, I_b in B), for tilted and yawed
+    bodies whose inertia is not isotropic (Rᵀ I R would differ). The unconstrained variant
+    keeps the given rates (nothing to project away)."""
+    m = SpatialModel(params, "unconstrained")
+    for _ in range(5):
+        q_b = quat.from_rotation_vector(rng.normal(size=3) * 0.6)
+        w_b, w_r = rng.normal(size=3), rng.normal(size=3) * 3.0
+        x = m.consistent_state(q_b, w_b, w_r)
+        R = quat.to_matrix(x[S.Q_B])
+        expected = R @ np.diag(params.I_b) @ R.T @ w_b
+        assert np.allclose(x[S.ANG_B], expected, rtol=1e-12, atol=1e-12)
+        assert np.allclose(x[S.ANG_R], params.I_r * w_r, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_derivative_does_not_depend_on_the_quaternions_norms(params, rng, variant):
+    """The model normalises q_b and q_r inside every evaluation (DESIGN §3), so a state whose
+    quaternions have drifted off unit norm (a long run without resets) has the same dynamics:
+    every derivative entry but the quaternions' own equals the normalised state's, and those
+    scale with the norm."""
+    m = SpatialModel(params, variant)
+    x = random_state(m, rng)
+    tau = _tau(m, rng)
+    drifted = x.copy()
+    drifted[S.Q_B] *= 1.01
+    drifted[S.Q_R] *= 0.98
+    a, b = m.derivative(x, tau), m.derivative(drifted, tau)
+    others = np.ones(S.STATE_SIZE, bool)
+    others[S.Q_B] = others[S.Q_R] = False
+    assert np.allclose(b[others], a[others], rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_energy_rises_by_the_weight_times_the_height(params, rng, variant):
+    """Raising the whole robot by h (ball and body, the joint kept) adds (m_b + m_r) g h to the
+    energy and nothing else: the potential energy of each part with its sign (the ball's too,
+    which a grounded run never sees change)."""
+    m = SpatialModel(params, variant)
+    x = random_state(m, rng)
+    for h in (0.05, -0.02, 1.0):
+        raised = x.copy()
+        raised[S.P_B][2] += h
+        raised[S.P_R][2] += h
+        gain = m.energy(raised) - m.energy(x)
+        assert gain == pytest.approx((params.m_b + params.m_r) * params.g * h, rel=1e-12)
+    ball_only = x.copy()
+    ball_only[S.P_R][2] += 0.01
+    body_only = x.copy()
+    body_only[S.P_B][2] += 0.01
+    assert m.energy(ball_only) - m.energy(x) == pytest.approx(params.m_r * params.g * 0.01)
+    assert m.energy(body_only) - m.energy(x) == pytest.approx(params.m_b * params.g * 0.01)
