@@ -32,7 +32,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     level.add_argument(
         "--full",
         action="store_true",
-        help="the thesis grids at 1 deg x 1 s on both engines (about an hour)",
+        help="the thesis grids at 1 deg x 1 s on both engines (about 11 min on 2 cores)",
     )
     val.add_argument(
         "--engine",
