@@ -13,7 +13,9 @@ from .common import (
     UsageError,
     _open_pool,
     add_scenario_flags,
+    add_variants_flag,
     check_scenario_flags,
+    chosen_variants,
     non_negative,
     positive,
 )
@@ -30,11 +32,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "give them); write DIR/accuracy.json and DIR/accuracy.md (mjcf/README.md quotes it). "
         "Results are cached (--cache), so an interrupted run resumes.",
     )
-    p.add_argument(
-        "--variant",
-        choices=("ball_yaw", "imd", "both"),
-        default="both",
-        help="the twin's variant (default: both; the IMD also as the 0.3.0 file's soft damper)",
+    add_variants_flag(
+        p, "the twin's variant (default: both; the IMD also as the 0.3.0 file's soft damper)"
     )
     p.add_argument(
         "--amplitude",
@@ -85,7 +84,7 @@ def run(args) -> int:
             "the 10 s spiral-out and 10 s of settling for the steady window"
         )
     check_scenario_flags(args)
-    variants = ("ball_yaw", "imd") if args.variant == "both" else (args.variant,)
+    variants = chosen_variants(args)
     with _open_pool(args) as pool:  # connect first: a bad scheduler fails before any work
         table = run_accuracy(
             args.cache or args.out / "cache",

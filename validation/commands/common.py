@@ -123,6 +123,16 @@ def require_own_file(flag: str, path: Path | None, what: str) -> None:
         )
 
 
+def add_variants_flag(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--variant ball_yaw|imd|both`` (default both): the twin's variants a command runs."""
+    parser.add_argument("--variant", choices=("ball_yaw", "imd", "both"), default="both", help=help)
+
+
+def chosen_variants(args) -> tuple[str, ...]:
+    """The variants ``--variant`` names (both: ball_yaw and imd)."""
+    return ("ball_yaw", "imd") if args.variant == "both" else (args.variant,)
+
+
 #: --jobs at most this many times the cores: more processes than that only cost memory
 JOBS_PER_CORE = 16
 

@@ -6,7 +6,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .common import ENGINES, _open_pool, add_scenario_flags, check_scenario_flags
+from .common import (
+    ENGINES,
+    _open_pool,
+    add_scenario_flags,
+    add_variants_flag,
+    check_scenario_flags,
+    chosen_variants,
+)
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -34,12 +41,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="the engines to run the grid on (default: both; on MuJoCo the IMD grid runs in "
         "both hard forms, the file's contact pair and the frictionloss IMD)",
     )
-    sw.add_argument(
-        "--variant",
-        choices=("ball_yaw", "imd", "both"),
-        default="both",
-        help="the variants whose grids to run (default: both)",
-    )
+    add_variants_flag(sw, "the variants whose grids to run (default: both)")
     add_scenario_flags(sw)
     sw.set_defaults(func=run)
     return sw
@@ -52,7 +54,7 @@ def run(args) -> int:
     check_scenario_flags(args)
     check_outputs(args.out, OUTPUT_NAMES)  # before the pool: a user's file is not touched
     engines = ENGINES if args.engine == "both" else (args.engine,)
-    variants = ("ball_yaw", "imd") if args.variant == "both" else (args.variant,)
+    variants = chosen_variants(args)
     scenarios = sweep_scenarios(args.grid, engines, variants)
     cache = args.cache or (args.out / "cache")
     meta = {
