@@ -44,6 +44,13 @@ INTEGRATORS = {
 IMD_FORMS = ("pair", "frictionloss", "damper")
 #: the IMD form each MJCF form's file holds (``imd=None``)
 FILE_IMD = {"tree": "pair", "freebody": "damper"}
+
+
+def imd_of(imd: str | None, form: str) -> str:
+    """The IMD form that ``imd`` means for an MJCF ``form`` (None: the file's own)."""
+    return imd or FILE_IMD[form]
+
+
 DAMPER_KV = 5.0  # N m s/rad: the 0.3.0 files' imd_damper (stable under every integrator to 5 ms)
 # Physics options: the scene file's (what the model is accurate with), MuJoCo's defaults — what a
 # scene without an <option> gives the included robot file, and what MjSpec.attach keeps when the
@@ -125,7 +132,7 @@ def build_spec(
         _apply_params(spec, params, form)
         if scene:  # a global option: the scene's, never the robot file's
             spec.option.gravity = [0.0, 0.0, -params.g]
-    if variant == "imd" and imd not in (None, FILE_IMD[form]):
+    if variant == "imd" and imd_of(imd, form) != FILE_IMD[form]:
         _replace_imd_pair(spec, imd)
     return spec
 
@@ -309,7 +316,7 @@ def set_imd_form(
     if form_of(model) != "tree":
         raise TwinError(
             "the frictionloss IMD acts on the tree form's relative-yaw dof; the "
-            "free-body form has no such dof (use the pair)"
+            "free-body form has no such dof (its file holds the damper)"
         )
     j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, N.ROBOT_JOINT)
     dof_z = model.jnt_dofadr[j] + 2

@@ -137,10 +137,10 @@ class _Common:
         """Write a thesis state into ``data`` (qpos, qvel; call ``mj_forward`` after)."""
         data.qpos[:], data.qvel[:] = self.from_thesis(x)
 
-    def ball_contact(self, data: mujoco.MjData):
-        """(force on the ball from the ground in W (3,), torque on it in W (3,), contact or None)."""
-        gid = self.ball_geom
-        for i in range(data.ncon):
+    def _contact_wrench(self, data: mujoco.MjData, gid: int):
+        """(force in W (3,), torque in W (3,), contact or None) that the first active contact
+        of geom ``gid`` exerts on that geom (zeros and None: no such contact)."""
+        for i in range(data.ncon if gid >= 0 else 0):
             c = data.contact[i]
             if c.efc_address < 0 or gid not in (c.geom1, c.geom2):
                 continue
@@ -152,22 +152,16 @@ class _Common:
             return sign * (frame.T @ f6[:3]), sign * (frame.T @ f6[3:]), c
         return np.zeros(3), np.zeros(3), None
 
+    def ball_contact(self, data: mujoco.MjData):
+        """(force on the ball from the ground in W (3,), torque on it in W (3,), contact or None)."""
+        return self._contact_wrench(data, self.ball_geom)
+
     def imd_torque(self, data: mujoco.MjData) -> float:
         """The IMD pair's constraint torque on the robot about body z (N m): the thesis's τ_bz
         (constraint 4's torque, +z_b on the body, −z_b on the ball). 0 without the pair or
         its contact (docs/mjcf.md)."""
-        gid = self.imd_geom
-        for i in range(data.ncon if gid >= 0 else 0):
-            c = data.contact[i]
-            if c.efc_address < 0 or gid not in (c.geom1, c.geom2):
-                continue
-            f6 = np.zeros(6)
-            mujoco.mj_contactForce(self.model, data, i, f6)
-            frame = c.frame.reshape(3, 3)
-            sign = 1.0 if c.geom2 == gid else -1.0
-            z_b = data.xmat[self.robot_body].reshape(3, 3)[:, 2]
-            return float(sign * z_b @ (frame.T @ f6[3:]))
-        return 0.0
+        _, torque, _ = self._contact_wrench(data, self.imd_geom)
+        return float(data.xmat[self.robot_body].reshape(3, 3)[:, 2] @ torque)
 
     def ctrl(self, tau_b: np.ndarray) -> np.ndarray:
         """``data.ctrl`` for the body-frame torque ``tau_b`` (3,), by actuator name."""

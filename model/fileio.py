@@ -78,12 +78,11 @@ def check_own_file(path: str | Path, own, what: str) -> None:
         )
 
 
-RRD_MAGIC = b"RRF2"  # the first bytes of a Rerun recording (.rrd)
-
-
-def is_rrd(path: Path) -> bool:
-    with open(path, "rb") as fh:
-        return fh.read(len(RRD_MAGIC)) == RRD_MAGIC
+def current_umask() -> int:
+    """The process's umask (reading it means setting it: set back at once)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return umask
 
 
 def json_with_keys(*keys: str):
@@ -159,9 +158,7 @@ def atomic_target(path: str | Path, tidy: bool = True) -> Iterator[Path]:
     tmp = Path(tmp)
     try:
         yield tmp
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600
+        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp creates 0600
         check_file_target(path)  # it may have appeared meanwhile
         os.replace(tmp, path)
     finally:

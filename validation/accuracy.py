@@ -21,7 +21,7 @@ from __future__ import annotations
 import itertools
 import math
 
-from ballbot.mjcf.builder import FILE_IMD
+from ballbot.mjcf.builder import imd_of
 
 from .scenarios import Scenario, run_all
 
@@ -88,7 +88,7 @@ def accuracy_rows(results: dict[str, dict], variants=VARIANTS) -> list[dict]:
             q = r.get("residuals_max", {})
             row = {
                 "variant": variant,
-                "imd": (sc["mujoco_imd"] or FILE_IMD["tree"]) if variant == "imd" else None,
+                "imd": imd_of(sc["mujoco_imd"], sc["mujoco_form"]) if variant == "imd" else None,
                 "option_set": sc["mujoco_option_set"],
                 "integrator": sc["mujoco_integrator"],
                 "timestep_s": sc["mujoco_timestep"],

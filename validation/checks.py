@@ -18,7 +18,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ballbot.mjcf import build_model, state_map
-from ballbot.mjcf.builder import FILE_IMD
+from ballbot.mjcf.builder import imd_of
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 
@@ -154,10 +154,11 @@ def live_rows(model, data) -> np.ndarray:
     return np.flatnonzero(np.abs(J).max(axis=1) > 1e-12) if data.nefc else np.zeros(0, int)
 
 
-def softness(model, data) -> float:
-    """κ = ‖A⁻¹ diag(R)‖₂ over the live rows, A = J M⁻¹ Jᵀ, R = efc_R: MuJoCo's soft constraint
-    forces are f = −(A + R)⁻¹ a₀ against the hard f* = −A⁻¹ a₀, so f − f* ≈ −A⁻¹ R f*."""
-    rows = live_rows(model, data)
+def softness(model, data, rows: np.ndarray | None = None) -> float:
+    """κ = ‖A⁻¹ diag(R)‖₂ over the live rows (``rows``: :func:`live_rows`, found if not given),
+    A = J M⁻¹ Jᵀ, R = efc_R: MuJoCo's soft constraint forces are f = −(A + R)⁻¹ a₀ against the
+    hard f* = −A⁻¹ a₀, so f − f* ≈ −A⁻¹ R f*."""
+    rows = live_rows(model, data) if rows is None else rows
     J = data.efc_J.reshape(data.nefc, model.nv)[rows]
     MinvJT = np.zeros((model.nv, len(rows)))
     for i in range(len(rows)):
@@ -189,7 +190,8 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
             smap.set_state(data, x)
             data.ctrl[:] = twin.torque_sign * smap.ctrl(tau)
             mujoco.mj_forward(model, data)
-            kappa = softness(model, data)
+            rows = live_rows(model, data)
+            kappa = softness(model, data, rows)
             kappas.append(kappa)
             acc = smap.accelerations(data)
             qacc = data.qacc.copy()
@@ -199,7 +201,7 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
             force, torque, _ = smap.ball_contact(data)
             u = m.solve(x, tau)
             # the bound holds for the constraint-force vector as a whole: |δf_i| ≤ κ ‖f‖
-            f_norm = float(np.linalg.norm(data.efc_force[live_rows(model, data)]))
+            f_norm = float(np.linalg.norm(data.efc_force[rows]))
             pairs = {
                 "wdot_b": (acc["wdot_b"], u.wdot_b, np.linalg.norm(acc["wdot_b"] - free["wdot_b"])),
                 "wdot_r": (acc["wdot_r"], u.wdot_r, np.linalg.norm(acc["wdot_r"] - free["wdot_r"])),
@@ -214,7 +216,7 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
             if variant == "imd":  # constraint 4's torque: the pair's torsional friction, or the
                 # frictionloss dof's force (the only constraint force on robot_rot's z dof)
                 dof_z = smap.layout.robot_dof + 2
-                pair = (imd or FILE_IMD[form]) == "pair"
+                pair = imd_of(imd, form) == "pair"
                 got = smap.imd_torque(data) if pair else data.qfrc_constraint[dof_z]
                 pairs["tau_bz"] = (got, u.tau_bz, f_norm)
             for key, (got, want, scale) in pairs.items():
@@ -237,7 +239,7 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
                     f"instant_{variant}{_suffix(imd, form)}_{key}",
                     2,
                     f"instantaneous {names[key]}, {variant} ({form}"
-                    + (f", {imd or FILE_IMD[form]})" if variant == "imd" else ")"),
+                    + (f", {imd_of(imd, form)})" if variant == "imd" else ")"),
                     max(values),
                     1.0,
                     "error as a fraction of the soft-constraint bound 2κ·(constraint part), "
@@ -321,7 +323,7 @@ def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> lis
                 worst_ball = max(worst_ball, np.linalg.norm(ball - ball_ref))
         label = (
             f"{variant} ({form}, "
-            + (f"{imd or FILE_IMD[form]}, " if variant == "imd" else "")
+            + (f"{imd_of(imd, form)}, " if variant == "imd" else "")
             + (f"{integrator or 'file integrator'})")
         )
         details = {

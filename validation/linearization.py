@@ -32,7 +32,8 @@ import mujoco
 import numpy as np
 from scipy.linalg import logm
 
-from ballbot.mjcf import FILE_IMD, build_model, state_map
+from ballbot.mjcf import build_model, state_map
+from ballbot.mjcf.builder import imd_of
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import linear as L
 
@@ -168,7 +169,7 @@ def stage6_linearization(params: BallbotParams | None = None,
     for variant, form, imd in FORMS_6:
         lin = lins[variant]
         A3, B3, details = mujoco_linearization(twin, variant, imd, form, chart_params=params)
-        label = f"{variant} ({form}" + (f", {imd or FILE_IMD[form]})" if variant == "imd" else ")")
+        label = f"{variant} ({form}" + (f", {imd_of(imd, form)})" if variant == "imd" else ")")
         form = form if (variant, imd) != ("imd", "frictionloss") else "tree_frictionloss"
         for what, got, want in (("A", A3, lin.A), ("B", B3, lin.B)):
             out.append(check(

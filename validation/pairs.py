@@ -28,6 +28,8 @@ import math
 
 import numpy as np
 
+from ballbot.mjcf.builder import imd_of
+
 from .checks import D_MIN, check
 
 QUANTITIES = ("speed", "radius", "yaw_rate", "attitude_error_rms")
@@ -79,7 +81,7 @@ def groups(results: dict) -> dict[str, dict[str, dict]]:
         form = form_of(sc)
         parts = name.split("/")
         if form not in parts or measured_only(form):
-            continue  # a single-engine scenario (its name has no form segment)
+            continue  # a single-engine scenario (its name has no form segment), or measured only
         case = "/".join(p for p in parts if p != form)
         out.setdefault(case, {})[form] = r
     return {c: g for c, g in out.items() if len(g) > 1 and "standalone" in g}
@@ -112,11 +114,12 @@ def tolerance(scenario: dict, quantity: str, yaw_rate: float) -> tuple[float, st
         tol = 10 * (1 - D_MIN)
         why = "the contact softness, 1e-4 relative, accumulated in the closed loop (×10)"
     if variant == "imd":
-        why += (
-            "; the hard frictionloss IMD"
-            if scenario.get("mujoco_imd") == "frictionloss"
-            else "; the files' IMD contact pair, a hard constraint"
-        )
+        why += {
+            "pair": "; the file's IMD contact pair, a hard constraint",
+            "frictionloss": "; the hard frictionloss IMD",
+            "damper": "; the IMD damper (the free-body file's), whose slip τ_bz/kv averages out "
+            "over a steady period",
+        }[imd_of(scenario.get("mujoco_imd"), scenario.get("mujoco_form", "tree"))]
     if quantity in ("attitude_error_rms", "trajectory") and abs(yaw_rate) > 0:
         dt = scenario.get("mujoco_timestep") or _scene_timestep(
             variant, scenario.get("mujoco_form", "tree")

@@ -30,7 +30,7 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from ballbot.model.fileio import alive
+from ballbot.model.fileio import alive, current_umask
 
 try:
     import fcntl
@@ -71,13 +71,12 @@ def _same(now, recorded) -> bool:
     None: a name of the first manifest format, trusted as a regular file only)."""
     if recorded is None:
         return isinstance(now, list)
-    if isinstance(now, dict) and isinstance(recorded, dict):
-        folder = recorded.get("folder")
-        return isinstance(folder, dict) and {k: list(v) for k, v in folder.items()} == now["folder"]
-    return isinstance(now, list) and isinstance(recorded, list) and now == list(recorded)
+    if isinstance(now, dict):  # JSON gives lists back, so a folder compares as written
+        return isinstance(recorded, dict) and recorded.get("folder") == now["folder"]
+    return now == recorded
 
 
-def _manifest(out: Path) -> dict[str, list[int] | None]:
+def _manifest(out: Path) -> dict[str, list[int] | dict | None]:
     """name → fingerprint of this tool's files in ``out`` (None: an older manifest's name,
     trusted as a regular file only)."""
     try:
@@ -168,9 +167,8 @@ class StagedOutput:
         _remove_stale_stages(home)
         prefix = f"{STAGE_PREFIX}{os.getpid()}-"
         self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=home))
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(self.stage, 0o777 & ~umask)  # mkdtemp makes 0700: the folder gets the user's umask
+        # mkdtemp makes 0700: the folder, renamed into place, gets the user's umask
+        os.chmod(self.stage, 0o777 & ~current_umask())
         marker = {"stage": self.stage.name, "pid": os.getpid(), "token": secrets.token_hex(16)}
         (self.stage / STAGE_MARKER).write_text(json.dumps(marker))
         return self.stage

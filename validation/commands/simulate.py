@@ -317,8 +317,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default=None,
         help="MuJoCo form of the IMD constraint (engine mujoco, variant imd; default: the "
         "file's): pair (ballbot_imd.xml's contact pair, hard), frictionloss (a hard dof "
-        "constraint set from Python, tree form) or damper (the soft kv = 5 damper: "
-        "ballbot_freebody_imd.xml's, and the tree file's before 0.4.0)",
+        "constraint set from Python, tree form) or damper (soft: ballbot_freebody_imd.xml's, "
+        "kv = 3; on the tree form the kv = 5 damper of the 0.3.0 file)",
     )
     sim.add_argument(
         "--form",
