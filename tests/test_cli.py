@@ -737,3 +737,49 @@ def test_a_run_without_steady_figures_says_where_it_ended(tmp_path, capsys):
     assert end["t_s"] == pytest.approx(10.0) and end["max_tilt_deg"] > 5.0
     assert end["tilt_deg"] < 0.1 and end["ball_travel_m"] < 0.01 and end["ball_speed_mps"] < 0.01
     assert f"at 10 s: tilt {end['tilt_deg']:.3g} deg" in printed
+
+
+def _flags_by_name():
+    """{option string: [(command, action), …]} over every subcommand of ``ballbot``."""
+    import argparse
+
+    from ballbot.validation.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    flags: dict[str, list] = {}
+    for name, parser in sub.choices.items():
+        for action in parser._actions:
+            for option in action.option_strings:
+                flags.setdefault(option, []).append((name, action))
+    return flags
+
+
+def test_a_flag_has_the_same_bounds_on_every_command():
+    """A flag that several commands take is parsed by one type (commands.common.FLAG_TYPES):
+    ``accuracy`` accepted ``--timestep 1e-9``, ``--timestep 1`` and ``--period 1e-300``, which
+    ``simulate`` refuses."""
+    differing = {
+        flag: sorted(name for name, _ in uses)
+        for flag, uses in _flags_by_name().items()
+        if len({id(action.type) for _, action in uses}) > 1
+    }
+    assert differing == {}
+
+
+@pytest.mark.parametrize(
+    "flag, value",
+    [("--timestep", "1e-9"), ("--timestep", "1"), ("--period", "1e-300"), ("--duration", "1e300"),
+     ("--amplitude", "1e300"), ("--settle", "1e300"), ("--t-setup", "1e300"), ("--push", "1e300"),
+     ("--push", "-1e4")],
+)  # fmt: skip
+def test_a_value_of_unbounded_effort_is_refused_by_every_command_that_takes_it(capsys, flag, value):
+    """Each command with the flag refuses the value at parse time, naming the flag (the run
+    would not end, or would end in a fall or a non-finite state after all the work)."""
+    commands = [name for name, _ in _flags_by_name()[flag]]
+    assert commands
+    for command in commands:
+        with pytest.raises(SystemExit) as info:
+            main([command, flag, value, "--out", "unused"])
+        err = capsys.readouterr().err
+        assert info.value.code == 2 and f"argument {flag}: value must be" in err, (command, err)
+    assert not Path("unused").exists()

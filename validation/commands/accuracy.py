@@ -16,8 +16,7 @@ from .common import (
     add_variants_flag,
     check_scenario_flags,
     chosen_variants,
-    non_negative,
-    positive,
+    flag_type,
 )
 
 
@@ -37,21 +36,21 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--amplitude",
-        type=non_negative,
+        type=flag_type("--amplitude"),
         default=10.0,
         metavar="DEG",
         help="the circle's amplitude A in degrees (default 10, Fig 4.3's)",
     )
     p.add_argument(
         "--period",
-        type=positive,
+        type=flag_type("--period"),
         default=5.0,
         metavar="S",
         help="the circle's period T in seconds (default 5, Fig 4.3's)",
     )
     p.add_argument(
         "--duration",
-        type=positive,
+        type=flag_type("--duration"),
         default=60.0,
         metavar="S",
         help="seconds simulated (default 60; at least the 10 s spiral-out, 10 s of settling and "
@@ -67,7 +66,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument(
         "--timestep",
         action="append",
-        type=positive,
+        type=flag_type("--timestep"),
         default=None,
         metavar="S",
         help="only these time steps (repeat the flag; default: 0.001, 0.002, 0.005 and 0.01)",

@@ -67,6 +67,32 @@ def bounded(low: float, high: float, zero_ok: bool = False):
 positive = _number("value", 0.0)
 non_negative = _number("value", 0.0, strict=False)
 
+#: The type of every number flag that more than one command takes, or that could otherwise ask
+#: for a run of unbounded effort, so that a flag has the same bounds on every command
+#: (tests/test_cli.py checks that a flag name never has two types). Times are bounded by 1e6 s
+#: (11.6 days simulated), tilts by 89 degrees (a tilt reference of 90 degrees or more is not
+#: balancing), impulses by 1e3 N s (20 m/s on the thesis robot: a fall either way).
+FLAG_TYPES = {
+    "--duration": bounded(1e-3, 1e6),
+    "--period": bounded(1e-3, 1e6),
+    "--t-setup": bounded(0.0, 1e6),
+    "--settle": bounded(0.0, 1e6),
+    "--amplitude": bounded(0.0, 89.0),
+    "--timestep": bounded(1e-6, 0.1),
+    "--max-step": bounded(1e-6, 1e3),
+    "--reset-interval": bounded(1e-3, 1e6, zero_ok=True),
+    "--sample-rate": bounded(1e-3, 1e5),
+    "--fall-tilt": _number("value", 0.0, maximum=180.0),
+    "--initial-tilt": _number("tilt", maximum=89.0),
+    "--push": bounded(-1e3, 1e3),
+    "--damping": non_negative,
+}
+
+
+def flag_type(flag: str):
+    """The argparse type of ``flag`` (:data:`FLAG_TYPES`)."""
+    return FLAG_TYPES[flag]
+
 
 def output_path(text: str) -> Path:
     """An argparse type for output paths: not empty (an empty path would mean the current
@@ -173,7 +199,7 @@ def add_param_flags(
     if damping:
         parser.add_argument(
             "--damping",
-            type=non_negative,
+            type=flag_type("--damping"),
             default=None,
             metavar="D_v",
             help="ball-ground viscous damping D_v, N m s/rad",

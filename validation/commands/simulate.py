@@ -48,7 +48,7 @@ from .common import (
     PARAMS_METAVAR,
     UsageError,
     _number,
-    bounded,
+    flag_type,
     load_params,
     non_negative,
     output_path,
@@ -129,21 +129,21 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--amplitude",
-        type=non_negative,
+        type=flag_type("--amplitude"),
         default=10.0,
         metavar="DEG",
         help="reference amplitude A_max in degrees (default 10)",
     )
     sim.add_argument(
         "--period",
-        type=bounded(1e-3, 1e6),
+        type=flag_type("--period"),
         default=5.0,
         metavar="S",
         help="reference period t_cycle in seconds (default 5)",
     )
     sim.add_argument(
         "--t-setup",
-        type=non_negative,
+        type=flag_type("--t-setup"),
         default=10.0,
         metavar="S",
         help="spiral-out duration in seconds (default 10)",
@@ -157,7 +157,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--duration",
-        type=bounded(1e-3, 1e6),
+        type=flag_type("--duration"),
         default=60.0,
         metavar="S",
         help="simulated time in seconds (default 60)",
@@ -215,14 +215,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--initial-tilt",
-        type=_number("tilt", maximum=89.0),
+        type=flag_type("--initial-tilt"),
         default=0.0,
         metavar="DEG",
         help="start tilted by DEG about world x (default 0: upright)",
     )
     sim.add_argument(
         "--push",
-        type=_number("push"),
+        type=flag_type("--push"),
         default=0.0,
         metavar="N_S",
         help="start with a horizontal impulse of N_S newton-seconds along world x at the body's "
@@ -242,7 +242,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--damping",
-        type=non_negative,
+        type=flag_type("--damping"),
         default=None,
         metavar="D_v",
         help="ball-ground viscous damping D_v, N m s/rad (default 0.5, erratum E6)",
@@ -250,7 +250,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     sim.add_argument("--params", default=None, metavar=PARAMS_METAVAR, help=params_help())
     sim.add_argument(
         "--settle",
-        type=non_negative,
+        type=flag_type("--settle"),
         default=10.0,
         metavar="S",
         help="time after t_setup before the steady window starts (default 10)",
@@ -263,28 +263,28 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     sim.add_argument(
         "--max-step",
-        type=bounded(1e-6, 1e3),
+        type=flag_type("--max-step"),
         default=None,
         metavar="S",
         help="largest integrator step (standalone; default 0.1 s)",
     )
     sim.add_argument(
         "--reset-interval",
-        type=bounded(1e-3, 1e6, zero_ok=True),
+        type=flag_type("--reset-interval"),
         default=None,
         metavar="S",
         help="reset to the constraint manifold every S seconds (standalone; default 1; 0 = never)",
     )
     sim.add_argument(
         "--sample-rate",
-        type=bounded(1e-3, 1e5),
+        type=flag_type("--sample-rate"),
         default=100.0,
         metavar="HZ",
         help="output samples per second (default 100)",
     )
     sim.add_argument(
         "--fall-tilt",
-        type=_number("value", 0.0, maximum=180.0),
+        type=flag_type("--fall-tilt"),
         default=60.0,
         metavar="DEG",
         help="tilt that ends the run as a fall (default 60)",
@@ -292,7 +292,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     sim.add_argument("--out", type=output_path, required=True, metavar="DIR", help="output folder")
     sim.add_argument(
         "--timestep",
-        type=bounded(1e-6, 0.1),
+        type=flag_type("--timestep"),
         default=None,
         metavar="S",
         help="MuJoCo time step (engine mujoco; default: the XML file's, 0.001)",
