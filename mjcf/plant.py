@@ -38,7 +38,7 @@ from ballbot.model import BallbotParams, SpatialModel, fast
 from ballbot.model import quaternion as quat
 from ballbot.model import state as S
 from ballbot.model.controllers import Measurement
-from ballbot.model.simulation import run_metadata, versions
+from ballbot.model.simulation import check_fall_tilt, run_metadata, versions
 from ballbot.model.spatial import ModelError
 from ballbot.model.trajectory import Trajectory, attitude_series
 
@@ -78,6 +78,9 @@ class MuJoCoOptions:
     sample_rate: float = 100.0
     fall_tilt_deg: float = 60.0
     implementation: str = "auto"
+
+    def __post_init__(self) -> None:
+        check_fall_tilt(self.fall_tilt_deg)
 
 
 def _warnings(data: mujoco.MjData) -> list[str]:

@@ -65,6 +65,21 @@ def effort_reason(t: float) -> str:
     )
 
 
+#: The largest fall tilt: at 90 degrees the body lies level with the ball's centre, and beyond it
+#: its centre of mass would sink below the ball's and its shell through the floor, which the
+#: model (no contact for the body) would not stop. Reaching it is always a fall.
+MAX_FALL_TILT_DEG = 90.0
+
+
+def check_fall_tilt(fall_tilt_deg: float) -> None:
+    """Refuse a fall tilt outside (0, :data:`MAX_FALL_TILT_DEG`] degrees."""
+    if not (math.isfinite(fall_tilt_deg) and 0.0 < fall_tilt_deg <= MAX_FALL_TILT_DEG):
+        raise ValueError(
+            f"fall_tilt_deg must be in (0, {MAX_FALL_TILT_DEG:g}] degrees, got {fall_tilt_deg!r}: "
+            "past 90 degrees the body would go through the floor"
+        )
+
+
 @dataclass(frozen=True)
 class SimulationOptions:
     """Integrator and environment settings (defaults: thesis §3.3).
@@ -92,6 +107,7 @@ class SimulationOptions:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"simulation option {name} must be positive, got {v!r}")
+        check_fall_tilt(self.fall_tilt_deg)
         if self.method not in _METHODS:
             raise ValueError(
                 f"unknown integrator {self.method!r}; choose one of {', '.join(_METHODS)}"

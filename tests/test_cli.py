@@ -783,3 +783,101 @@ def test_a_value_of_unbounded_effort_is_refused_by_every_command_that_takes_it(c
         err = capsys.readouterr().err
         assert info.value.code == 2 and f"argument {flag}: value must be" in err, (command, err)
     assert not Path("unused").exists()
+
+
+def test_a_capped_record_says_so_and_one_without_a_second_sample_is_refused(tmp_path, capsys):
+    """MuJoCo samples every whole number of steps: at --timestep 0.02 the 100 Hz asked are
+    50 Hz, said in summary.json's record and on stderr (it recorded fewer samples without a
+    word). A --duration shorter than one sample period would record t = 0 only: refused."""
+    out = tmp_path / "coarse"
+    argv = ["simulate", "--engine", "mujoco", "--timestep", "0.02", "--controller", "pd",
+            "--duration", "1", "--quiet", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    record = json.loads((out / "summary.json").read_text())["record"]
+    assert record["samples"] == 51 and record["sample_rate_hz"] == pytest.approx(50.0)
+    assert record["sample_rate_asked_hz"] == 100.0 and not record["complete"]
+    assert "50 Hz, not the 100 Hz asked" in capsys.readouterr().err
+    full = tmp_path / "full"
+    assert main(["simulate", "--duration", "1", "--quiet", "--out", str(full)]) == 0
+    record = json.loads((full / "summary.json").read_text())["record"]
+    assert record == {"samples": 101, "sample_rate_hz": pytest.approx(100.0),
+                      "sample_rate_asked_hz": 100.0, "t_last_s": 1.0, "complete": True,
+                      "notes": []}  # fmt: skip
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--duration", "0.001", "--out", str(tmp_path / "short")])
+    assert info.value.code == 2 and "shorter than one sample period" in capsys.readouterr().err
+    assert not (tmp_path / "short").exists()
+
+
+def test_a_fall_through_the_floor_is_a_fall(tmp_path, capsys):
+    """Past 90 degrees the body would sink through the floor (the model has no contact for it),
+    so no fall tilt above 90 is taken, by the command or the Python API: --fall-tilt 180 let
+    the body reach z = -0.56 m and said ok."""
+    from ballbot.mjcf.plant import MuJoCoOptions
+    from ballbot.model.simulation import SimulationOptions
+
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--fall-tilt", "180", "--out", str(tmp_path / "x")])
+    assert info.value.code == 2 and "--fall-tilt: value must be <= 90" in capsys.readouterr().err
+    for options in (SimulationOptions, MuJoCoOptions):
+        with pytest.raises(ValueError, match="through the floor"):
+            options(fall_tilt_deg=120.0)
+    out = tmp_path / "falls"
+    argv = ["simulate", "--controller", "pd", "--kp", "0", "--kd", "0", "--initial-tilt", "30",
+            "--fall-tilt", "90", "--duration", "10", "--quiet", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 2
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "fell" and summary["end"]["max_tilt_deg"] <= 90.5
+    assert summary["record"]["notes"][0].startswith("ended early (fell)")
+
+
+def _read_only(folder: Path) -> bool:
+    """Make ``folder`` unwritable for this process: mode 0555, and for root (whom modes do not
+    stop) the immutable attribute. False if neither holds here."""
+    folder.chmod(0o555)
+    if os.geteuid() == 0 and shutil.which("chattr"):
+        subprocess.run(["chattr", "+i", str(folder)], capture_output=True)
+    try:
+        (folder / "probe").touch()
+    except OSError:
+        return True
+    (folder / "probe").unlink()
+    return False
+
+
+def _writable_again(folder: Path) -> None:
+    if os.geteuid() == 0 and shutil.which("chattr"):
+        subprocess.run(["chattr", "-i", str(folder)], capture_output=True)
+    folder.chmod(0o755)
+
+
+@pytest.mark.parametrize(
+    "argv, flag",
+    [(["validate", "--quick", "--out", "{ro}"], "--out"),
+     (["simulate", "--duration", "1", "--out", "{ro}/new/deeper"], "--out"),
+     (["mjcf", "--out", "{ro}"], "--out"),
+     (["sweep", "--grid", "quick", "--out", "{tmp}/fine", "--cache", "{ro}/cache"], "--cache"),
+     (["simulate", "--duration", "1", "--out", "{tmp}/fine", "--rrd", "{ro}/run.rrd"], "--rrd"),
+     (["bench", "--quick", "--json", "{ro}/bench.json"], "--json")],
+)  # fmt: skip
+def test_an_output_that_cannot_be_written_is_refused_before_the_work(
+    tmp_path, capsys, monkeypatch, argv, flag
+):
+    """A read-only --out (or --cache, --rrd, --json) is refused at once with status 2, naming
+    the user's path: validate ran the whole job first, and the others named their staging
+    folder inside it."""
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    if not _read_only(ro):  # root without CAP_LINUX_IMMUTABLE: the folder's answer simulated
+        real_access = os.access
+        monkeypatch.setattr(os, "access", lambda p, m: Path(p) != ro and real_access(p, m))
+    try:
+        with pytest.raises(SystemExit) as info:
+            main([a.format(ro=ro, tmp=tmp_path) for a in argv])
+        err = capsys.readouterr().err
+        assert info.value.code == 2, err
+        assert err.startswith(f"ballbot: error: {flag} {ro}") and "cannot write into" in err
+        assert ".ballbot-" not in err and not (tmp_path / "fine").exists()
+        assert sorted(os.listdir(ro)) == []
+    finally:
+        _writable_again(ro)

@@ -31,7 +31,7 @@ from .commands import (
     validate,
     view,
 )
-from .commands.common import EXIT_USAGE, UsageError
+from .commands.common import EXIT_USAGE, UsageError, output_path, require_writable
 from .entry import STOP_SIGNALS, interrupt, no_mujoco_log_file
 from .staging import OutputConflict
 
@@ -70,6 +70,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def output_flags(parser: argparse.ArgumentParser, args) -> list[tuple[str, object]]:
+    """(flag, path) of every output path the chosen command was given (its ``output_path``
+    flags: --out, --rrd, --json, --cache)."""
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    chosen = sub.choices[args.command]
+    return [
+        (action.option_strings[0], getattr(args, action.dest))
+        for action in chosen._actions
+        if action.type is output_path and getattr(args, action.dest, None) is not None
+    ]
+
+
 NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
@@ -88,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
         args.argv = argv
         try:
+            for flag, path in output_flags(parser, args):  # before any work, naming the flag
+                require_writable(flag, path)
             return args.func(args)
         except (UsageError, OutputConflict) as exc:
             parser.exit(EXIT_USAGE, f"ballbot: error: {exc}\n")

@@ -4,10 +4,12 @@ the parameter set from ``--params``/``--damping``, and the ``--jobs``/``--schedu
 from __future__ import annotations
 
 import argparse
+import errno
 import math
 import os
 import stat
 import sys
+import tempfile
 from pathlib import Path
 
 from ballbot.model import BallbotParams, ParameterError
@@ -17,6 +19,7 @@ from ballbot.model.fileio import (
     check_own_file,
     existing_target,
 )
+from ballbot.model.simulation import MAX_FALL_TILT_DEG
 
 EXIT_USAGE = 2
 ENGINES = ("standalone", "mujoco")
@@ -70,7 +73,8 @@ non_negative = _number("value", 0.0, strict=False)
 #: The type of every number flag that more than one command takes, or that could otherwise ask
 #: for a run of unbounded effort, so that a flag has the same bounds on every command
 #: (tests/test_cli.py checks that a flag name never has two types). Times are bounded by 1e6 s
-#: (11.6 days simulated), tilts by 89 degrees (a tilt reference of 90 degrees or more is not
+#: (11.6 days simulated), the fall tilt by 90 degrees (model.simulation.MAX_FALL_TILT_DEG),
+#: tilts by 89 degrees (a tilt reference of 90 degrees or more is not
 #: balancing), impulses by 1e3 N s (20 m/s on the thesis robot: a fall either way).
 FLAG_TYPES = {
     "--duration": bounded(1e-3, 1e6),
@@ -82,7 +86,7 @@ FLAG_TYPES = {
     "--max-step": bounded(1e-6, 1e3),
     "--reset-interval": bounded(1e-3, 1e6, zero_ok=True),
     "--sample-rate": bounded(1e-3, 1e5),
-    "--fall-tilt": _number("value", 0.0, maximum=180.0),
+    "--fall-tilt": _number("value", 0.0, maximum=MAX_FALL_TILT_DEG),
     "--initial-tilt": _number("tilt", maximum=89.0),
     "--push": bounded(-1e3, 1e3),
     "--damping": non_negative,
@@ -100,6 +104,47 @@ def output_path(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError("must not be empty (give a folder or file name)")
     return Path(text)
+
+
+def _receiving_folder(path: Path) -> Path | None:
+    """The existing folder that writing ``path`` (a folder or a file, made with its parents)
+    writes into: ``path`` itself when it is a folder, else its nearest existing ancestor; None
+    when that is not a folder, or ``path`` is something other than a file or folder (the
+    command's own checks name those)."""
+    try:
+        st = path.stat()
+    except OSError:
+        st = None
+    if st is not None:
+        if stat.S_ISDIR(st.st_mode):
+            return path
+        if not stat.S_ISREG(st.st_mode):
+            return None
+    for parent in path.absolute().parents:
+        if parent.exists() or parent.is_symlink():
+            return parent if parent.is_dir() else None
+    return None
+
+
+def require_writable(flag: str, path: Path | None) -> None:
+    """Refuse, before any work, an output ``path`` for ``flag`` whose folder cannot be written
+    (read-only, immutable, on a read-only mount, not ours): the message names the user's path,
+    not a staging file inside it. Judged by trying it (an empty temporary file, removed at
+    once): permission bits say nothing for root or an immutable folder."""
+    if path is None:
+        return
+    folder = _receiving_folder(Path(path))
+    if folder is None:
+        return
+    try:
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES))
+        fd, probe = tempfile.mkstemp(prefix=".ballbot-probe-", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        into = "it" if folder == Path(path) else f"its folder {folder}"
+        raise UsageError(f"{flag} {path}: cannot write into {into} ({exc.strerror or exc})") from None
 
 
 def require_folder(flag: str, path: Path | None) -> None:

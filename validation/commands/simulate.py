@@ -287,7 +287,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         type=flag_type("--fall-tilt"),
         default=60.0,
         metavar="DEG",
-        help="tilt that ends the run as a fall (default 60)",
+        help="tilt that ends the run as a fall (default 60; at most 90, where the body lies level "
+        "with the ball's centre: the model has no floor contact for the body)",
     )
     sim.add_argument("--out", type=output_path, required=True, metavar="DIR", help="output folder")
     sim.add_argument(
@@ -481,6 +482,12 @@ def run(args) -> int:
         rrd, out = args.rrd.resolve(), args.out.resolve()
         if rrd == out or (rrd.parent == out and rrd.name in OUTPUT_NAMES):
             raise UsageError(f"--rrd {args.rrd} would take the place of --out's own outputs")
+    if args.duration * args.sample_rate < 1.0:
+        raise UsageError(
+            f"--duration {args.duration:g} s is shorter than one sample period at --sample-rate "
+            f"{args.sample_rate:g} Hz ({1.0 / args.sample_rate:g} s): the record would hold t = 0 "
+            "only"
+        )
     if args.duration * args.sample_rate > MAX_SAMPLES:
         raise UsageError(
             f"--duration {args.duration:g} s at --sample-rate {args.sample_rate:g} Hz would record "
@@ -524,6 +531,8 @@ def run(args) -> int:
             file=sys.stderr,
         )
         return EXIT_USAGE
+    for note in summary["record"]["notes"]:  # a capped or cut record says so, even --quiet
+        print(f"ballbot: note: the record is {note}", file=sys.stderr)
     if not args.quiet:
         s = summary["steady"]
         if s:
@@ -541,7 +550,7 @@ def run(args) -> int:
             print(
                 f"at {e['t_s']:.3g} s: tilt {e['tilt_deg']:.3g} deg (largest {e['max_tilt_deg']:.3g}"
                 f" deg), ball {e['ball_travel_m']:.3g} m from its start at "
-                f"{e['ball_speed_mps']:.3g} m/s; largest torque {summary['max_torque_Nm']:.3g} N m"
+                f"{e['ball_speed_mps']:.3g} m/s; largest torque {_g(summary['max_torque_Nm'])} N m"
             )
         print(f"wrote {args.out}/trajectory.npz, summary.json, {', '.join(plots.FIGURES)}")
     return 0
@@ -562,6 +571,47 @@ def _end_state(traj) -> dict | None:
         "ball_travel_m": float(np.linalg.norm(xy - traj.p_r[0, :2])),
         "ball_speed_mps": float(np.linalg.norm(traj.v_r[-1, :2])),
     }
+
+
+def _record(traj, args) -> dict:
+    """What the record holds: its samples and their rate, and why it holds fewer than
+    ``--duration`` at ``--sample-rate`` would give (capped, rounded, or ended early)."""
+    times = traj.times
+    rate = 1.0 / float(times[1] - times[0]) if len(times) > 1 else None
+    notes = []
+    if rate is not None and not math.isclose(rate, args.sample_rate, rel_tol=1e-6):
+        step = (traj.metadata.get("options") or {}).get("timestep")
+        notes.append(
+            f"sampled at {rate:.6g} Hz, not the {args.sample_rate:g} Hz asked: MuJoCo samples "
+            f"every whole number of its time steps ({step:g} s), so at most 1/timestep"
+        )
+    t_last = float(times[-1]) if len(times) else None
+    if not traj.ok:
+        notes.append(f"ended early ({traj.status}) at t = {traj.metadata.get('t_end', 0.0):g} s")
+    elif t_last is not None and rate is not None and t_last < args.duration - 0.5 / rate:
+        notes.append(
+            f"the last sample is at {t_last:g} s: {args.duration:g} s is not a whole number "
+            f"of sample periods"
+        )
+    return {
+        "samples": len(times),
+        "sample_rate_hz": rate,
+        "sample_rate_asked_hz": args.sample_rate,
+        "t_last_s": t_last,
+        "complete": not notes,
+        "notes": notes,
+    }
+
+
+def _g(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.3g}"
+
+
+def _largest(values) -> float | None:
+    """The largest finite magnitude in ``values`` (None when there is none)."""
+    finite = np.abs(np.asarray(values, dtype=float))
+    finite = finite[np.isfinite(finite)]
+    return float(finite.max()) if finite.size else None
 
 
 def make_summary(traj, args) -> dict:
@@ -621,10 +671,8 @@ def make_summary(traj, args) -> dict:
             (residuals[n] for n in CONSTRAINT_RESIDUALS if n in residuals), default=None
         ),
         "residuals_max": residuals,
-        "max_torque_Nm": float(np.nanmax(np.abs(traj.tau_b))) if len(traj) else None,
-        "max_ball_speed_mps": float(np.linalg.norm(traj.v_r[:, :2], axis=1).max())
-        if len(traj)
-        else None,
+        "max_torque_Nm": _largest(traj.tau_b),
+        "max_ball_speed_mps": _largest(np.linalg.norm(traj.v_r[:, :2], axis=1)),
         "wall_time_s": meta.get("wall_time_s"),
         "n_function_evaluations": meta.get("n_function_evaluations"),
         "options": meta.get("options"),
@@ -632,6 +680,8 @@ def make_summary(traj, args) -> dict:
         "start": {"initial_tilt_deg": args.initial_tilt, "push_ns": args.push},
         # where the run ended: what a push or a tilt leaves (a run without steady figures)
         "end": _end_state(traj),
+        # how many samples the record holds, at what rate, and whether it was capped or cut
+        "record": _record(traj, args),
         "torque_limit_nm": args.torque_limit,
         "versions": meta.get("versions"),
         "command": meta.get("command"),
