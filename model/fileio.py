@@ -1,4 +1,5 @@
-"""Write files all-or-nothing: to a temporary name in the same folder, renamed when complete."""
+"""Write files all-or-nothing: to a temporary name on the same filesystem, renamed when
+complete; and the staging folders whose marker proves them this tool's."""
 
 from __future__ import annotations
 
@@ -120,42 +121,87 @@ def alive(pid: str) -> bool:
     return True
 
 
-def _temp_stem(path: Path) -> str:
-    """The target's name as its temporaries carry it: cut short, so that a name near the
-    filesystem's 255-byte limit still leaves room for the pid and the random part."""
-    return path.name[:64]
+#: A staging folder's name starts so; it is this tool's only if it holds ``STAGE_MARKER``.
+STAGE_PREFIX = ".ballbot-partial-"
+STAGE_MARKER = ".ballbot-stage.json"  # inside a staging folder: {"stage": its name, "pid", "token"}
 
 
-def _remove_stale_temporaries(path: Path) -> None:
-    """Temporaries of ``path`` left by a process that was killed (SIGKILL, a hard exit)."""
-    start = f".{_temp_stem(path)}."
-    with os.scandir(path.parent) as entries:  # plain string tests: no pattern cache grows
-        stale = [e.path for e in entries if e.name.startswith(start) and e.name.endswith(".tmp")]
-    for old in stale:
-        pid = os.path.basename(old)[len(start) :].split(".", 1)[0]
-        if not alive(pid):
-            Path(old).unlink(missing_ok=True)
+def make_stage(home: Path) -> Path:
+    """A new staging folder in ``home`` (``.ballbot-partial-PID-XXXX``, the user's umask), with
+    the marker that proves it this tool's: its own name, this pid and a random token."""
+    import json
+    import secrets
+
+    stage = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{os.getpid()}-", dir=home))
+    os.chmod(stage, 0o777 & ~current_umask())  # mkdtemp makes 0700
+    marker = {"stage": stage.name, "pid": os.getpid(), "token": secrets.token_hex(16)}
+    (stage / STAGE_MARKER).write_text(json.dumps(marker))
+    return stage
+
+
+def stage_owner(folder: Path) -> str | None:
+    """The pid recorded in a staging folder's marker, if the folder is provably one of this
+    tool's stages (a real folder, not a link, whose regular marker file names it); else None."""
+    import json
+
+    if folder.is_symlink() or not folder.is_dir():
+        return None
+    marker = folder / STAGE_MARKER
+    try:
+        if not stat.S_ISREG(marker.lstat().st_mode) or marker.lstat().st_size > 4096:
+            return None
+        data = json.loads(marker.read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    if not isinstance(data, dict) or data.get("stage") != folder.name:
+        return None
+    token, pid = data.get("token"), data.get("pid")
+    if not (isinstance(token, str) and len(token) == 32 and isinstance(pid, int)):
+        return None
+    return str(pid)
+
+
+def remove_stale_stages(home: Path) -> None:
+    """Remove the staging folders in ``home`` left by killed runs of this tool: only those whose
+    marker proves them ours and whose process is gone (a name alone proves nothing)."""
+    import shutil
+
+    with os.scandir(home) as entries:  # plain string tests: no pattern cache grows
+        candidates = [Path(e.path) for e in entries if e.name.startswith(STAGE_PREFIX)]
+    for old in candidates:
+        pid = stage_owner(old)
+        if pid is not None and not alive(pid):
+            shutil.rmtree(old, ignore_errors=True)
 
 
 @contextlib.contextmanager
 def atomic_target(path: str | Path, tidy: bool = True) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on success it becomes ``path`` (usual file mode),
-    on an exception it is removed and ``path`` is untouched. A ``path`` that exists and is not
-    a regular file (a device, fifo, socket or folder) or is a dangling symlink is refused with
+    """Yield a temporary path; on success it becomes ``path`` (usual file mode), on an exception
+    it is removed and ``path`` is untouched. A ``path`` that exists and is not a regular file (a
+    device, fifo, socket or folder) or is a dangling symlink is refused with
     :class:`NotAFileError`, before and again just before the rename; a symlink to a file is
-    followed. ``tidy``: first remove temporaries of ``path`` left by killed processes (a
-    scan of the folder; caches, which write many files into one folder, pass False)."""
+    followed.
+
+    ``tidy`` (default): the temporary lies in a staging folder of its own beside ``path``
+    (:func:`make_stage`), so that what a killed process leaves is provably this tool's and the
+    next write removes it (:func:`remove_stale_stages`); a user's file whose name merely looks
+    like a temporary is never touched. Caches, which write many files into one folder of their
+    own, pass False: a plain hidden temporary beside ``path``, never cleaned up by name."""
+    import shutil
+
     path = Path(path)
     check_file_target(path)
     path = _followed(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    stage = None
     if tidy:
-        _remove_stale_temporaries(path)
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{_temp_stem(path)}.{os.getpid()}.", suffix=".tmp", dir=path.parent
-    )
-    os.close(fd)
-    tmp = Path(tmp)
+        remove_stale_stages(path.parent)
+        stage = make_stage(path.parent)
+        tmp = stage / path.name[:64]
+    else:
+        fd, name = tempfile.mkstemp(prefix=f".{path.name[:64]}.", suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        tmp = Path(name)
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp creates 0600
@@ -163,6 +209,8 @@ def atomic_target(path: str | Path, tidy: bool = True) -> Iterator[Path]:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+        if stage is not None:
+            shutil.rmtree(stage, ignore_errors=True)
 
 
 def strict_json(obj, indent: int | None = 1, note_nulls: bool = False) -> str:

@@ -442,19 +442,32 @@ def test_a_mujoco_warning_leaves_no_log_file_and_names_the_loop_time(tmp_path, m
 
 
 def test_a_killed_runs_temporary_file_is_removed_by_the_next_run(tmp_path):
-    """A hard kill (SIGKILL, the watchdog's exit) leaves `.NAME.PID.XXXX.tmp` beside the
-    target; the next write removes the temporaries of processes that no longer run, and
-    leaves those of a running one alone."""
-    from ballbot.model.fileio import atomic_target
+    """A hard kill (SIGKILL, the watchdog's exit) leaves the temporary in its staging folder
+    beside the target; the next write removes the stages whose marker proves them this tool's
+    and whose process is gone. A running process's stage, a user's file named like an old-style
+    temporary (`.run.rrd.999999999.abcd.tmp`, dead pid and all: removed before) and a user's
+    folder named like a stage are kept."""
+    import json
+
+    from ballbot.model.fileio import STAGE_MARKER, atomic_target, make_stage
 
     target = tmp_path / "run.rrd"
-    dead = tmp_path / ".run.rrd.999999999.abcd.tmp"  # no such pid
-    running = tmp_path / f".run.rrd.{os.getpid()}.efgh.tmp"
-    for f in (dead, running):
-        f.write_text("partial")
+    dead = make_stage(tmp_path)
+    (dead / "run.rrd").write_text("partial")
+    marker = json.loads((dead / STAGE_MARKER).read_text())
+    (dead / STAGE_MARKER).write_text(json.dumps({**marker, "pid": 999999999}))  # no such pid
+    running = make_stage(tmp_path)
+    users = [tmp_path / ".run.rrd.999999999.abcd.tmp", tmp_path / ".ballbot-partial-999999-mine"]
+    users[0].write_text("mine")
+    users[1].mkdir()
+    (users[1] / "notes.txt").write_text("mine")
     with atomic_target(target) as tmp:
         tmp.write_text("done")
     assert target.read_text() == "done" and not dead.exists() and running.exists()
+    assert users[0].read_text() == "mine" and (users[1] / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["run.rrd", running.name, users[0].name, users[1].name]
+    )
 
 
 def test_a_users_folder_or_changed_file_in_place_of_an_output_is_kept(tmp_path, capsys):

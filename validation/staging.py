@@ -23,14 +23,17 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import secrets
 import shutil
 import stat
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from ballbot.model.fileio import alive, current_umask
+from ballbot.model.fileio import (  # noqa: F401 - STAGE_* are part of this module's API
+    STAGE_MARKER,
+    STAGE_PREFIX,
+    make_stage,
+    remove_stale_stages,
+)
 
 try:
     import fcntl
@@ -38,8 +41,6 @@ except ImportError:  # pragma: no cover - not POSIX: no lock
     fcntl = None
 
 MANIFEST = ".ballbot-outputs.json"
-STAGE_PREFIX = ".ballbot-partial-"
-STAGE_MARKER = ".ballbot-stage.json"  # inside a staging folder: {"stage": its name, "pid", "token"}
 
 
 class OutputConflict(Exception):
@@ -120,33 +121,6 @@ def check_outputs(out: str | Path, names) -> None:
         )
 
 
-def _stage_owner(folder: Path) -> str | None:
-    """The pid recorded in a staging folder's marker, if the folder is provably one of this
-    tool's stages (a real folder, not a link, whose regular marker file names it); else None."""
-    if folder.is_symlink() or not folder.is_dir():
-        return None
-    marker = folder / STAGE_MARKER
-    try:
-        if not stat.S_ISREG(marker.lstat().st_mode) or marker.lstat().st_size > 4096:
-            return None
-        data = json.loads(marker.read_text())
-    except (OSError, ValueError, UnicodeDecodeError):
-        return None
-    if not isinstance(data, dict) or data.get("stage") != folder.name:
-        return None
-    token, pid = data.get("token"), data.get("pid")
-    if not (isinstance(token, str) and len(token) == 32 and isinstance(pid, int)):
-        return None
-    return str(pid)
-
-
-def _remove_stale_stages(folder: Path) -> None:
-    for old in folder.glob(f"{STAGE_PREFIX}*"):
-        pid = _stage_owner(old)
-        if pid is not None and not alive(pid):
-            shutil.rmtree(old, ignore_errors=True)  # left by a killed run of this tool
-
-
 class StagedOutput:
     """Context manager: ``with StagedOutput(out) as stage: write into stage / "name"``.
 
@@ -164,13 +138,8 @@ class StagedOutput:
     def __enter__(self) -> Path:
         home = self.out if self.out.is_dir() else self.out.resolve().parent
         home.mkdir(parents=True, exist_ok=True)
-        _remove_stale_stages(home)
-        prefix = f"{STAGE_PREFIX}{os.getpid()}-"
-        self.stage = Path(tempfile.mkdtemp(prefix=prefix, dir=home))
-        # mkdtemp makes 0700: the folder, renamed into place, gets the user's umask
-        os.chmod(self.stage, 0o777 & ~current_umask())
-        marker = {"stage": self.stage.name, "pid": os.getpid(), "token": secrets.token_hex(16)}
-        (self.stage / STAGE_MARKER).write_text(json.dumps(marker))
+        remove_stale_stages(home)
+        self.stage = make_stage(home)  # renamed into place whole: it has the user's umask
         return self.stage
 
     def __exit__(self, exc_type, exc, tb) -> bool:
