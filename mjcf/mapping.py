@@ -1,6 +1,6 @@
 """MuJoCo state (qpos, qvel) ↔ thesis state vector (3.13) — the only module with raw indices.
 
-Thesis layout: ``x = [p_b, P_b, q_b, L_b, p_r, P_r, q_r, L_r]`` (W; DESIGN §2).
+Thesis layout: ``x = [p_b, P_b, q_b, L_b, p_r, P_r, q_r, L_r]`` (W; docs/design.md §2).
 MuJoCo's, for the tree world → ball → robot (all indices resolved from the joint names):
 
 * slide joints ``ball_x/y/z``: qpos = ball-centre displacement from the ball body's ``pos``,

@@ -1,4 +1,4 @@
-"""ballbot.model — the thesis model, standalone (numpy + scipy only; DESIGN §1, §3)."""
+"""ballbot.model — the thesis model, standalone (numpy + scipy only; docs/design.md §1, §3)."""
 
 from . import quaternion
 from .params import DEFAULT_DAMPING, GRAVITY, BallbotParams, ParameterError

@@ -1,4 +1,4 @@
-"""Attitude controllers of thesis §4.1 (DESIGN §4).
+"""Attitude controllers of thesis §4.1 (docs/design.md §4).
 
 Every controller sees only what a real robot could measure — a :class:`Measurement` (time, body
 attitude and angular velocity, ball position and velocity) — plus its own internal model, and
@@ -108,7 +108,7 @@ class _Saturating:
         return np.clip(tau_b, -self.torque_limit, self.torque_limit)
 
     def to_body(self, q_b: np.ndarray, tau_w: np.ndarray) -> np.ndarray:
-        """τ_b = R_bᵀ τ_W, saturated; the IMD keeps only x, y (DESIGN §4)."""
+        """τ_b = R_bᵀ τ_W, saturated; the IMD keeps only x, y (docs/design.md §4)."""
         tau_b = quat.to_matrix(quat.normalize(np.asarray(q_b, dtype=float))).T @ tau_w
         if not self.actuated_yaw:
             tau_b[2] = 0.0
@@ -133,13 +133,13 @@ class _AttitudeController(_Saturating):
         self.gains = gains
         #: whether the plant actuates τ_z (False for the IMD, thesis §3.2.3)
         self.actuated_yaw = actuated_yaw
-        #: "world": ė uses ω_b,xy (DESIGN §4, the thesis's PD); "swing": the exact θ̇
+        #: "world": ė uses ω_b,xy (docs/design.md §4, the thesis's PD); "swing": the exact θ̇
         self.tilt_rate = tilt_rate
 
     def errors(self, meas: Measurement, ref: ReferenceSample):
         """(θ, e, ė, ψ): attitude, tilt error, its rate, yaw.
 
-        With ``tilt_rate="world"`` (default, DESIGN §4) the measured tilt rate is ω_b,xy in W,
+        With ``tilt_rate="world"`` (default, docs/design.md §4) the measured tilt rate is ω_b,xy in W,
         which for a body yawing at ψ̇ about its tilted z axis contains ψ̇ (z_x, z_y) that is not
         a tilt rate; ``"swing"`` uses the exact θ̇ (:func:`quaternion.swing_rate`).
         """

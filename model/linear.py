@@ -1,6 +1,6 @@
 """Linearized dynamics of the 3D model in minimal coordinates (``SpatialModel.linearize``).
 
-Coordinates (DESIGN §4 attitude, world frame):
+Coordinates (docs/design.md §4 attitude, world frame):
 
     z = [θ_x, θ_y, ψ, p_x, p_y, θ̇_x, θ̇_y, ψ̇, v_x, v_y]
 

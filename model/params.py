@@ -1,4 +1,4 @@
-"""Physical parameters of the ballbot (thesis Table 3.3; DESIGN §2, §3).
+"""Physical parameters of the ballbot (thesis Table 3.3; docs/design.md §2, §3).
 
 ``BallbotParams`` is a frozen, validated dataclass. ``BallbotParams.thesis()`` returns Table 3.3
 with the damping default of erratum E6; ``BallbotParams.from_toml(path)`` reads a parameter file
@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-GRAVITY = 9.81  # m/s², thesis/DESIGN §2
+GRAVITY = 9.81  # m/s², thesis/docs/design.md §2
 
 # Erratum E6: the thesis gives no value for the ball–ground viscous damping D_v. 0.5 N·m·s/rad is
 # small, as the thesis's remark on 1.838 (calculated, no damping) vs 1.832 m/s (simulated) implies.
@@ -138,7 +138,7 @@ class BallbotParams:
             )
         moments = tuple(_positive_finite(f"I_b[{i}]", v) for i, v in enumerate(inertia))
         a, b, c = moments
-        # Triangle inequality of a physical rigid body (DESIGN §3); a little slack for round-off.
+        # Triangle inequality of a physical rigid body (docs/design.md §3); a little slack for round-off.
         slack = 1e-12 * (a + b + c)
         if a + b < c - slack or b + c < a - slack or a + c < b - slack:
             raise ParameterError(

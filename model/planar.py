@@ -21,9 +21,9 @@ Damping, erratum E2: (2.20) damps θ̇ (the ball *relative to the body*), while 
 * ``"thesis"``: (2.21) as printed, −D_v θ̇ in row 1 only.
 
 Relation to the 3D model (used by the 2.5D model and the reduction tests). For a sagittal plane
-whose tilt axis is the world axis n ∈ {e_x, e_y}: φ = θ_n (the swing angle about n, DESIGN §4),
+whose tilt axis is the world axis n ∈ {e_x, e_y}: φ = θ_n (the swing angle about n, docs/design.md §4),
 φ̇ = ω_b · n, θ̇ + φ̇ = ω_r · n, and the planar τ equals −n · τ_W, τ_W = R_b τ_b the world input
-torque (the ball receives −τ_W, DESIGN §2).
+torque (the ball receives −τ_W, docs/design.md §2).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Quaternion algebra of thesis §3.1 and the swing–twist attitude angles of DESIGN §4.
+"""Quaternion algebra of thesis §3.1 and the swing–twist attitude angles of docs/design.md §4.
 
 Quaternions are scalar-first ``[w, x, y, z]`` (thesis (3.1); MuJoCo's order). Vectors are
 embedded as pure quaternions ``[0, v]`` (thesis (3.12)). All functions take and return numpy
@@ -137,7 +137,7 @@ def rate(q: np.ndarray, w_world: np.ndarray) -> np.ndarray:
 
 
 def swing_twist(q: np.ndarray) -> tuple[np.ndarray, float]:
-    """Swing–twist attitude of DESIGN §4: ``q = q_swing ∘ q_twist``, twist about body z.
+    """Swing–twist attitude of docs/design.md §4: ``q = q_swing ∘ q_twist``, twist about body z.
 
     Returns ``(theta, psi)``: ``theta = (theta_x, theta_y)`` is the horizontal rotation vector of
     the swing that takes world z onto body z (rad; for small tilts theta_x is a rotation about

@@ -1,7 +1,7 @@
-"""Attitude references (DESIGN §4): what the controllers are asked to track.
+"""Attitude references (docs/design.md §4): what the controllers are asked to track.
 
 A reference maps time t (s) to a :class:`ReferenceSample`: the swing attitude θ_ref = (θ_x, θ_y)
-(rad, DESIGN §4) with its first and second time derivatives, and the yaw reference ψ_ref.
+(rad, docs/design.md §4) with its first and second time derivatives, and the yaw reference ψ_ref.
 """
 
 from __future__ import annotations

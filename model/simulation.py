@@ -433,7 +433,7 @@ def _describe_reference(reference) -> dict:
 
 
 def initial_state(model: SpatialModel, tilt=(0.0, 0.0), impulse=(0.0, 0.0)) -> np.ndarray:
-    """Rest at the origin, tilted by the swing angles ``tilt`` (rad, DESIGN §4), then struck at
+    """Rest at the origin, tilted by the swing angles ``tilt`` (rad, docs/design.md §4), then struck at
     the body's COM by the horizontal ``impulse`` (N s).
 
     The blow adds the impulse to the body's momentum, and the constraints answer with their own

@@ -22,7 +22,7 @@ rows                   equation                                                 
 with d_b = R_b [0, 0, l] (ball centre → body COM), r_w = [0, 0, −r], z_b = R_b e_z and
 D = D_v diag(1, 1, 0) acting on the *ball's* angular velocity (erratum E3; the thesis writes w_b).
 
-Variants (each a superset of the one before, DESIGN §3):
+Variants (each a superset of the one before, docs/design.md §3):
 
 * ``unconstrained``: constraints 1, 2 (joint, rolling), no damping whatever ``D_v`` says;
 * ``damped``: + ball–ground viscous damping D_v (3.39);
@@ -30,7 +30,7 @@ Variants (each a superset of the one before, DESIGN §3):
 * ``imd``: + constraint 4, no relative yaw between body and ball about body z (3.45–3.52);
   only τ_x, τ_y are actuated.
 
-The input torque τ_b is given in B and acts +R_b τ_b on the body, −R_b τ_b on the ball (DESIGN §2).
+The input torque τ_b is given in B and acts +R_b τ_b on the body, −R_b τ_b on the ball (docs/design.md §2).
 
 Inverse dynamics (thesis §4.1.3, (4.2)–(4.5)): the input torque becomes unknown and the rows
 L̇_b,x = τ*_x, L̇_b,y = τ*_y (and L̇_b,z = τ*_z when three torques are actuated) are appended.
@@ -599,7 +599,7 @@ class SpatialModel:
 
         Body attitude ``q_b`` and rate ``w_b`` (IMU), ball position ``p_r`` and velocity ``v_r``
         (odometry). The ball's horizontal angular velocity follows from rolling (3.32); its yaw
-        rate is taken as zero (constraint 3). Used by model-based controllers (DESIGN §4).
+        rate is taken as zero (constraint 3). Used by model-based controllers (docs/design.md §4).
         """
         p = self.params
         v_r = S.real_vector(v_r, "v_r", 3)

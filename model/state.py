@@ -1,7 +1,7 @@
 """The thesis state vector (3.13) and its named parts.
 
 ``x = [p_b(3), P_b(3), q_b(4), L_b(3), p_r(3), P_r(3), q_r(4), L_r(3)]`` (length 26), positions
-and momenta in W, quaternions scalar-first (DESIGN §2). Every simulator reports its state in this
+and momenta in W, quaternions scalar-first (docs/design.md §2). Every simulator reports its state in this
 layout; these slices are the only place that knows the indices.
 """
 

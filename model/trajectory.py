@@ -17,7 +17,7 @@ w_r              (N, 3)     ball angular velocity (rad/s)
 tau_b            (N, 3)     input torque in B (N m); z = 0 for the IMD
 contact_force    (N, 3)     ground reaction force on the ball F_r (N)
 reference        (N, 2)     θ_ref (rad)
-attitude         (N, 2)     θ, the swing angles of DESIGN §4 (rad)
+attitude         (N, 2)     θ, the swing angles of docs/design.md §4 (rad)
 yaw              (N,)       ψ, the twist angle, unwrapped (rad)
 yaw_rate         (N,)       ψ̇ (rad/s), from q_b and w_b (no numerical differentiation)
 residuals        (N, K)     constraint residuals, columns named by ``residual_names``
@@ -101,7 +101,7 @@ FORMAT_VERSION = 1
 def attitude_series(q_b: np.ndarray, w_b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(θ (N,2), unwrapped ψ (N,), ψ̇ (N,)) from body quaternions and angular velocities.
 
-    ψ = 2 atan2(q_z, q_w) (DESIGN §4 twist), so ψ̇ = 2 (q_w q̇_z − q_z q̇_w) / (q_w² + q_z²) with
+    ψ = 2 atan2(q_z, q_w) (docs/design.md §4 twist), so ψ̇ = 2 (q_w q̇_z − q_z q̇_w) / (q_w² + q_z²) with
     q̇ = ½ ω ∘ q (thesis (3.36)).
     """
     # Vectorised form of quaternion.swing_twist and quaternion.rate over all samples (the

@@ -1,4 +1,4 @@
-"""``ballbot bench``: performance measured in one run, on the same states (DEVELOPERS.md:
+"""``ballbot bench``: performance measured in one run, on the same states (the project rule:
 performance lives in benchmarks, never in timed unit tests; quote ratios from one run).
 
 Measures

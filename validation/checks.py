@@ -1,4 +1,4 @@
-"""Engine cross-checks, staged as in practice (DESIGN §6): each returns measured values,
+"""Engine cross-checks, staged as in practice (docs/design.md §6): each returns measured values,
 a tolerance with its reason, and pass/fail.
 
 1. state mapping round trip; 2. instantaneous dynamics at random consistent states and torques;

@@ -362,7 +362,7 @@ def steady_speed(results: dict, params: BallbotParams | None = None) -> dict:
 #: the I_r of the CMU planar simulation for the thesis's robot (rshum19/ballbot_ctrl_sim,
 #: models/get_ballbot2D_model_params.m): the other side of the thesis's I_r question (erratum E7)
 CMU_I_R = 0.0174  # kg m²
-SENSITIVITY_D_V = (0.0, 0.5, 3.68)  # N m s/rad: none, the workbench default, DESIGN E6's CMU value
+SENSITIVITY_D_V = (0.0, 0.5, 3.68)  # N m s/rad: none, the workbench default, erratum E6's CMU value
 
 
 def speed_sensitivity(params: BallbotParams | None = None, duration: float = 60.0) -> dict:

@@ -210,7 +210,7 @@ def summarize(s: Scenario, traj: Trajectory) -> dict:
         "x": traj.p_r[::step, 0].round(6).tolist(),
         "y": traj.p_r[::step, 1].round(6).tolist(),
         "yaw_rate": traj.yaw_rate[::step].round(8).tolist(),
-        # the tilt (DESIGN §4, rad): compared across engines over the first seconds when a run
+        # the tilt (docs/design.md §4, rad): compared across engines over the first seconds when a run
         # is not steady (validation/pairs.py)
         "theta_x": traj.attitude[::step, 0].round(9).tolist(),
         "theta_y": traj.attitude[::step, 1].round(9).tolist(),

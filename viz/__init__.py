@@ -1,4 +1,4 @@
-"""ballbot.viz — Rerun visualization of trajectories and live runs (DESIGN §7).
+"""ballbot.viz — Rerun visualization of trajectories and live runs (docs/design.md §7).
 
 Depends on ``ballbot.model`` types only.
 

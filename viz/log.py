@@ -1,4 +1,4 @@
-"""Log trajectories to Rerun (rerun-sdk 0.41), columnar, with a default blueprint (DESIGN §7).
+"""Log trajectories to Rerun (rerun-sdk 0.41), columnar, with a default blueprint (docs/design.md §7).
 
 Everything temporal goes through ``RecordingStream.send_columns`` on one ``sim_time`` duration
 timeline (integer nanoseconds: ``TimeColumn(duration=float seconds)`` truncates, e.g. 0.29 s →
@@ -123,7 +123,7 @@ REFERENCE_COLOR = (120, 120, 120)
 
 
 def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
-    """Scalar-first (DESIGN §2) → Rerun's scalar-last."""
+    """Scalar-first (docs/design.md §2) → Rerun's scalar-last."""
     return np.asarray(q)[..., [1, 2, 3, 0]]
 
 

@@ -237,7 +237,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--tilt-rate",
         choices=TILT_RATES,
         default=None,
-        help="tilt rate in the D term: world = ω_b,xy (thesis/DESIGN §4, default), "
+        help="tilt rate in the D term: world = ω_b,xy (thesis; docs/design.md §4, default), "
         "swing = exact rate of the swing angles (differs when the body yaws, e.g. the IMD)",
     )
     sim.add_argument(
