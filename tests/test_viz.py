@@ -331,3 +331,29 @@ def test_view_without_a_display_says_how_to_serve_instead(tmp_path, capsys, monk
         main(["view", str(tmp_path / "run.rrd")])
     err = capsys.readouterr().err
     assert info.value.code == 2 and "no display" in err and "--serve-web --bind 127.0.0.1" in err
+
+
+def test_connect_to_a_server_that_is_not_rerun_is_refused_before_the_run(tmp_path, capsys):
+    """``--connect`` to an address where something else listens (here a plain HTTP server; in
+    the campaign, a proxy answering a private address no machine had) passed the TCP check,
+    ran, and exited 0 with the data gone nowhere. Now the recording's first messages are pushed
+    before the run: status 2 naming the address, nothing written, no temporary left."""
+    import http.server
+    import threading
+
+    from ballbot.validation.cli import main
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    url = f"rerun+http://127.0.0.1:{server.server_address[1]}/proxy"
+    try:
+        code = main(["simulate", "--duration", "1", "--quiet", "--out", str(tmp_path / "run"),
+                     "--rrd", str(tmp_path / "run.rrd"), "--connect", url])  # fmt: skip
+    finally:
+        server.shutdown()
+        server.server_close()
+    err = capsys.readouterr().err
+    assert code == 2 and f"--connect {url}: the server there did not take a Rerun stream" in err
+    assert not (tmp_path / "run").exists() and not (tmp_path / "run.rrd").exists()
+    assert [p for p in os.listdir(tmp_path) if p.startswith(".")] == []  # no stage, no temporary

@@ -72,6 +72,8 @@ def _wait_for_port(port: int, timeout: float = 20.0) -> None:
 FLUSH_DEADLINE_S = 10.0
 #: the slices that wait is cut into, so that Ctrl-C and SIGTERM are answered meanwhile
 FLUSH_SLICE_S = 0.25
+#: how long ``--connect``'s server has to take the recording's first messages before the run
+CONNECT_DEADLINE_S = 5.0
 DEFAULT_GRPC_PORT = 9876  # Rerun's
 
 
@@ -221,9 +223,38 @@ class LiveSession:
         self.rec.set_sinks(*sinks, default_blueprint=default_blueprint([self.prefix]))
         if self.recording_name:
             self.rec.send_recording_name(self.recording_name)
+        if self.connect:  # an open port is not a Rerun server (a proxy, another service)
+            self._check_connection()
         self.logger = RunLogger(self.rec, self.prefix)
         self._pending: list[Trajectory] = []
         return self
+
+    def _check_connection(self) -> None:
+        """Push the recording's first messages to ``--connect``'s server before any work and
+        stop with :class:`RecordingError` if it refuses them: whatever listens at an address
+        passes the TCP check of :func:`unreachable` (a proxy answered a private address that
+        no machine had, and the run's data went nowhere with status 0)."""
+        failed = _flush(self.rec, deadline_s=CONNECT_DEADLINE_S)
+        if failed and not failed[1]:  # refused (a timeout is a slow viewer: streaming goes on)
+            self._abandon_sinks()
+            raise RecordingError(
+                f"--connect {self.connect}: the server there did not take a Rerun stream "
+                f"({failed[0]}); give the address of a running viewer or `rerun --serve-grpc`"
+            )
+
+    def _abandon_sinks(self) -> None:
+        """Close the sinks of a session that stops before its run (the temporary .rrd is
+        removed by the caller's exit)."""
+        _disconnect(self.rec)
+        if self._tmp is not None:
+            self._file.__exit__(RecordingError, None, None)
+            self._tmp = None
+        if self._server is not None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(self._server.pid, signal.SIGTERM)
+            self._server.wait(timeout=10)
+            self._server = None
+        self.rec = None
 
     def on_samples(self, part: Trajectory) -> None:
         """Stream one newly simulated part of the run. With only a file to write (nobody
