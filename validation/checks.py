@@ -12,6 +12,7 @@ twin (a 2 % heavier body, a flipped torque sign) can be shown to fail (tests/tes
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -173,7 +174,7 @@ def softness(model, data, rows: np.ndarray | None = None) -> float:
 INSTANT_KEYS = ("wdot_b", "wdot_r", "a_r", "F_r", "tau_rz", "tau_bz")
 
 
-def _suffix(imd: str, form: str) -> str:
+def _suffix(imd: str | None, form: str) -> str:
     """A check id's form part: none for the shipped tree file."""
     return ("" if form == "tree" else "_freebody") + (f"_{imd}" if imd else "")
 
@@ -202,7 +203,7 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
             u = m.solve(x, tau)
             # the bound holds for the constraint-force vector as a whole: |δf_i| ≤ κ ‖f‖
             f_norm = float(np.linalg.norm(data.efc_force[rows]))
-            pairs = {
+            pairs: dict[str, tuple[Any, Any, Any]] = {
                 "wdot_b": (acc["wdot_b"], u.wdot_b, np.linalg.norm(acc["wdot_b"] - free["wdot_b"])),
                 "wdot_r": (acc["wdot_r"], u.wdot_r, np.linalg.norm(acc["wdot_r"] - free["wdot_r"])),
                 "a_r": (
@@ -318,9 +319,9 @@ def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> lis
                     skipped += 1
                     continue
                 compared += 1
-                change = np.linalg.norm(theta_ref - theta0) + 1e-9
-                worst = max(worst, np.linalg.norm(theta - theta_ref) / change)
-                worst_ball = max(worst_ball, np.linalg.norm(ball - ball_ref))
+                change = float(np.linalg.norm(theta_ref - theta0)) + 1e-9
+                worst = max(worst, float(np.linalg.norm(theta - theta_ref)) / change)
+                worst_ball = max(worst_ball, float(np.linalg.norm(ball - ball_ref)))
         label = (
             f"{variant} ({form}, "
             + (f"{imd_of(imd, form)}, " if variant == "imd" else "")
@@ -354,7 +355,9 @@ def stage5_convergence(twin: Twin, timesteps=(4e-3, 2e-3, 1e-3, 5e-4), horizon=0
     out = []
     for variant, imd in (("ball_yaw", None), ("imd", None)):
         m = SpatialModel(twin.robot_params, variant)
-        x0 = m.consistent_state(quat.from_axis_angle([1.0, 0.6, 0.0], np.radians(5.0)), (0, 0, 0.5))
+        x0 = m.consistent_state(
+            quat.from_axis_angle(np.array([1.0, 0.6, 0.0]), np.radians(5.0)), (0, 0, 0.5)
+        )
         tau = np.zeros(3)
         theta_ref, _, _ = _reference(m, x0, tau, horizon)
         errors = []

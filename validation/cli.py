@@ -16,6 +16,7 @@ import re
 import signal
 import sys
 import threading
+from pathlib import Path
 
 from ballbot.model.simulation import PACKAGE_VERSION
 
@@ -70,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def output_flags(parser: argparse.ArgumentParser, args) -> list[tuple[str, object]]:
+def output_flags(parser: argparse.ArgumentParser, args) -> list[tuple[str, Path]]:
     """(flag, path) of every output path the chosen command was given (its ``output_path``
     flags: --out, --rrd, --json, --cache)."""
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -25,6 +26,9 @@ from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
 from .checks import INSTANT_KEYS
 from .pairs import HORIZON_S, tilt_difference
 from .scenarios import Scenario
+
+if TYPE_CHECKING:
+    from ballbot.mjcf import MuJoCoSimulator
 
 LEVELS = ("quick", "default", "full")
 
@@ -267,7 +271,7 @@ def fig3_3(
     for engine in engines:
         controller = PDController(gains, True)
         if engine == "standalone":
-            sim = StandaloneSimulator(
+            sim: StandaloneSimulator | MuJoCoSimulator = StandaloneSimulator(
                 SpatialModel(p, "ball_yaw"),
                 controller,
                 ref,

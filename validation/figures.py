@@ -260,7 +260,7 @@ def _inverse_dynamics(results, add) -> None:
         )
 
 
-def _masked(grid: np.ndarray, variant: str, key: str) -> np.ndarray:
+def _masked(grid: np.ndarray, variant: str, key: str) -> np.ma.MaskedArray:
     """The ball-yaw body's yaw rate is zero by symmetry: values below its noise floor are
     masked (drawn grey) instead of being spread over the colour map."""
     if variant == "ball_yaw" and key == "yaw_rate_radps":
@@ -286,8 +286,8 @@ def _sweeps(results, checks, add) -> None:
         fig, axes = _new(len(QUANTITIES), len(forms), width=4.6, height=3.3)
         cmap = plt.get_cmap("viridis").with_extremes(bad="0.85")
         for j, (key, label) in enumerate(QUANTITIES):
-            stack = [grids[(f, key)].compressed() for f in forms]
-            stack = np.concatenate(stack) if any(len(s) for s in stack) else np.array([0.0, 1.0])
+            parts = [grids[(f, key)].compressed() for f in forms]
+            stack = np.concatenate(parts) if any(len(s) for s in parts) else np.array([0.0, 1.0])
             lo, hi = float(stack.min()), float(stack.max())  # one range per quantity
             for i, form in enumerate(forms):
                 ax = axes[i, j]

@@ -246,6 +246,7 @@ def pair_checks(results: dict) -> list[dict]:
                     )
                 )
                 continue
+            assert a is not None and b is not None  # both steady: not_steady is empty
             for q in QUANTITIES:
                 tol, reason = tolerance(sc, q, a["yaw_rate_radps"])
                 measured, signed = _difference(q, a, b, sc)

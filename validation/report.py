@@ -62,7 +62,7 @@ def validate_against_schema(obj, sch: dict | None = None, path: str = "$") -> li
     (type, required, properties, additionalProperties, items, enum, minimum)."""
     sch = schema() if sch is None else sch
     errors = []
-    types = {
+    types: dict[str, type | tuple[type, ...]] = {
         "object": dict,
         "array": list,
         "string": str,
@@ -265,6 +265,7 @@ def sensitivity_rows(sens: dict | None) -> list[list[str]]:
     for r in (sens or {}).get("rows", []):
         if r["label"] == "the set's value":
             continue
+        assert sens is not None  # it has rows
         speed = r["speed_mps"]
         rows.append(
             [

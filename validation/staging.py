@@ -25,8 +25,10 @@ import json
 import os
 import shutil
 import stat
+import types
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Literal
 
 from ballbot.model.fileio import (  # noqa: F401 - STAGE_* are part of this module's API
     STAGE_MARKER,
@@ -35,6 +37,7 @@ from ballbot.model.fileio import (  # noqa: F401 - STAGE_* are part of this modu
     remove_stale_stages,
 )
 
+fcntl: types.ModuleType | None
 try:
     import fcntl
 except ImportError:  # pragma: no cover - not POSIX: no lock
@@ -142,7 +145,7 @@ class StagedOutput:
         self.stage = make_stage(home)  # renamed into place whole: it has the user's umask
         return self.stage
 
-    def __exit__(self, exc_type, exc, tb) -> bool:
+    def __exit__(self, exc_type, exc, tb) -> Literal[False]:
         assert self.stage is not None
         try:
             if exc_type is None:

@@ -194,7 +194,7 @@ def _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler,
 
 def headline_all(results, by_name, cache, engines) -> dict:
     """Fig 4.3 trajectories that were kept, by variant and engine."""
-    out = {}
+    out: dict = {}
     for name, s in by_name.items():
         if (
             name.startswith("fig4_3/")

@@ -12,10 +12,19 @@ draws the shipped MJCF's visuals for those.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 SHAPES = ("sphere", "cylinder", "capsule", "box", "ellipsoid")
+
+
+def _floats(values, n: int) -> Any:
+    """``values`` as a tuple of ``n`` floats (a shape's size, position, quaternion, colour)."""
+    out = tuple(float(v) for v in values)
+    if len(out) != n:
+        raise ValueError(f"expected {n} numbers, got {len(out)}")
+    return out
 
 
 @dataclass(frozen=True)
@@ -34,10 +43,10 @@ class Shape:
         return cls(
             body=d["body"],
             type=d["type"],
-            size=tuple(float(v) for v in d["size"]),
-            pos=tuple(float(v) for v in d["pos"]),
-            quat=tuple(float(v) for v in d["quat"]),
-            rgba=tuple(float(v) for v in d["rgba"]),
+            size=_floats(d["size"], 3),
+            pos=_floats(d["pos"], 3),
+            quat=_floats(d["quat"], 4),
+            rgba=_floats(d["rgba"], 4),
         )
 
 

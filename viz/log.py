@@ -143,6 +143,7 @@ def _log_shape(rec, path: str, shape: Shape, ghost: bool) -> None:
     color = [_color(shape.rgba, ghost)]
     q = [wxyz_to_xyzw(np.array(shape.quat))]
     centre = np.array(shape.pos)
+    arch: rr.Ellipsoids3D | rr.Boxes3D | rr.Cylinders3D | rr.Capsules3D
     if shape.type in ("sphere", "ellipsoid"):
         half = [shape.size[0]] * 3 if shape.type == "sphere" else list(shape.size)
         arch = rr.Ellipsoids3D(

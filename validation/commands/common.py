@@ -144,7 +144,9 @@ def require_writable(flag: str, path: Path | None) -> None:
         os.unlink(probe)
     except OSError as exc:
         into = "it" if folder == Path(path) else f"its folder {folder}"
-        raise UsageError(f"{flag} {path}: cannot write into {into} ({exc.strerror or exc})") from None
+        raise UsageError(
+            f"{flag} {path}: cannot write into {into} ({exc.strerror or exc})"
+        ) from None
 
 
 def require_folder(flag: str, path: Path | None) -> None:

@@ -618,6 +618,7 @@ def make_summary(traj, args) -> dict:
     """``summary.json`` content: status, steady figures with their window, errors, residuals."""
     steady = None
     note = ""
+    errors: dict[str, float | None]
     period = args.period if args.reference == "circle" else None
     if traj.ok:
         try:
