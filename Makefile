@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 REPORT_DIR ?= out/report
 
-.PHONY: test report lint venv clean
+.PHONY: test test-fast report lint venv clean
 
 $(STAMP): pyproject.toml model/_core.c
 	$(PYTHON) -m venv $(VENV)
@@ -18,6 +18,16 @@ venv: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/pytest -q
+
+# The inner loop: the physics and unit tests of the model, its controllers and the design's
+# citations (under a minute on 2 cores); `make test` runs everything.
+FAST_TESTS := tests/test_quaternion.py tests/test_params.py tests/test_planar.py \
+	tests/test_spatial.py tests/test_controllers.py tests/test_linear.py tests/test_lqr.py \
+	tests/test_simulation.py tests/test_docs.py
+
+test-fast: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/pytest -q $(FAST_TESTS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
