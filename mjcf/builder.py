@@ -26,7 +26,9 @@ from __future__ import annotations
 
 import importlib.resources
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, SupportsIndex, cast
 
 import mujoco
 import numpy as np
@@ -34,6 +36,9 @@ import numpy as np
 from ballbot.model import BallbotParams
 
 from . import names as N
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
 
 INTEGRATORS = {
     "RK4": mujoco.mjtIntegrator.mjINT_RK4,
@@ -80,7 +85,14 @@ def xml_path(variant: str = "ball_yaw", scene: bool = True, form: str = "tree") 
     return Path(str(importlib.resources.files("ballbot.mjcf") / (scene_file if scene else robot)))
 
 
-def _check(params, variant, integrator, imd, form="tree", option_set="scene"):
+def _check(
+    params: BallbotParams | None,
+    variant: str,
+    integrator: str | None,
+    imd: str | None,
+    form: str = "tree",
+    option_set: str = "scene",
+) -> None:
     if params is not None and not isinstance(params, BallbotParams):
         raise TypeError("params must be a BallbotParams")
     if option_set not in OPTION_SETS:
@@ -152,7 +164,7 @@ def _check_imd(variant: str, imd: str | None, form: str) -> None:
         )
 
 
-def _replace_imd_pair(spec: mujoco.MjSpec, imd: str) -> None:
+def _replace_imd_pair(spec: mujoco.MjSpec, imd: str | None) -> None:
     """Remove the tree file's IMD pair; for ``damper`` add the 0.3.0 file's damper instead."""
     spec.delete(spec.pair(N.IMD_PAIR))
     for name in N.IMD_GEOMS:
@@ -245,7 +257,9 @@ def form_of(model: mujoco.MjModel) -> str:
     )
 
 
-def _vertical_dofs(model: mujoco.MjModel):
+def _vertical_dofs(
+    model: mujoco.MjModel,
+) -> tuple[tuple[SupportsIndex, SupportsIndex], tuple[SupportsIndex, SupportsIndex] | None]:
     """qpos/dof addresses of the ball's height (and, free-body form, the robot's)."""
     J = mujoco.mjtObj.mjOBJ_JOINT
     if form_of(model) == "tree":
@@ -258,7 +272,9 @@ def _vertical_dofs(model: mujoco.MjModel):
     )
 
 
-def _bisect(f, lo=0.0, hi=1e-2, tol=1e-15) -> float:
+def _bisect(
+    f: Callable[[float], float], lo: float = 0.0, hi: float = 1e-2, tol: float = 1e-15
+) -> float:
     """Root of an increasing f on [lo, hi]."""
     if f(hi) <= 0.0:
         raise TwinError("no contact equilibrium within 1 cm of penetration (is there a floor?)")
@@ -282,19 +298,20 @@ def static_equilibrium(model: mujoco.MjModel) -> tuple[float, float]:
     (ib, db), robot = _vertical_dofs(model)
     q0 = np.array(model.qpos0)
 
-    def qacc(depth, sag):
+    def qacc(depth: float, sag: float) -> npt.NDArray[np.float64]:
         mujoco.mj_resetData(model, data)
         data.qpos[:] = q0
         data.qpos[ib] -= depth
         if robot is not None:
             data.qpos[robot[0]] -= depth + sag
         mujoco.mj_forward(model, data)
-        return data.qacc
+        acc: npt.NDArray[np.float64] = data.qacc
+        return acc
 
     if robot is None:
         return _bisect(lambda d: qacc(d, 0.0)[db]), 0.0
 
-    def sag_for(depth):
+    def sag_for(depth: float) -> float:
         return _bisect(lambda sg: qacc(depth, sg)[robot[1]], lo=-1e-2, tol=1e-14)
 
     delta = _bisect(lambda d: qacc(d, sag_for(d))[db], tol=1e-14)
@@ -308,7 +325,7 @@ def static_penetration(model: mujoco.MjModel) -> float:
 
 def set_imd_form(
     model: mujoco.MjModel, imd: str | None, frictionloss: float = DEFAULT_IMD_FRICTIONLOSS
-):
+) -> None:
     """Give a compiled tree-form IMD model built with ``imd="frictionloss"`` (no pair, no damper)
     its constraint: dry friction on robot_rot's z dof, as stiff as the ball's contact."""
     if imd != "frictionloss":
@@ -371,7 +388,7 @@ _GEOM_TYPES = {
 }
 
 
-def visual_geoms(model: mujoco.MjModel) -> list[dict]:
+def visual_geoms(model: mujoco.MjModel) -> list[dict[str, Any]]:
     """The visual geoms (group 2) of the ball and robot bodies as plain data, for viewers.
 
     Each entry: body ("ball"/"robot"), type, size (MJCF), pos and quat in the body frame, rgba
@@ -438,8 +455,9 @@ def _with_shipped_defaults(xml: str, shipped: Path) -> str:
     which would open the exported file to them again. Parameters never edit the classes, so the
     shipped class is the exported one, spelt out."""
     root = ET.fromstring(xml)
-    ours = ET.parse(shipped).getroot().find(".//default[@class='ballbot']")
-    theirs = root.find(".//default[@class='ballbot']")
+    # every robot file defines the ballbot class, and to_xml writes it back: neither is None
+    ours = cast(ET.Element, ET.parse(shipped).getroot().find(".//default[@class='ballbot']"))
+    theirs = cast(ET.Element, root.find(".//default[@class='ballbot']"))
     for child in ours:
         if not isinstance(child.tag, str) or child.tag == "default":
             continue  # comments; the sub-classes (their partial vectors fill up from this one)
@@ -468,7 +486,7 @@ def _scene_for(shipped: Path, home: np.ndarray, g: float) -> str:
         if key.get("name") == N.HOME_KEY:
             key.set("qpos", " ".join(f"{v:.10g}" for v in home))
     if g != 9.81:
-        option = root.find("option")
+        option = cast(ET.Element, root.find("option"))  # every shipped scene sets its options
         option.set("gravity", f"0 0 {-g:.10g}")
     return ET.tostring(root, encoding="unicode") + "\n"
 

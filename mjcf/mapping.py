@@ -18,6 +18,7 @@ and the thesis's upright rest state maps onto MuJoCo's contact equilibrium.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -29,8 +30,8 @@ from . import names as N
 from .builder import form_of, static_equilibrium
 
 
-def _id(model, kind, name: str) -> int:
-    i = mujoco.mj_name2id(model, kind, name)
+def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
+    i: int = mujoco.mj_name2id(model, kind, name)
     if i < 0:
         raise ValueError(f"model has no {kind.name[6:].lower()} named {name!r}")
     return i
@@ -79,9 +80,10 @@ class Layout:
         if np.max(np.abs(model.body_ipos[ball])) > 0 or np.max(np.abs(model.body_ipos[robot])) > 0:
             raise ValueError("ball and robot bodies must have their origin at their COM")
 
-        def inertia(body):
+        def inertia(body: int) -> np.ndarray:
             R = quat.to_matrix(model.body_iquat[body])
-            return R @ np.diag(model.body_inertia[body]) @ R.T
+            I: np.ndarray = R @ np.diag(model.body_inertia[body]) @ R.T
+            return I
 
         return cls(
             slide_qpos=np.array([model.jnt_qposadr[j] for j in slides]),
@@ -115,7 +117,7 @@ class Velocities:
     relative_rate_b: np.ndarray  # (ω_b − ω_r) in B: robot_rot's qvel
 
 
-def state_map(model: mujoco.MjModel):
+def state_map(model: mujoco.MjModel) -> StateMap | FreeBodyMap:
     """The state map for a compiled ballbot model of either form."""
     return FreeBodyMap(model) if form_of(model) == "freebody" else StateMap(model)
 
@@ -123,7 +125,11 @@ def state_map(model: mujoco.MjModel):
 class _Common:
     """What both forms share: contact force, actuators, writing a state."""
 
-    def _init_common(self, model) -> None:
+    if TYPE_CHECKING:  # each form defines it
+
+        def from_thesis(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def _init_common(self, model: mujoco.MjModel) -> None:
         self.model = model
         A = mujoco.mjtObj.mjOBJ_ACTUATOR
         self._motors = [mujoco.mj_name2id(model, A, name) for name in N.MOTORS]
@@ -137,7 +143,9 @@ class _Common:
         """Write a thesis state into ``data`` (qpos, qvel; call ``mj_forward`` after)."""
         data.qpos[:], data.qvel[:] = self.from_thesis(x)
 
-    def _contact_wrench(self, data: mujoco.MjData, gid: int):
+    def _contact_wrench(
+        self, data: mujoco.MjData, gid: int
+    ) -> tuple[np.ndarray, np.ndarray, mujoco.MjContact | None]:
         """(force in W (3,), torque in W (3,), contact or None) that the first active contact
         of geom ``gid`` exerts on that geom (zeros and None: no such contact)."""
         for i in range(data.ncon if gid >= 0 else 0):
@@ -152,7 +160,9 @@ class _Common:
             return sign * (frame.T @ f6[:3]), sign * (frame.T @ f6[3:]), c
         return np.zeros(3), np.zeros(3), None
 
-    def ball_contact(self, data: mujoco.MjData):
+    def ball_contact(
+        self, data: mujoco.MjData
+    ) -> tuple[np.ndarray, np.ndarray, mujoco.MjContact | None]:
         """(force on the ball from the ground in W (3,), torque on it in W (3,), contact or None)."""
         return self._contact_wrench(data, self.ball_geom)
 
@@ -204,7 +214,8 @@ class StateMap(_Common):
         """Ball centre in thesis coordinates (z shifted by δ)."""
         L = self.layout
         p = L.ball_origin + L.slide_axis.T @ qpos[L.slide_qpos]
-        return p + np.array([0.0, 0.0, self.z_shift])
+        shifted: np.ndarray = p + np.array([0.0, 0.0, self.z_shift])
+        return shifted
 
     def to_thesis(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """Thesis state (26,) of a MuJoCo state."""
@@ -309,14 +320,16 @@ class FreeBodyMap(_Common):
         return Velocities(q_b, q_r, w_b, w_r, v_r, R_b.T @ (w_b - w_r))
 
     def ball_position(self, qpos: np.ndarray) -> np.ndarray:
-        return np.array(qpos[self.ball_qpos : self.ball_qpos + 3]) + np.array(
+        p_r: np.ndarray = np.array(qpos[self.ball_qpos : self.ball_qpos + 3]) + np.array(
             [0.0, 0.0, self.z_shift]
         )
+        return p_r
 
     def robot_position(self, qpos: np.ndarray) -> np.ndarray:
-        return np.array(qpos[self.robot_qpos : self.robot_qpos + 3]) + np.array(
+        p_b: np.ndarray = np.array(qpos[self.robot_qpos : self.robot_qpos + 3]) + np.array(
             [0.0, 0.0, self.z_shift_robot]
         )
+        return p_b
 
     def joint_gap(self, qpos: np.ndarray) -> float:
         """|robot's joint point − ball centre| (m), the violation of constraint 1 (3.21)."""
@@ -335,7 +348,10 @@ class FreeBodyMap(_Common):
         q = qpos_rows[:, self.robot_qpos + 3 : self.robot_qpos + 7]
         R = quat.to_matrices(q / np.linalg.norm(q, axis=1)[:, None])
         joint = qpos_rows[:, self.robot_qpos : self.robot_qpos + 3] - R @ self.lever_b
-        return np.linalg.norm(joint - qpos_rows[:, self.ball_qpos : self.ball_qpos + 3], axis=1)
+        gaps: np.ndarray = np.linalg.norm(
+            joint - qpos_rows[:, self.ball_qpos : self.ball_qpos + 3], axis=1
+        )
+        return gaps
 
     def to_thesis(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         k = self.velocities(qpos, qvel)

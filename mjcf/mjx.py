@@ -16,13 +16,24 @@ The default physics options are the MJX scenes' (``option_set="mjx"``: ``scene_m
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .plant import MuJoCoOptions, MuJoCoSimulator
 
+if TYPE_CHECKING:
+    from mujoco.mjx import Data as MjxData
 
-def _mjx():
+    from ballbot.model import BallbotParams
+    from ballbot.model.controllers import Controller
+    from ballbot.model.references import ReferenceSample
+    from ballbot.model.trajectory import Trajectory
+
+
+def _mjx() -> tuple[ModuleType, ModuleType]:
     try:
         import jax
         from mujoco import mjx
@@ -38,7 +49,14 @@ class MJXSimulator(MuJoCoSimulator):
 
     engine = "mjx"
 
-    def __init__(self, params, variant, controller, reference, options=None):
+    def __init__(
+        self,
+        params: BallbotParams,
+        variant: str,
+        controller: Controller,
+        reference: Callable[[float], ReferenceSample],
+        options: MuJoCoOptions | None = None,
+    ) -> None:
         jax, mjx = _mjx()
         options = options or MuJoCoOptions(option_set="mjx")
         # the compiled loop calls the CPU mj_step: the Python loop steps MJX
@@ -48,16 +66,22 @@ class MJXSimulator(MuJoCoSimulator):
         self._mjx = mjx
         self.mx = mjx.put_model(self.model)
         self._jit_step = jax.jit(mjx.step)
-        self._dx = None
+        self._dx: MjxData | None = None
         self._failure = ""
 
-    def static_metadata(self) -> dict:
+    def static_metadata(self) -> dict[str, Any]:
         meta = super().static_metadata()
         dtype = "float64" if self._jax.config.jax_enable_x64 else "float32"
         meta["mjx"] = {"jax": self._jax.__version__, "dtype": dtype}
         return meta
 
-    def run(self, duration, x0=None, progress=None, on_samples=None):
+    def run(
+        self,
+        duration: float,
+        x0: np.ndarray | None = None,
+        progress: Callable[[float, float], None] | None = None,
+        on_samples: Callable[[Trajectory], None] | None = None,
+    ) -> Trajectory:
         self._dx, self._failure = None, ""  # put on the device at the first step, from x0
         return super().run(duration, x0, progress, on_samples)
 

@@ -30,6 +30,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import mujoco
 import numpy as np
@@ -37,13 +38,18 @@ import numpy as np
 from ballbot.model import BallbotParams, SpatialModel, fast
 from ballbot.model import quaternion as quat
 from ballbot.model import state as S
-from ballbot.model.controllers import Measurement
+from ballbot.model.controllers import Controller, Measurement
 from ballbot.model.simulation import check_fall_tilt, run_metadata, versions
 from ballbot.model.spatial import ModelError
 from ballbot.model.trajectory import Trajectory, attitude_series
 
 from .builder import INTEGRATORS, build_model, visual_geoms
 from .mapping import state_map
+
+if TYPE_CHECKING:
+    from ballbot.model.references import ReferenceSample
+
+    from .mapping import FreeBodyMap
 
 INTEGRATOR_NAMES = {int(v): k for k, v in INTEGRATORS.items()}
 QUALITY_NAMES = ("slip_speed", "ball_yaw_rate", "imd_rate", "penetration")
@@ -101,7 +107,14 @@ class MuJoCoSimulator:
 
     engine = "mujoco"
 
-    def __init__(self, params: BallbotParams, variant: str, controller, reference, options=None):
+    def __init__(
+        self,
+        params: BallbotParams,
+        variant: str,
+        controller: Controller,
+        reference: Callable[[float], ReferenceSample],
+        options: MuJoCoOptions | None = None,
+    ) -> None:
         self.options = options or MuJoCoOptions()
         opt = self.options
         self.params = params
@@ -126,7 +139,7 @@ class MuJoCoSimulator:
         #: when True, :meth:`run` keeps what an open-loop replay of the run needs:
         #: ``replay = (initial full-physics state, initial warm start, ctrl per step)``
         self.log_controls = False
-        self.replay = None
+        self.replay: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         #: the compiled loop's spec, None when the Python loop runs
         self.spec = None
         if fast.resolve(opt.implementation) and fast.mj_step_address() is not None:
@@ -159,10 +172,10 @@ class MuJoCoSimulator:
         imd = abs(float(k.relative_rate_b[2])) if self.variant == "imd" else 0.0
         values = [slip, abs(float(k.w_r[2])), imd, depth]
         if self.options.form == "freebody":
-            values.append(self.map.joint_gap(d.qpos))
+            values.append(cast("FreeBodyMap", self.map).joint_gap(d.qpos))  # this form's map
         return np.array(values), force
 
-    def static_metadata(self) -> dict:
+    def static_metadata(self) -> dict[str, Any]:
         """What is known before the run: engine, variant, parameters, the model's visual geoms."""
         meta = run_metadata(self.engine, self.variant, self.controller, self.reference, self.params)
         return {**meta, "geometry": visual_geoms(self.model)}
@@ -242,7 +255,17 @@ class MuJoCoSimulator:
         }
         return Trajectory.concatenate(parts, meta)
 
-    def _loop_python(self, buf, n_steps, every, report_every, duration, flush, progress, log):
+    def _loop_python(
+        self,
+        buf: _Samples,
+        n_steps: int,
+        every: int,
+        report_every: int,
+        duration: float,
+        flush: Callable[[], None],
+        progress: Callable[[float, float], None] | None,
+        log: np.ndarray | None,
+    ) -> tuple[str, str, int, float, float]:
         """The straightforward loop: measurement, controller, ``mj_step``, in Python."""
         m, d, opt = self.model, self.data, self.options
         dt = m.opt.timestep
@@ -305,7 +328,17 @@ class MuJoCoSimulator:
         """Why the run must end after the steps up to time ``t`` ("" when it need not)."""
         return _warning_reason(self.data, t)
 
-    def _loop_compiled(self, buf, n_steps, every, report_every, duration, flush, progress, log):
+    def _loop_compiled(
+        self,
+        buf: _Samples,
+        n_steps: int,
+        every: int,
+        report_every: int,
+        duration: float,
+        flush: Callable[[], None],
+        progress: Callable[[float, float], None] | None,
+        log: np.ndarray | None,
+    ) -> tuple[str, str, int, float, float]:
         """The same loop in C (:func:`ballbot.model.fast`), one call per simulated second."""
         m, d, opt = self.model, self.data, self.options
         core, step = fast.core(), fast.mj_step_address()
@@ -317,8 +350,10 @@ class MuJoCoSimulator:
         status, reason = "ok", ""
         i, step_time, wall0 = 0, 0.0, time.perf_counter()
         while True:
+            # run() steps by this method only when __init__ made self.spec (step not None)
             code, i, buf.filled, t_fail, seconds, finished = core.mj_loop(
-                self.spec, step, m_addr, d_addr, d.qpos, d.qvel, d.ctrl, warnings,
+                cast("np.ndarray", self.spec), cast(int, step), m_addr, d_addr,
+                d.qpos, d.qvel, d.ctrl, warnings,
                 d.qacc_warmstart, i, n_steps, every, report_every,
                 buf.times, buf.states, buf.taus, buf.refs, buf.qpos, buf.qvel, buf.warm,
                 buf.ctrl, buf.filled, log,
@@ -338,17 +373,17 @@ class MuJoCoSimulator:
         control_time = time.perf_counter() - wall0 - step_time
         return status, reason, i, step_time, control_time
 
-    def _part(self, buf, sl: slice, metadata: dict) -> Trajectory:
+    def _part(self, buf: _Samples, sl: slice, metadata: dict[str, Any]) -> Trajectory:
         states = buf.states[sl].copy()
         if self.thesis.compiled:
             kin = np.empty((len(states), 7))
             fast.core().thesis_kinematics(self.thesis.spec, states, kin)
             w_b, w_r, energy = kin[:, 0:3], kin[:, 3:6], kin[:, 6]
         else:
-            kin = [self.thesis.kinematics(x) for x in states]
-            w_b = np.array([k.w_b for k in kin]).reshape(-1, 3)
-            w_r = np.array([k.w_r for k in kin]).reshape(-1, 3)
-            energy = np.array([self.thesis.energy(x, k) for x, k in zip(states, kin, strict=True)])
+            kins = [self.thesis.kinematics(x) for x in states]
+            w_b = np.array([k.w_b for k in kins]).reshape(-1, 3)
+            w_r = np.array([k.w_r for k in kins]).reshape(-1, 3)
+            energy = np.array([self.thesis.energy(x, k) for x, k in zip(states, kins, strict=True)])
         quality, forces = self._quality_rows(buf, sl, states, w_b, w_r)
         q_b = states[:, S.Q_B]
         theta, psi, psi_dot = attitude_series(q_b, w_b)
@@ -373,7 +408,9 @@ class MuJoCoSimulator:
             metadata=dict(metadata),
         )
 
-    def _quality_rows(self, buf, sl: slice, states, w_b, w_r) -> tuple[np.ndarray, np.ndarray]:
+    def _quality_rows(
+        self, buf: _Samples, sl: slice, states: np.ndarray, w_b: np.ndarray, w_r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Quality columns and contact forces of samples ``sl``: :meth:`quality` of each sampled
         state after ``mj_forward`` on the scratch data, the per-sample part (contact geometry
         and force) in the loop and the arithmetic vectorised."""
@@ -401,7 +438,7 @@ class MuJoCoSimulator:
             columns.append(np.zeros(n))
         columns.append(depth)
         if self.options.form == "freebody":
-            columns.append(self.map.joint_gaps(buf.qpos[sl]))
+            columns.append(cast("FreeBodyMap", self.map).joint_gaps(buf.qpos[sl]))  # its map
         return np.column_stack(columns), forces
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import asdict, dataclass
+from typing import Any, cast
 
 import numpy as np
 
@@ -71,7 +72,7 @@ class SteadyMetrics:
     speed_drift_relative: float | None = None
     yaw_rate_drift_radps: float | None = None
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
@@ -137,12 +138,15 @@ def steady_metrics(
     )
 
 
-def steadiness(traj: Trajectory, win: SteadyWindow, radius: float, radius_fit: float) -> dict:
+def steadiness(
+    traj: Trajectory, win: SteadyWindow, radius: float, radius_fit: float
+) -> dict[str, Any]:
     """Is the periodic window steady? The fitted against the mean radius, and the per-period
     mean speed and yaw rate (a one-period window is split in halves), against the thresholds
     ``STEADY_*`` of this module. Returns the :class:`SteadyMetrics` fields of the test."""
     t = traj.times
-    edges = np.linspace(win.t_start, win.t_end, max(win.periods, 2) + 1)
+    # win.periods is an int: steady_metrics tests only a periodic window
+    edges = np.linspace(win.t_start, win.t_end, max(cast(int, win.periods), 2) + 1)
     speed = np.linalg.norm(traj.v_r[:, :2], axis=1)
     speeds, yaw_rates = [], []
     for a, b in itertools.pairwise(edges):

@@ -22,8 +22,9 @@ drives any plant, standalone or MuJoCo.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -33,6 +34,9 @@ from .params import BallbotParams
 from .planar import Decoupled25DModel
 from .references import ReferenceSample
 from .spatial import SpatialModel
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
 
 CONTROLLERS = ("pd", "id25", "id3d", "lqr")
 TILT_RATES = ("world", "swing")
@@ -55,6 +59,16 @@ class Measurement:
     w_b: np.ndarray
     p_r: np.ndarray
     v_r: np.ndarray
+
+
+class Controller(Protocol):
+    """What the simulators ask of a controller (every one of this module's, or a user's own):
+    the torque τ_b in B for a measurement and a reference sample, and a description of itself
+    for a run's metadata."""
+
+    def torque(self, meas: Measurement, ref: ReferenceSample) -> np.ndarray: ...
+
+    def describe(self) -> dict[str, Any]: ...
 
 
 def wrap_angle(a: float) -> float:
@@ -105,7 +119,8 @@ class _Saturating:
     def saturate(self, tau_b: np.ndarray) -> np.ndarray:
         if self.torque_limit is None:
             return tau_b
-        return np.clip(tau_b, -self.torque_limit, self.torque_limit)
+        clipped: np.ndarray = np.clip(tau_b, -self.torque_limit, self.torque_limit)
+        return clipped
 
     def to_body(self, q_b: np.ndarray, tau_w: np.ndarray) -> np.ndarray:
         """τ_b = R_bᵀ τ_W, saturated; the IMD keeps only x, y (docs/design.md §4)."""
@@ -136,7 +151,9 @@ class _AttitudeController(_Saturating):
         #: "world": ė uses ω_b,xy (docs/design.md §4, the thesis's PD); "swing": the exact θ̇
         self.tilt_rate = tilt_rate
 
-    def errors(self, meas: Measurement, ref: ReferenceSample):
+    def errors(
+        self, meas: Measurement, ref: ReferenceSample
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         """(θ, e, ė, ψ): attitude, tilt error, its rate, yaw.
 
         With ``tilt_rate="world"`` (default, docs/design.md §4) the measured tilt rate is ω_b,xy in W,
@@ -157,7 +174,7 @@ class _AttitudeController(_Saturating):
         g = self.gains
         return g.kp_yaw * wrap_angle(ref.psi - psi) - g.kd_yaw * float(meas.w_b[2])
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         return {
             "name": self.name,
             "actuated_yaw": self.actuated_yaw,
@@ -219,7 +236,7 @@ class ID25Controller(_AttitudeController):
         tau_w = np.array([tau_xy[0], tau_xy[1], self.yaw_torque(meas, ref, psi)])
         return self.to_body(meas.q_b, tau_w)
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         return {**super().describe(), "feedforward": self.feedforward}
 
 
@@ -257,7 +274,7 @@ class ID3DController(_AttitudeController):
             target[:2] += (I_bw @ np.array([ref.theta_ddot[0], ref.theta_ddot[1], 0.0]))[:2]
         return self.saturate(self.model.inverse_dynamics(x, target[: self.model.n_inputs]).tau_b)
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         return {**super().describe(), "feedforward": self.feedforward, "model": self.model.variant}
 
 
@@ -331,17 +348,17 @@ class LinearFeedback(_Saturating):
 
     def __init__(
         self,
-        K,
+        K: npt.ArrayLike,
         actuated_yaw: bool,
-        N=None,
-        station=(0.0, 0.0),
+        N: npt.ArrayLike | None = None,
+        station: npt.ArrayLike = (0.0, 0.0),
         name: str = "linear",
-        design: dict | None = None,
+        design: dict[str, Any] | None = None,
         torque_limit: float | None = None,
     ) -> None:
         self.torque_limit = check_torque_limit(torque_limit)
 
-        def matrix(value, shape, what):
+        def matrix(value: npt.ArrayLike | None, shape: tuple[int, ...], what: str) -> np.ndarray:
             a = np.zeros(shape) if value is None else np.array(value, dtype=float)
             if a.shape != shape or not np.all(np.isfinite(a)):
                 raise ValueError(f"{what} must be finite, of shape {shape}")
@@ -384,7 +401,7 @@ class LinearFeedback(_Saturating):
         tau_w = np.array([c * u[0] - s * u[1], s * u[0] + c * u[1], u[2]])
         return self.to_body(meas.q_b, tau_w)
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         return {
             "name": self.name,
             "actuated_yaw": self.actuated_yaw,
@@ -396,7 +413,12 @@ class LinearFeedback(_Saturating):
         }
 
 
-def _weights(names, defaults: dict, given: dict | None, what: str) -> np.ndarray:
+def _weights(
+    names: Sequence[str],
+    defaults: Mapping[str, float],
+    given: Mapping[str, float] | None,
+    what: str,
+) -> np.ndarray:
     """The diagonal of Q or R: Bryson's 1/max² from ``defaults``, entries of ``given`` (weights
     by coordinate or input name) in their place."""
     given = dict(given or {})
@@ -427,7 +449,7 @@ def _weights(names, defaults: dict, given: dict | None, what: str) -> np.ndarray
     return np.array(out)
 
 
-def _full_coordinates(lin) -> tuple[np.ndarray, np.ndarray]:
+def _full_coordinates(lin: linear.Linearization) -> tuple[np.ndarray, np.ndarray]:
     """A (10, 10), B (10, 3) of a linearization in all of :data:`linear.COORDINATES` (the IMD's
     ψ̇ row and column and its τ_z column zero)."""
     n = len(linear.COORDINATES)
@@ -440,10 +462,10 @@ def _full_coordinates(lin) -> tuple[np.ndarray, np.ndarray]:
 
 def lqr(
     model: SpatialModel,
-    q: dict | None = None,
-    r: dict | None = None,
+    q: Mapping[str, float] | None = None,
+    r: Mapping[str, float] | None = None,
     keep_station: bool | None = None,
-    station=(0.0, 0.0),
+    station: npt.ArrayLike = (0.0, 0.0),
     torque_limit: float | None = None,
 ) -> LinearFeedback:
     """The continuous-time LQR of ``model`` about upright rest, as a :class:`LinearFeedback`.
@@ -525,11 +547,11 @@ def make_controller(
     feedforward: bool = False,
     params: BallbotParams | None = None,
     tilt_rate: str = "world",
-    lqr_q: dict | None = None,
-    lqr_r: dict | None = None,
+    lqr_q: Mapping[str, float] | None = None,
+    lqr_r: Mapping[str, float] | None = None,
     keep_station: bool | None = None,
     torque_limit: float | None = None,
-):
+) -> PDController | ID25Controller | ID3DController | LinearFeedback:
     """Controller by CLI name for a plant of ``plant_model``'s variant.
 
     The internal model (id25, id3d, and the linearization of lqr) uses ``params`` if given,

@@ -24,9 +24,84 @@ import glob
 import math
 import os
 import sys
+from collections.abc import Iterator
+from typing import TYPE_CHECKING, Protocol, cast
 
 import numpy as np
 
+if TYPE_CHECKING:
+    import numpy.typing as npt
+
+    from ballbot.mjcf.mapping import FreeBodyMap, Layout, StateMap
+
+    from .controllers import ID3DController, ID25Controller, LinearFeedback, PDController
+    from .params import BallbotParams
+    from .references import CircleReference, LineReference
+    from .simulation import SimulationOptions
+    from .spatial import SpatialModel
+
+    _F64 = npt.NDArray[np.float64]
+
+    class _Core(Protocol):
+        """The extension module's functions (``model/_core.pyi``, which documents them);
+        mypy checks the imported module against this."""
+
+        def derivative(self, model_spec: _F64, x: _F64, tau: _F64, out: _F64, /) -> int: ...
+        def solve(
+            self, model_spec: _F64, x: _F64, tau_or_target: _F64, inverse: object, out: _F64, /
+        ) -> int: ...
+        def project(self, model_spec: _F64, x: _F64, out: _F64, /) -> int: ...
+        def torque(
+            self, ctrl_spec: _F64, ref_spec: _F64, t: float, meas: _F64, out: _F64, /
+        ) -> int: ...
+        def reference(self, ref_spec: _F64, t: float, out: _F64, /) -> None: ...
+        def segment(
+            self,
+            sim_spec: _F64,
+            t0: float,
+            t_bound: float,
+            y0: _F64,
+            y_end: _F64,
+            times: _F64,
+            states: _F64,
+            filled: int,
+            budget: int,
+            /,
+        ) -> tuple[int, int, float, int]: ...
+        def record(self, sim_spec: _F64, times: _F64, states: _F64, out: _F64, /) -> None: ...
+        def thesis_kinematics(self, model_spec: _F64, states: _F64, out: _F64, /) -> None: ...
+        def to_thesis(self, map_spec: _F64, qpos: _F64, qvel: _F64, out: _F64, /) -> None: ...
+        def mj_loop(
+            self,
+            spec: _F64,
+            mj_step: int,
+            model: int,
+            data: int,
+            qpos: _F64,
+            qvel: _F64,
+            ctrl: _F64,
+            warnings: tuple[int, int, int],
+            qacc_warmstart: _F64,
+            i: int,
+            n_steps: int,
+            every: int,
+            report_every: int,
+            s_times: _F64,
+            s_states: _F64,
+            s_tau: _F64,
+            s_ref: _F64,
+            s_qpos: _F64,
+            s_qvel: _F64,
+            s_warm: _F64,
+            s_ctrl: _F64,
+            filled: int,
+            ctrl_log: _F64 | None,
+            /,
+        ) -> tuple[int, int, int, float, float, int]: ...
+        def abi(self) -> tuple[int, int, int, int, int, int, int, int]: ...
+
+
+_core: _Core | None
 try:
     from . import _core
 except ImportError:  # pragma: no cover - a source tree without the built extension
@@ -91,7 +166,7 @@ def resolve(implementation: str = "auto") -> bool:
 
 
 @contextlib.contextmanager
-def forced(implementation: str):
+def forced(implementation: str) -> Iterator[None]:
     """Within the block, ``auto`` means ``implementation`` (sets ``$BALLBOT_IMPLEMENTATION``)."""
     resolve(implementation)
     old = os.environ.get(ENV_VAR)
@@ -105,7 +180,7 @@ def forced(implementation: str):
             os.environ[ENV_VAR] = old
 
 
-def core():
+def core() -> _Core:
     """The extension module (raises when it is not built)."""
     if _core is None:
         raise RuntimeError("ballbot.model._core is not built")
@@ -115,7 +190,7 @@ def core():
 # -- specs --------------------------------------------------------------------------------------
 
 
-def _model_block(params, damping: float, ball_yaw: bool, imd: bool) -> list[float]:
+def _model_block(params: BallbotParams, damping: float, ball_yaw: bool, imd: bool) -> list[float]:
     p = params
     return [
         p.m_b,
@@ -131,20 +206,20 @@ def _model_block(params, damping: float, ball_yaw: bool, imd: bool) -> list[floa
     ]
 
 
-def model_spec(model) -> np.ndarray:
+def model_spec(model: SpatialModel) -> np.ndarray:
     """Spec of a :class:`~ballbot.model.spatial.SpatialModel`."""
     return np.array(
         _model_block(model.params, model.damping, model.has_ball_yaw, model.has_imd), dtype=float
     )
 
 
-def _own_kind(obj) -> int | None:
+def _own_kind(obj: object) -> int | None:
     """``core_kind`` as declared by the object's class itself (not inherited), or None."""
     kind = vars(type(obj)).get("core_kind")
     return kind if isinstance(kind, int) else None
 
 
-def controller_spec(controller) -> np.ndarray | None:
+def controller_spec(controller: object) -> np.ndarray | None:
     """Spec of a compiled controller, or None for any other controller class.
 
     Such a class declares its number in the core as ``core_kind`` (0 pd, 1 id25, 2 id3d,
@@ -162,44 +237,50 @@ def controller_spec(controller) -> np.ndarray | None:
     kind = _own_kind(controller)
     if kind is None:
         return None
+    # a class that declares its own core_kind is one of the compiled controllers: 0 pd, 1 id25,
+    # 2 id3d, 3 the linear feedback (the casts only tell the type checker so)
+    ctrl = cast("PDController | ID25Controller | ID3DController | LinearFeedback", controller)
     spec = np.zeros(CTRL_SIZE)
     spec[0] = kind
-    spec[5] = float(controller.actuated_yaw)
-    spec[6] = float(controller.tilt_rate == "swing")
-    spec[10] = controller.torque_limit or 0.0
+    spec[5] = float(ctrl.actuated_yaw)
+    spec[6] = float(ctrl.tilt_rate == "swing")
+    spec[10] = ctrl.torque_limit or 0.0
     if kind == 3:
-        lin = np.concatenate(
-            [controller.K.reshape(-1), controller.N.reshape(-1), controller.station]
-        )
+        feedback = cast("LinearFeedback", controller)
+        lin = np.concatenate([feedback.K.reshape(-1), feedback.N.reshape(-1), feedback.station])
         spec[LIN_OFFSET : LIN_OFFSET + len(lin)] = lin
         return spec
-    g = controller.gains
+    g = cast("PDController | ID25Controller | ID3DController", controller).gains
     spec[1:5] = [g.kp, g.kd, g.kp_yaw, g.kd_yaw]
     spec[7] = float(getattr(controller, "feedforward", False))
     if kind == 1:
-        planar = controller.model
+        planar = cast("ID25Controller", controller).model
         spec[8] = float(planar.damping == "thesis")
         spec[9] = planar.params.D_v
         spec[CTRL_HEAD:LIN_OFFSET] = _model_block(planar.params, 0.0, False, False)
     elif kind == 2:
-        spec[CTRL_HEAD:LIN_OFFSET] = model_spec(controller.model)
+        spec[CTRL_HEAD:LIN_OFFSET] = model_spec(cast("ID3DController", controller).model)
     return spec
 
 
-def reference_spec(reference) -> np.ndarray | None:
+def reference_spec(reference: object) -> np.ndarray | None:
     """Spec of a thesis reference (``core_kind`` 0 circle, 1 line, 2 upright, declared by the
     class itself as for the controllers), or None for any other reference class."""
     kind = _own_kind(reference)
     if kind == 0:
-        return np.array([0, reference.amplitude, reference.period, reference.t_setup, 0.0], float)
+        circle = cast("CircleReference", reference)  # the class declares it: see above
+        return np.array([0, circle.amplitude, circle.period, circle.t_setup, 0.0], float)
     if kind == 1:
-        return np.array([1, reference.amplitude, reference.period, 0.0, reference.heading], float)
+        line = cast("LineReference", reference)
+        return np.array([1, line.amplitude, line.period, 0.0, line.heading], float)
     if kind == 2:
         return np.array([2, 0.0, 1.0, 0.0, 0.0], float)
     return None
 
 
-def sim_spec(model, controller, reference, options) -> np.ndarray | None:
+def sim_spec(
+    model: SpatialModel, controller: object, reference: object, options: SimulationOptions
+) -> np.ndarray | None:
     """Spec of a standalone closed loop, or None when some part has no compiled counterpart."""
     c, r = controller_spec(controller), reference_spec(reference)
     if c is None or r is None or options.method != "RK45":
@@ -209,11 +290,11 @@ def sim_spec(model, controller, reference, options) -> np.ndarray | None:
     return np.concatenate([model_spec(model), c, r, np.array(tail, dtype=float)])
 
 
-def map_spec(state_map) -> np.ndarray:
+def map_spec(state_map: StateMap | FreeBodyMap) -> np.ndarray:
     """Spec of a :mod:`ballbot.mjcf.mapping` state map (either form)."""
     tree = state_map.form == "tree"
     # the tree map keeps its indices and inertials in a Layout, the free-body map on itself
-    src = state_map.layout if tree else state_map
+    src = cast("StateMap", state_map).layout if tree else cast("FreeBodyMap", state_map)
     spec = np.zeros(MAP_SIZE)
     spec[0] = 0 if tree else 1
     spec[1:5] = [src.ball_qpos, src.robot_qpos, src.ball_dof, src.robot_dof]
@@ -225,16 +306,23 @@ def map_spec(state_map) -> np.ndarray:
     spec[34:43] = np.asarray(src.I_b, dtype=float).reshape(9)
     spec[43:52] = np.asarray(src.I_r, dtype=float).reshape(9)
     if tree:  # the ball's slide joints
-        spec[5:8] = src.slide_qpos
-        spec[8:11] = src.slide_dof
-        spec[11:20] = np.asarray(src.slide_axis, dtype=float).reshape(9)
-        spec[20:23] = src.ball_origin
+        layout = cast("Layout", src)
+        spec[5:8] = layout.slide_qpos
+        spec[8:11] = layout.slide_dof
+        spec[11:20] = np.asarray(layout.slide_axis, dtype=float).reshape(9)
+        spec[20:23] = layout.ball_origin
     else:
-        spec[24] = state_map.z_shift_robot
+        spec[24] = cast("FreeBodyMap", state_map).z_shift_robot
     return spec
 
 
-def mj_spec(state_map, controller, reference, fall_tilt_deg: float, timestep: float):
+def mj_spec(
+    state_map: StateMap | FreeBodyMap,
+    controller: object,
+    reference: object,
+    fall_tilt_deg: float,
+    timestep: float,
+) -> np.ndarray | None:
     """Spec of a MuJoCo closed loop, or None when controller or reference is not a thesis one."""
     c, r = controller_spec(controller), reference_spec(reference)
     if c is None or r is None:

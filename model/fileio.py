@@ -7,7 +7,7 @@ import contextlib
 import os
 import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 
@@ -63,7 +63,7 @@ class NotOursError(NotAFileError):
     """The target is a regular file, but not one this kind of output wrote: not replaced."""
 
 
-def check_own_file(path: str | Path, own, what: str) -> None:
+def check_own_file(path: str | Path, own: Callable[[Path], bool], what: str) -> None:
     """:func:`check_file_target`, and when ``path`` is an existing non-empty file, refuse it
     with :class:`NotOursError` unless ``own(path)`` recognises it as ``what`` (a previous output
     of the same kind). A command line replaces its own outputs, never a user's notes."""
@@ -86,7 +86,7 @@ def current_umask() -> int:
     return umask
 
 
-def json_with_keys(*keys: str):
+def json_with_keys(*keys: str) -> Callable[[Path], bool]:
     """A recogniser of JSON objects holding ``keys`` (e.g. a previous benchmark record)."""
 
     def own(path: Path) -> bool:
@@ -213,7 +213,7 @@ def atomic_target(path: str | Path, tidy: bool = True) -> Iterator[Path]:
             shutil.rmtree(stage, ignore_errors=True)
 
 
-def strict_json(obj, indent: int | None = 1, note_nulls: bool = False) -> str:
+def strict_json(obj: object, indent: int | None = 1, note_nulls: bool = False) -> str:
     """``obj`` as strict JSON: non-finite floats (NaN, ±inf, which ``json`` would write as the
     non-standard NaN/Infinity) become null. With ``note_nulls`` (``obj`` a dict), the reason for
     each such null is recorded under ``"nulls"``: {"path.to.key": "NaN" | "Infinity" |
@@ -224,7 +224,7 @@ def strict_json(obj, indent: int | None = 1, note_nulls: bool = False) -> str:
 
     nulls: dict[str, str] = {}
 
-    def clean(value, where: str):
+    def clean(value: object, where: str) -> object:
         if isinstance(value, float) and not math.isfinite(value):
             nulls[where] = (
                 "NaN" if math.isnan(value) else ("Infinity" if value > 0 else "-Infinity")

@@ -25,11 +25,18 @@ analytic linearization: 1e-10, tests/test_linear.py).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import quaternion as quat
 from . import state as S
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
+
+    from .params import BallbotParams
+    from .spatial import SpatialModel
 
 COORDINATES = ("theta_x", "theta_y", "psi", "p_x", "p_y",
                "theta_x_dot", "theta_y_dot", "psi_dot", "v_x", "v_y")  # fmt: skip
@@ -70,12 +77,12 @@ def rate_jacobian(angles: np.ndarray) -> np.ndarray:
     return np.column_stack([angular_velocity(angles, e) for e in np.eye(3)])
 
 
-def _ball_rate(model, v: np.ndarray) -> np.ndarray:
+def _ball_rate(model: SpatialModel, v: np.ndarray) -> np.ndarray:
     r = model.params.r
     return np.array([-v[1] / r, v[0] / r, 0.0])  # rolling v_r = r_w × ω_r, and ω_r,z = 0
 
 
-def _full(model, z: np.ndarray) -> np.ndarray:
+def _full(model: SpatialModel, z: np.ndarray) -> np.ndarray:
     """The 10 coordinates with ψ̇ of a variant's own coordinates (for the IMD, ψ̇ from
     z_b · (ω_b − ω_r) = 0, which is linear in ψ̇)."""
     z = np.asarray(z, dtype=float)
@@ -89,11 +96,11 @@ def _full(model, z: np.ndarray) -> np.ndarray:
     return np.concatenate([z[:7], [psi_dot], v])
 
 
-def _own(model, z10: np.ndarray) -> np.ndarray:
+def _own(model: SpatialModel, z10: np.ndarray) -> np.ndarray:
     return np.delete(z10, PSI_DOT) if model.has_imd else z10
 
 
-def state(model, z: np.ndarray) -> np.ndarray:
+def state(model: SpatialModel, z: np.ndarray) -> np.ndarray:
     """The constraint-consistent thesis state of coordinates ``z`` (ball orientation identity)."""
     z = _full(model, z)
     p = model.params
@@ -110,7 +117,7 @@ def state(model, z: np.ndarray) -> np.ndarray:
                   p.I_r * w_r)  # fmt: skip
 
 
-def coordinates(model, x: np.ndarray) -> np.ndarray:
+def coordinates(model: SpatialModel, x: np.ndarray) -> np.ndarray:
     """The coordinates ``z`` of a thesis state (the inverse of :func:`state` on the manifold)."""
     x = S.check_state(x)
     k = model.kinematics(x)
@@ -120,7 +127,7 @@ def coordinates(model, x: np.ndarray) -> np.ndarray:
     return _own(model, np.concatenate([angles, x[S.P_R][:2], rates, k.v_r[:2]]))
 
 
-def rate_of_change(model, z: np.ndarray, u: np.ndarray) -> np.ndarray:
+def rate_of_change(model: SpatialModel, z: np.ndarray, u: np.ndarray) -> np.ndarray:
     """ż = f(z, u) through the model's exact solve."""
     z = _full(model, z)
     x = state(model, _own(model, z))
@@ -174,7 +181,7 @@ class Linearization:
         tol = s[0] * 1e-10 if tol is None else tol
         return int(np.sum(s > tol))
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         ev = self.eigenvalues
         return {
             "variant": self.variant,
@@ -191,7 +198,9 @@ class Linearization:
         }
 
 
-def linearize(model, x0: np.ndarray | None = None, u0=None) -> Linearization:
+def linearize(
+    model: SpatialModel, x0: np.ndarray | None = None, u0: npt.ArrayLike | None = None
+) -> Linearization:
     """A, B of ``model`` about the consistent state ``x0`` (default: upright rest) and input
     ``u0`` (default: zero). See the module docstring for the coordinates and the error."""
     if model.variant not in LINEARIZED_VARIANTS:
@@ -219,7 +228,7 @@ def linearize(model, x0: np.ndarray | None = None, u0=None) -> Linearization:
     return Linearization(A, B, z0, u0, model.variant, coordinate_names(model.variant), inputs)
 
 
-def planar_linearization(params) -> tuple[np.ndarray, np.ndarray]:
+def planar_linearization(params: BallbotParams) -> tuple[np.ndarray, np.ndarray]:
     """The planar model's analytic linearization about upright rest, (2.19)/(2.21) with the
     ground reading of the damping (the one the 3D model reduces to), mapped into
     :data:`COORDINATES` for the two sagittal planes, with the yaw rows of a rigid body
@@ -252,7 +261,7 @@ def planar_linearization(params) -> tuple[np.ndarray, np.ndarray]:
     return A, B
 
 
-def planar_linearization_for(params, variant: str) -> tuple[np.ndarray, np.ndarray]:
+def planar_linearization_for(params: BallbotParams, variant: str) -> tuple[np.ndarray, np.ndarray]:
     """:func:`planar_linearization` in ``variant``'s own coordinates and inputs (the IMD: no
     ψ̇ row or column, no τ_z)."""
     A, B = planar_linearization(params)

@@ -29,8 +29,12 @@ import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from importlib.resources.abc import Traversable
 
 GRAVITY = 9.81  # m/s², thesis/docs/design.md §2
 
@@ -50,7 +54,7 @@ _REPR.maxlist = _REPR.maxtuple = 6
 _REPR.maxstring = _REPR.maxother = 60
 
 
-def _short(value) -> str:
+def _short(value: object) -> str:
     """``repr(value)``, shortened: a million-element array in a message helps nobody."""
     return _REPR.repr(value)
 
@@ -66,7 +70,7 @@ class ParameterError(ValueError):
 PLAUSIBLE = (1e-6, 1e6)
 
 
-def _finite(name: str, value) -> float:
+def _finite(name: str, value: object) -> float:
     """``value`` as a finite float, or a ParameterError naming the field."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ParameterError(f"{name} must be a number, got {_short(value)}")
@@ -120,7 +124,8 @@ class BallbotParams:
     r: float = 0.106
     D_v: float = DEFAULT_DAMPING
     g: float = GRAVITY
-    _arrays: dict = field(default=None, init=False, repr=False, compare=False)
+    # None only until __post_init__ sets it (a frozen dataclass's derived field)
+    _arrays: dict[str, np.ndarray] = field(default=None, init=False, repr=False, compare=False)  # type: ignore[arg-type]
 
     def __post_init__(self) -> None:
         for name in ("m_b", "m_r", "I_r", "l", "r", "g"):
@@ -164,7 +169,7 @@ class BallbotParams:
         return cls()
 
     @classmethod
-    def from_mapping(cls, data: dict, source: str = "parameters") -> BallbotParams:
+    def from_mapping(cls, data: Mapping[str, Any], source: str = "parameters") -> BallbotParams:
         """Build from a mapping of field names (any subset); unknown keys are an error."""
         names = [f.name for f in dataclasses.fields(cls) if f.init]
         if not isinstance(data, Mapping):
@@ -187,7 +192,9 @@ class BallbotParams:
         except ParameterError as exc:
             raise ParameterError(f"{source}: {exc}") from None
 
-    def with_overrides(self, overrides: dict, source: str = "parameters") -> BallbotParams:
+    def with_overrides(
+        self, overrides: Mapping[str, Any], source: str = "parameters"
+    ) -> BallbotParams:
         """These parameters with the fields of ``overrides`` replaced, validated as
         :meth:`from_mapping` validates."""
         return type(self).from_mapping({**self.to_dict(), **overrides}, source)
@@ -224,7 +231,7 @@ class BallbotParams:
 
     # -- views ---------------------------------------------------------------------------------
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, float | list[float]]:
         """Plain mapping of the fields (JSON/TOML friendly)."""
         return {
             "m_b": self.m_b,
@@ -260,7 +267,7 @@ class BallbotParams:
 # -- file contents and shipped parameter sets ------------------------------------------------------
 
 
-def _parse_toml(text: str, source: str) -> dict:
+def _parse_toml(text: str, source: str) -> dict[str, Any]:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -269,7 +276,7 @@ def _parse_toml(text: str, source: str) -> dict:
         raise ParameterError(f"{source}: not valid TOML (nested too deeply)") from None
 
 
-def _without_provenance(data: dict, source: str) -> dict:
+def _without_provenance(data: dict[str, Any], source: str) -> dict[str, Any]:
     """``data`` without its ``[provenance]`` table (which must be a table if present)."""
     if PROVENANCE_KEY not in data:
         return data
@@ -281,7 +288,7 @@ def _without_provenance(data: dict, source: str) -> dict:
     return {k: v for k, v in data.items() if k != PROVENANCE_KEY}
 
 
-def _robots_folder():
+def _robots_folder() -> Traversable:
     return importlib.resources.files("ballbot.model") / "robots"
 
 
@@ -304,7 +311,7 @@ def _robot_text(name: str) -> str:
     return (_robots_folder() / f"{name}.toml").read_text(encoding="utf-8")
 
 
-def provenance(name: str) -> dict:
+def provenance(name: str) -> dict[str, Any]:
     """The ``[provenance]`` table of the shipped set ``name``: ``source``, ``table_or_page``,
     ``actuation``, ``values`` (a note per parameter), ``assumed`` and ``unknown`` (parameter
     names) with a reason for each in ``reasons``."""

@@ -29,10 +29,14 @@ torque (the ball receives −τ_W, docs/design.md §2).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .params import BallbotParams
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
 
 DAMPING_READINGS = ("ground", "thesis")
 
@@ -142,7 +146,8 @@ class PlanarModel:
 
     def ball_position(self, s: np.ndarray, x0: float = 0.0) -> float:
         """Ball centre along the plane's x axis (m), from (2.8) integrated: x_r = x0 − (φ + θ) r."""
-        return x0 - (s[0] + s[1]) * self.params.r
+        x_r: float = x0 - (s[0] + s[1]) * self.params.r
+        return x_r
 
 
 @dataclass(frozen=True)
@@ -161,11 +166,22 @@ class Decoupled25DModel:
     def plane(self) -> PlanarModel:
         return PlanarModel(self.params, self.damping)
 
-    def planar_states(self, theta, w_b, w_r) -> list[np.ndarray]:
+    def planar_states(
+        self,
+        theta: npt.NDArray[np.float64],
+        w_b: npt.NDArray[np.float64],
+        w_r: npt.NDArray[np.float64],
+    ) -> list[np.ndarray]:
         """The two planar states [φ, θ (unknown, 0), φ̇, θ̇] from 3D attitude and rates."""
         return [np.array([theta[i], 0.0, w_b[i], w_r[i] - w_b[i]]) for i in (0, 1)]
 
-    def world_torque(self, theta, w_b, w_r, phi_ddot) -> np.ndarray:
+    def world_torque(
+        self,
+        theta: npt.NDArray[np.float64],
+        w_b: npt.NDArray[np.float64],
+        w_r: npt.NDArray[np.float64],
+        phi_ddot: npt.NDArray[np.float64],
+    ) -> np.ndarray:
         """World torque (τ_W,x, τ_W,y) that imposes φ̈_i = ``phi_ddot[i]`` in each plane (4.1)."""
         plane = self.plane
         out = np.empty(2)

@@ -72,7 +72,8 @@ def pure(v: np.ndarray) -> np.ndarray:
 def normalize(q: np.ndarray) -> np.ndarray:
     """Unit quaternion in the direction of ``q`` (thesis §3.3 normalises in every evaluation)."""
     n = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    return q / n
+    unit: np.ndarray = q / n
+    return unit
 
 
 def to_matrix(q: np.ndarray) -> np.ndarray:
@@ -128,7 +129,8 @@ def to_rotation_vector(q: np.ndarray) -> np.ndarray:
     if s < 1e-300:
         return np.zeros(3)
     angle = 2.0 * np.arctan2(s, q[0])
-    return q[1:] * (angle / s)
+    v: np.ndarray = q[1:] * (angle / s)
+    return v
 
 
 def rate(q: np.ndarray, w_world: np.ndarray) -> np.ndarray:

@@ -127,7 +127,7 @@ class UprightReference:
 
 def make_reference(
     name: str, amplitude: float, period: float, t_setup: float, heading: float = 0.0
-):
+) -> CircleReference | LineReference | UprightReference:
     """Reference by CLI name; angles in rad."""
     if name == "circle":
         return CircleReference(amplitude, period, t_setup)

@@ -22,6 +22,7 @@ import platform
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import scipy
@@ -31,10 +32,15 @@ from scipy.optimize import brentq
 from . import fast
 from . import quaternion as quat
 from . import state as S
-from .controllers import Measurement
+from .controllers import Controller, Measurement
 from .references import ReferenceSample
 from .spatial import RESIDUAL_NAMES, Kinematics, ModelError, SpatialModel
 from .trajectory import Trajectory, attitude_series
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
+
+    from .params import BallbotParams
 
 try:  # the distribution's version, when installed
     from importlib.metadata import version as _dist_version
@@ -145,7 +151,13 @@ class StandaloneSimulator:
 
     engine = "standalone"
 
-    def __init__(self, model: SpatialModel, controller, reference, options=None) -> None:
+    def __init__(
+        self,
+        model: SpatialModel,
+        controller: Controller,
+        reference: Callable[[float], ReferenceSample],
+        options: SimulationOptions | None = None,
+    ) -> None:
         self.model = model
         self.controller = controller
         self.reference = reference
@@ -194,9 +206,10 @@ class StandaloneSimulator:
         """cos(tilt) − cos(fall tilt): negative once the body has fallen."""
         q = x[S.Q_B] / np.linalg.norm(x[S.Q_B])
         zb_z = 1.0 - 2.0 * (q[1] ** 2 + q[2] ** 2)  # body z · world z
-        return zb_z - math.cos(math.radians(self.options.fall_tilt_deg))
+        margin: float = zb_z - math.cos(math.radians(self.options.fall_tilt_deg))
+        return margin
 
-    def static_metadata(self) -> dict:
+    def static_metadata(self) -> dict[str, Any]:
         """What is known of the run before it starts (engine, variant, parameters, …)."""
         return run_metadata(
             self.engine, self.model.variant, self.controller, self.reference, self.model.params
@@ -285,11 +298,28 @@ class StandaloneSimulator:
         }
         return Trajectory.concatenate(parts, meta)
 
-    def _segment_compiled(self, t, t_end, x, sample_times, states, filled):
+    def _segment_compiled(
+        self,
+        t: float,
+        t_end: float,
+        x: np.ndarray,
+        sample_times: np.ndarray,
+        states: np.ndarray,
+        filled: int,
+    ) -> tuple[str, str, np.ndarray, int, int]:
         """One reset interval in :mod:`ballbot.model.fast`'s C loop (as :meth:`_segment_python`)."""
         x_end = np.empty(S.STATE_SIZE)
+        # self.spec is not None: run() steps by this method only on the compiled path
         code, filled, t_stop, nfev = fast.core().segment(
-            self.spec, t, t_end, x, x_end, sample_times, states, filled, effort_budget(t, t_end)
+            cast("np.ndarray", self.spec),
+            t,
+            t_end,
+            x,
+            x_end,
+            sample_times,
+            states,
+            filled,
+            effort_budget(t, t_end),
         )
         if code == fast.ST_OK:
             status, reason = "ok", ""
@@ -299,7 +329,15 @@ class StandaloneSimulator:
             status, reason = fast.failure(code, t_stop, self.options.fall_tilt_deg)
         return status, reason, x_end, filled, nfev
 
-    def _segment_python(self, t, t_end, x, sample_times, states, filled):
+    def _segment_python(
+        self,
+        t: float,
+        t_end: float,
+        x: np.ndarray,
+        sample_times: np.ndarray,
+        states: np.ndarray,
+        filled: int,
+    ) -> tuple[str, str, np.ndarray, int, int]:
         """One reset interval [t, t_end] by scipy's solver, sampling ``states`` from its dense
         output; (status, reason, state at t_end, samples filled, function evaluations)."""
         opt = self.options
@@ -340,7 +378,7 @@ class StandaloneSimulator:
                 break
         return status, reason, solver.y, filled, solver.nfev
 
-    def record(self, times: np.ndarray, states: np.ndarray, metadata: dict) -> Trajectory:
+    def record(self, times: np.ndarray, states: np.ndarray, metadata: dict[str, Any]) -> Trajectory:
         """Build the :class:`Trajectory` of sampled states (controller re-evaluated per sample)."""
         if self.spec is not None:
             return self._record_compiled(times, states, metadata)
@@ -369,11 +407,16 @@ class StandaloneSimulator:
             out["energy"][i] = m.energy(x, k)
         return _trajectory(times, out, metadata)
 
-    def _record_compiled(self, times: np.ndarray, states: np.ndarray, metadata: dict) -> Trajectory:
+    def _record_compiled(
+        self, times: np.ndarray, states: np.ndarray, metadata: dict[str, Any]
+    ) -> Trajectory:
         """:meth:`record` by the compiled path (the same columns, computed in C)."""
         times = np.ascontiguousarray(times, dtype=float)
         table = np.empty((len(times), fast.REC_COLS))
-        fast.core().record(self.spec, times, np.ascontiguousarray(states, dtype=float), table)
+        # self.spec is not None: record() calls this method only on the compiled path
+        fast.core().record(
+            cast("np.ndarray", self.spec), times, np.ascontiguousarray(states, dtype=float), table
+        )
         out, col = {}, 0
         for name, width in RECORD_COLUMNS:
             out[name] = table[:, col : col + width].copy()
@@ -399,7 +442,9 @@ RECORD_COLUMNS = (
 assert sum(w for _, w in RECORD_COLUMNS) == fast.REC_COLS
 
 
-def _trajectory(times: np.ndarray, out: dict, metadata: dict) -> Trajectory:
+def _trajectory(
+    times: np.ndarray, out: dict[str, np.ndarray], metadata: dict[str, Any]
+) -> Trajectory:
     """The :class:`Trajectory` of recorded columns ``out`` (:data:`RECORD_COLUMNS`)."""
     theta, psi, psi_dot = attitude_series(out["q_b"], out["w_b"])
     return Trajectory(
@@ -413,7 +458,9 @@ def _trajectory(times: np.ndarray, out: dict, metadata: dict) -> Trajectory:
     )
 
 
-def run_metadata(engine: str, variant: str, controller, reference, params) -> dict:
+def run_metadata(
+    engine: str, variant: str, controller: Controller, reference: object, params: BallbotParams
+) -> dict[str, Any]:
     """The metadata every engine records before a run starts."""
     return {
         "engine": engine,
@@ -424,7 +471,7 @@ def run_metadata(engine: str, variant: str, controller, reference, params) -> di
     }
 
 
-def _describe_reference(reference) -> dict:
+def _describe_reference(reference: object) -> dict[str, Any]:
     d = {"name": getattr(reference, "name", type(reference).__name__)}
     for key in ("amplitude", "period", "t_setup", "heading"):
         if hasattr(reference, key):
@@ -432,7 +479,9 @@ def _describe_reference(reference) -> dict:
     return d
 
 
-def initial_state(model: SpatialModel, tilt=(0.0, 0.0), impulse=(0.0, 0.0)) -> np.ndarray:
+def initial_state(
+    model: SpatialModel, tilt: npt.ArrayLike = (0.0, 0.0), impulse: npt.ArrayLike = (0.0, 0.0)
+) -> np.ndarray:
     """Rest at the origin, tilted by the swing angles ``tilt`` (rad, docs/design.md §4), then struck at
     the body's COM by the horizontal ``impulse`` (N s).
 
@@ -462,12 +511,12 @@ def starting_state(
 
 def simulate(
     model: SpatialModel,
-    controller,
-    reference,
+    controller: Controller,
+    reference: Callable[[float], ReferenceSample],
     duration: float,
-    x0=None,
+    x0: np.ndarray | None = None,
     options: SimulationOptions | None = None,
-    progress=None,
+    progress: Callable[[float, float], None] | None = None,
 ) -> Trajectory:
     """Convenience wrapper: ``StandaloneSimulator(model, controller, reference, options).run(...)``."""
     return StandaloneSimulator(model, controller, reference, options).run(duration, x0, progress)

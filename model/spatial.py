@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -47,6 +48,9 @@ from . import fast, linear
 from . import quaternion as quat
 from . import state as S
 from .params import BallbotParams
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
 
 VARIANTS = ("unconstrained", "damped", "ball_yaw", "imd")
 
@@ -86,7 +90,7 @@ def _unit_direction(q: np.ndarray, name: str) -> np.ndarray:
     return q
 
 
-def _projectable(x) -> np.ndarray:
+def _projectable(x: np.ndarray) -> np.ndarray:
     """A state the reset projection can take: finite, with quaternions that have a direction.
     Both paths refuse the same states with the same ModelError (the compiled one would find a
     singular Jacobian, the Python one would return NaN)."""
@@ -105,9 +109,10 @@ def _projectable(x) -> np.ndarray:
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     # np.cross costs ~10 µs on 3-vectors; this is the hot path.
-    return np.array(
+    c: np.ndarray = np.array(
         [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
     )
+    return c
 
 
 @dataclass(frozen=True)
@@ -314,12 +319,12 @@ class SpatialModel:
             L_r=L_r,
         )
 
-    def _input_world(self, k: Kinematics, tau_b) -> tuple[np.ndarray, np.ndarray]:
+    def _input_world(self, k: Kinematics, tau_b: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Validated input torque: (τ_b as a 3-vector in B, R_b τ_b in W)."""
         tau3 = self._input_body(tau_b)
         return tau3, k.R_b @ tau3
 
-    def _input_body(self, tau_b) -> np.ndarray:
+    def _input_body(self, tau_b: npt.ArrayLike) -> np.ndarray:
         """Validated input torque τ_b as a 3-vector in B (z = 0 for the IMD)."""
         if self.has_imd:
             tau = S.real_vector(tau_b, "IMD input torque", (2, 3))
@@ -382,7 +387,7 @@ class SpatialModel:
 
     # -- public API ------------------------------------------------------------------------------
 
-    def solve(self, x: np.ndarray, tau_b, k: Kinematics | None = None) -> Solution:
+    def solve(self, x: np.ndarray, tau_b: npt.ArrayLike, k: Kinematics | None = None) -> Solution:
         """Solve M U = N at state ``x`` with input torque ``tau_b`` (in B; shape (2,) for IMD)."""
         x = S.check_state(x)
         k = self.kinematics(x) if k is None else k
@@ -393,7 +398,9 @@ class SpatialModel:
         N[R_EULER_R] -= tau_w
         return self._solution(self._solve_linear(M, N), tau3)
 
-    def derivative(self, x: np.ndarray, tau_b, k: Kinematics | None = None) -> np.ndarray:
+    def derivative(
+        self, x: np.ndarray, tau_b: npt.ArrayLike, k: Kinematics | None = None
+    ) -> np.ndarray:
         """State derivative ẋ = f(x, τ_b) of thesis (3.36), quaternions normalised first.
 
         ``k``: the state's :meth:`kinematics`, if the caller has it already (the compiled path
@@ -407,7 +414,9 @@ class SpatialModel:
             return out
         return self.derivative_python(x, tau_b, k)
 
-    def derivative_python(self, x: np.ndarray, tau_b, k: Kinematics | None = None) -> np.ndarray:
+    def derivative_python(
+        self, x: np.ndarray, tau_b: npt.ArrayLike, k: Kinematics | None = None
+    ) -> np.ndarray:
         """:meth:`derivative` by the straightforward path: M U = N assembled and solved whole."""
         x = S.check_state(x)
         k = self.kinematics(x) if k is None else k
@@ -426,7 +435,7 @@ class SpatialModel:
         dx[S.ANG_R] = u.Ldot_r
         return dx
 
-    def inverse_dynamics(self, x: np.ndarray, Ldot_b_desired) -> Solution:
+    def inverse_dynamics(self, x: np.ndarray, Ldot_b_desired: npt.ArrayLike) -> Solution:
         """Torque that imposes L̇_b (thesis (4.2)–(4.5)); returns the full solution.
 
         ``Ldot_b_desired`` is (τ*_x, τ*_y, τ*_z) in W for three actuated torques, (τ*_x, τ*_y)
@@ -502,7 +511,8 @@ class SpatialModel:
         """Kinetic energy (J) of a state."""
         x = S.check_state(x)
         p = self.params
-        return self.energy(x) - p.g * (p.m_b * x[S.P_B][2] + p.m_r * x[S.P_R][2])
+        kinetic: float = self.energy(x) - p.g * (p.m_b * x[S.P_B][2] + p.m_r * x[S.P_R][2])
+        return kinetic
 
     def project(self, x: np.ndarray) -> np.ndarray:
         """The closest constraint-satisfying state (thesis §3.3 reset), in the kinetic-energy metric.
@@ -551,11 +561,11 @@ class SpatialModel:
 
     def consistent_state(
         self,
-        q_b=quat.IDENTITY,
-        w_b=(0.0, 0.0, 0.0),
-        w_r=(0.0, 0.0, 0.0),
-        ball_xy=(0.0, 0.0),
-        q_r=quat.IDENTITY,
+        q_b: npt.ArrayLike = quat.IDENTITY,
+        w_b: npt.ArrayLike = (0.0, 0.0, 0.0),
+        w_r: npt.ArrayLike = (0.0, 0.0, 0.0),
+        ball_xy: npt.ArrayLike = (0.0, 0.0),
+        q_r: npt.ArrayLike = quat.IDENTITY,
     ) -> np.ndarray:
         """A constraint-consistent state from body attitude/rate, ball rate and ball position.
 
@@ -585,7 +595,9 @@ class SpatialModel:
         x = S.join(p_r + d_b, p.m_b * v_b, q_b, I_bw @ w_b, p_r, p.m_r * v_r, q_r, p.I_r * w_r)
         return self.project(x)
 
-    def linearize(self, x0: np.ndarray | None = None, u0=None):
+    def linearize(
+        self, x0: np.ndarray | None = None, u0: npt.ArrayLike | None = None
+    ) -> linear.Linearization:
         """Continuous-time A, B about the consistent state ``x0`` (default upright rest) and
         input ``u0`` (default 0), in the minimal coordinates of :mod:`ballbot.model.linear`
         (tilt θ, yaw ψ, ball position and their rates), for ball_yaw and the IMD. Central
@@ -594,7 +606,14 @@ class SpatialModel:
 
     # -- measurement interface -------------------------------------------------------------------
 
-    def state_from_measurement(self, q_b, w_b, p_r, v_r, q_r=quat.IDENTITY) -> np.ndarray:
+    def state_from_measurement(
+        self,
+        q_b: npt.ArrayLike,
+        w_b: npt.ArrayLike,
+        p_r: npt.ArrayLike,
+        v_r: npt.ArrayLike,
+        q_r: npt.ArrayLike = quat.IDENTITY,
+    ) -> np.ndarray:
         """The consistent state a controller infers from what a robot measures.
 
         Body attitude ``q_b`` and rate ``w_b`` (IMU), ball position ``p_r`` and velocity ``v_r``

@@ -7,7 +7,12 @@ layout; these slices are the only place that knows the indices.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    import numpy.typing as npt
 
 STATE_SIZE = 26
 
@@ -24,7 +29,7 @@ NAMES = ("p_b", "P_b", "q_b", "L_b", "p_r", "P_r", "q_r", "L_r")
 SLICES = (P_B, MOM_B, Q_B, ANG_B, P_R, MOM_R, Q_R, ANG_R)
 
 
-def real_vector(value, name: str, size: int | tuple[int, ...]) -> np.ndarray:
+def real_vector(value: npt.ArrayLike, name: str, size: int | tuple[int, ...]) -> np.ndarray:
     """``value`` as a 1-D float array of one of the lengths ``size``, or ``ValueError`` naming
     ``name``: a complex value is refused (a cast would drop its imaginary part silently), and
     so is any other shape, such as (3, 1) for (3,)."""
@@ -51,6 +56,15 @@ def split(x: np.ndarray) -> dict[str, np.ndarray]:
     return {name: x[s] for name, s in zip(NAMES, SLICES, strict=True)}
 
 
-def join(p_b, P_b, q_b, L_b, p_r, P_r, q_r, L_r) -> np.ndarray:
+def join(
+    p_b: npt.ArrayLike,
+    P_b: npt.ArrayLike,
+    q_b: npt.ArrayLike,
+    L_b: npt.ArrayLike,
+    p_r: npt.ArrayLike,
+    P_r: npt.ArrayLike,
+    q_r: npt.ArrayLike,
+    L_r: npt.ArrayLike,
+) -> np.ndarray:
     """Assemble a state vector from its parts (thesis (3.13) order)."""
     return np.concatenate([p_b, P_b, q_b, L_b, p_r, P_r, q_r, L_r]).astype(float)

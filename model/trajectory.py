@@ -34,6 +34,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -45,11 +46,11 @@ _TEXT_METADATA = ("engine", "status", "reason", "variant", "implementation")
 _GEOMETRY_LENGTHS = {"size": 3, "pos": 3, "quat": 4, "rgba": 4}
 
 
-def _number(v) -> bool:
+def _number(v: object) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v)
 
 
-def _metadata_problem(meta) -> str | None:
+def _metadata_problem(meta: object) -> str | None:
     """What makes a trajectory file's metadata unusable by its readers (None: nothing)."""
     if not isinstance(meta, dict):
         return f"its metadata is {type(meta).__name__}, not an object"
@@ -146,7 +147,7 @@ class Trajectory:
     residuals: np.ndarray
     energy: np.ndarray
     residual_names: tuple[str, ...] = ()
-    metadata: dict = field(default_factory=dict)
+    metadata: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n = len(self.times)
@@ -157,7 +158,7 @@ class Trajectory:
             if len(value) != n:
                 raise ValueError(f"Trajectory.{name} has {len(value)} samples, times has {n}")
             if name in ("times", "yaw", "yaw_rate", "energy"):
-                expected = (n,)
+                expected: tuple[int, ...] = (n,)
             elif name == "residuals":
                 expected = (n, len(self.residual_names))
             else:
@@ -173,7 +174,8 @@ class Trajectory:
 
     @property
     def status(self) -> str:
-        return self.metadata.get("status", "ok")
+        status: str = self.metadata.get("status", "ok")
+        return status
 
     @property
     def ok(self) -> bool:
@@ -184,12 +186,14 @@ class Trajectory:
         """Largest constraint residual per sample (N,)."""
         if self.residuals.shape[1] == 0:
             return np.zeros(len(self))
-        return self.residuals.max(axis=1)
+        largest: np.ndarray = self.residuals.max(axis=1)
+        return largest
 
     @property
     def attitude_error(self) -> np.ndarray:
         """θ_ref − θ (N, 2), rad."""
-        return self.reference - self.attitude
+        error: np.ndarray = self.reference - self.attitude
+        return error
 
     def residual(self, name: str) -> np.ndarray:
         """One named residual column (N,)."""
@@ -243,7 +247,9 @@ class Trajectory:
             raise ValueError(f"{path}: not a ballbot trajectory ({exc})") from None
 
     @classmethod
-    def concatenate(cls, parts: list[Trajectory], metadata: dict | None = None) -> Trajectory:
+    def concatenate(
+        cls, parts: list[Trajectory], metadata: dict[str, Any] | None = None
+    ) -> Trajectory:
         """One trajectory from consecutive parts (e.g. the chunks a live run streamed)."""
         if not parts:
             raise ValueError("nothing to concatenate")
@@ -262,7 +268,7 @@ class Trajectory:
         return Trajectory(**kw, residual_names=self.residual_names, metadata=dict(self.metadata))
 
 
-def _json_default(obj):
+def _json_default(obj: object) -> object:
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     if isinstance(obj, (np.floating, np.integer)):
