@@ -24,9 +24,17 @@ import argparse
 import os
 import subprocess
 import sys
+from collections.abc import Sequence
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
+
+from ballbot.model.lifeline import dying_with_this_process
 
 from . import names as N
+
+if TYPE_CHECKING:  # annotations only: mujoco is imported late, once MUJOCO_GL is settled
+    from mujoco import MjData, MjModel, MjvCamera
 
 BACKENDS = ("egl", "osmesa")
 WIDTH, HEIGHT = 640, 480
@@ -52,7 +60,13 @@ def _scene_path(name: str) -> Path:
     return xml_path().parent / f"{name}.xml"
 
 
-def _camera(mujoco, lookat=LOOKAT, distance=DISTANCE, azimuth=AZIMUTH, elevation=ELEVATION):
+def _camera(
+    mujoco: ModuleType,
+    lookat: Sequence[float] = LOOKAT,
+    distance: float = DISTANCE,
+    azimuth: float = AZIMUTH,
+    elevation: float = ELEVATION,
+) -> MjvCamera:
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = lookat
@@ -60,7 +74,7 @@ def _camera(mujoco, lookat=LOOKAT, distance=DISTANCE, azimuth=AZIMUTH, elevation
     return cam
 
 
-def _fall(mujoco, model, data, seconds=3.0):
+def _fall(mujoco: ModuleType, model: MjModel, data: MjData, seconds: float = 3.0) -> None:
     """Passive fall from the home pose with a 0.3 rad/s tilt rate, zero control."""
     mujoco.mj_resetDataKeyframe(model, data, model.key(N.HOME_KEY).id)
     data.qvel[model.joint(N.ROBOT_JOINT).dofadr[0]] = 0.3
@@ -68,7 +82,9 @@ def _fall(mujoco, model, data, seconds=3.0):
         mujoco.mj_step(model, data)
 
 
-def render_views(out: Path, names: list[str] | None = None, width=WIDTH, height=HEIGHT):
+def render_views(
+    out: Path, names: list[str] | None = None, width: int = WIDTH, height: int = HEIGHT
+) -> list[Path]:
     """Render the views ``names`` (default: all) to ``out/NAME.png``; the caller's process must
     have a headless ``MUJOCO_GL``. Each file is written to a temporary name and renamed."""
     import matplotlib.image
@@ -116,7 +132,9 @@ def _refuse_special(target: Path) -> None:
         raise RenderError(f"{target} exists and is not a regular file; not replacing it")
 
 
-def render_scenes(out: Path, names: list[str] | None = None, width=WIDTH, height=HEIGHT):
+def render_scenes(
+    out: Path, names: list[str] | None = None, width: int = WIDTH, height: int = HEIGHT
+) -> list[Path]:
     """Render in a child process, trying ``MUJOCO_GL`` if set, else EGL then OSMesa."""
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -130,7 +148,12 @@ def render_scenes(out: Path, names: list[str] | None = None, width=WIDTH, height
     for backend in backends:
         env = {**os.environ, "MUJOCO_GL": backend, "PYOPENGL_PLATFORM": backend}
         cmd = [sys.executable, "-m", "ballbot.mjcf.render", str(out), str(width), str(height)]
-        done = subprocess.run([*cmd, *(names or [])], env=env, capture_output=True, text=True)
+        done = subprocess.run(  # the child ends with this process, SIGKILL included
+            dying_with_this_process([*cmd, *(names or [])]),
+            env=env,
+            capture_output=True,
+            text=True,
+        )
         if done.returncode == 0:
             return [out / line for line in done.stdout.split()]
         lines = (done.stderr.strip() or f"exit status {done.returncode}").splitlines()

@@ -1,7 +1,10 @@
 """SIGTERM, like Ctrl-C, stops a command and everything it started: a sweep's pool workers and
 a served run's Rerun server are gone within seconds, not orphaned (each case runs the real
-command in its own session, so its whole process group can be watched)."""
+command in its own session, so its whole process group can be watched). SIGKILL, which the
+command cannot answer, takes its children along too (ballbot.model.lifeline), and the next
+run's output is clean."""
 
+import contextlib
 import json
 import os
 import re
@@ -15,7 +18,7 @@ import pytest
 BALLBOT = [sys.executable, "-m", "ballbot.validation.cli"]
 
 
-def _start(args, tmp_path):
+def _start(args, tmp_path, stderr=subprocess.PIPE):
     env = {**os.environ}
     for var in ("XDG_CONFIG_HOME", "XDG_DATA_HOME", "XDG_CACHE_HOME"):  # Rerun's files stay here
         env[var] = str(tmp_path / var.lower())
@@ -23,7 +26,7 @@ def _start(args, tmp_path):
         [*BALLBOT, *args],
         start_new_session=True,
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=stderr,
         text=True,
         env=env,
     )
@@ -218,3 +221,143 @@ def test_sighup_stops_a_run_like_ctrl_c_and_a_bad_mujoco_gl_is_a_usage_error(tmp
         env={**os.environ, "MUJOCO_GL": "bogus"}, capture_output=True, text=True, timeout=60,
     )  # fmt: skip
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "MUJOCO_GL" in bad.stderr
+
+
+# -- SIGKILL ------------------------------------------------------------------------------------
+
+
+def _stat(pid: int) -> tuple[str, int, int, int] | None:
+    """(state, parent, session, start time) of a process; None when there is none."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            fields = fh.read().rpartition(")")[2].split()
+    except OSError:
+        return None
+    return fields[0], int(fields[1]), int(fields[3]), int(fields[19])
+
+
+def _tree(root: int, also=()) -> dict[int, int]:
+    """The running processes of ``root``'s session, of ``also`` (a server in a session of its
+    own) and their descendants, each with its start time (a reused pid is another process)."""
+    table = {int(e): st for e in os.listdir("/proc") if e.isdigit() and (st := _stat(int(e)))}
+    members = {pid for pid, st in table.items() if st[2] == root} | set(also)
+    while more := {pid for pid, st in table.items() if st[1] in members} - members:
+        members |= more
+    return {pid: table[pid][3] for pid in members if pid in table and table[pid][0] != "Z"}
+
+
+def _still_running(seen: dict[int, int]) -> list[int]:
+    """Which of the processes ``seen`` still run (a zombie has ended: only its entry is left)."""
+    return [
+        pid for pid, start in seen.items() if (st := _stat(pid)) and st[3] == start and st[0] != "Z"
+    ]
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as fh:
+            return fh.read().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
+
+
+def _thread_names(pid: int) -> list[str]:
+    try:
+        tids = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return []
+    names = []
+    for tid in tids:
+        with contextlib.suppress(OSError), open(f"/proc/{pid}/task/{tid}/comm") as fh:
+            names.append(fh.read().strip())
+    return names
+
+
+def _survivors(seen: dict[int, int], session: int, within: float) -> list[str]:
+    """The command lines of what still runs, of ``seen`` and of ``session``, after waiting up
+    to ``within`` seconds for them all to end."""
+    deadline = time.monotonic() + within
+    while (left := {*_still_running(seen), *_tree(session)}) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return [_cmdline(pid) for pid in left]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_sigkill_of_a_sweep_takes_its_workers_forkserver_and_tracker_along(tmp_path):
+    """The workers watch the main process (a thread named THREAD_NAME); once they are gone the
+    forkserver and the resource tracker end by themselves. Both runs write to one stderr, as on
+    a terminal: whatever the killed run's children print afterwards lands in the next run's.
+    (MuJoCo runs take seconds each, so the sweep is still working when it is killed; the next
+    run is the quicker standalone grid.)"""
+    from ballbot.model.lifeline import THREAD_NAME
+
+    log, results = tmp_path / "stderr", tmp_path / "a" / "results.jsonl"
+    args = ["sweep", "--grid", "quick", "--variant", "imd", "--jobs", "2", "--quiet"]
+    with open(log, "w") as err:
+        child = _start([*args, "--engine", "mujoco", "--out", str(tmp_path / "a")], tmp_path, err)
+    seen: dict[int, int] = {}  # every process of its tree met (glfw's probes come and go)
+    now: dict[int, int] = {}
+
+    def working() -> bool:  # both workers watch their parent, so they are past their imports
+        now.clear()  # (without that watch: a first result is in)
+        now.update(_tree(child.pid))
+        seen.update(now)
+        watching = sum(THREAD_NAME in _thread_names(pid) for pid in now)
+        return watching == 2 or (results.exists() and results.stat().st_size > 0)
+
+    try:
+        _wait_for(working, 120)
+        assert child.poll() is None, "the sweep ended before it could be killed"
+        kinds = [_cmdline(pid) for pid in now]
+        assert len(now) == 5, kinds  # the sweep, the resource tracker, the forkserver, 2 workers
+        assert sum("resource_tracker import main" in c for c in kinds) == 1, kinds
+        child.kill()
+        child.wait(timeout=10)
+        assert not (left := _survivors(seen, child.pid, within=10)), left
+    finally:
+        if child.poll() is None:
+            child.kill()
+        for pid in _still_running(seen):
+            os.kill(pid, signal.SIGKILL)
+    with open(log, "a") as err:  # the next run, which says nothing on stderr
+        again = _start(
+            [*args, "--engine", "standalone", "--out", str(tmp_path / "b")], tmp_path, err
+        )
+        try:
+            assert again.wait(timeout=300) == 0
+        finally:
+            if again.poll() is None:
+                os.killpg(again.pid, signal.SIGKILL)
+    said = log.read_text()
+    assert not any(word in said for word in ("Traceback", "Error", "Warning")), said
+    assert "4 runs" in again.stdout.read()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_sigkill_of_a_served_run_takes_its_rerun_server_along(tmp_path):
+    """The server is the rerun executable itself (not the Python wrapper of the `rerun` console
+    script, which ran it as a child of its own), in a session of its own, with SIGKILL as its
+    parent-death signal. Its output goes to /dev/null, so nothing of it can reach a later
+    run's stderr; the killed run's stderr is read to its end (no process holds it open)."""
+    args = ["simulate", "--engine", "mujoco", "--duration", "600", "--quiet", "--serve"]
+    child = _start([*args, "--out", str(tmp_path / "run")], tmp_path)
+    seen: dict[int, int] = {}
+    try:
+        lines = []
+        _wait_for(
+            lambda: lines.append(child.stderr.readline()) or "serving the run" in lines[-1], 120
+        )
+        port = re.search(r"127\.0\.0\.1:(\d+)/", lines[-1]).group(1)
+        servers = _processes_with(f"--web-viewer-port {port}")
+        assert len(servers) == 1, "no rerun server, or more than one process"
+        seen = _tree(child.pid, also=servers)
+        assert child.pid in seen and servers[0] in seen
+        child.kill()
+        child.wait(timeout=10)
+        assert not (left := _survivors(seen, child.pid, within=10)), left
+        assert "Traceback" not in child.stderr.read()  # at its end: no process holds it open
+    finally:
+        if child.poll() is None:
+            child.kill()
+        for pid in _still_running(seen):
+            os.kill(pid, signal.SIGKILL)

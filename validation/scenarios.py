@@ -46,6 +46,7 @@ from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model.analysis import steady_metrics_for
 from ballbot.model.controllers import Gains, make_controller
 from ballbot.model.fileio import NotAFileError, atomic_target
+from ballbot.model.lifeline import exit_with_parent, start_quiet_resource_tracker
 from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator, starting_state
 from ballbot.model.trajectory import Trajectory
@@ -468,9 +469,19 @@ class _Pool:
 
 def _worker_init() -> None:
     """A pool worker leaves Ctrl-C to the main process, which stops it (no traceback from it),
-    and writes no MUJOCO_LOG.TXT, like the command line."""
+    writes no MUJOCO_LOG.TXT, like the command line, and ends as soon as the main process is
+    gone, SIGKILL included (model/lifeline.py; the forkserver and the resource tracker then
+    end too).
+
+    Workers never render, so MuJoCo loads no OpenGL backend in them unless the user chose one:
+    the default (glfw) runs a version probe in a child at ``import mujoco``, which prints a
+    BrokenPipeError traceback when the worker is stopped before it reads the answer (Ctrl-C
+    while the workers start: one traceback per worker). The watch starts after that import
+    all the same, for a user's MUJOCO_GL=glfw."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.environ.setdefault("MUJOCO_GL", "disable")
     no_mujoco_log_file()
+    exit_with_parent()
 
 
 class LocalPool(_Pool):
@@ -498,6 +509,7 @@ class LocalPool(_Pool):
         # forkserver, not fork: the caller may have started threads (JAX, for the MJX engine, or
         # a BLAS), and a forked copy of a multithreaded process can deadlock
         context = multiprocessing.get_context("forkserver")
+        start_quiet_resource_tracker()  # before the forkserver would start it
         workers = min(self.jobs, len(todo))
         pool = ProcessPoolExecutor(
             max_workers=workers, mp_context=context, initializer=_worker_init

@@ -10,6 +10,7 @@ bind 0.0.0.0 in rerun-sdk 0.41, so ``--serve`` runs the bundled ``rerun`` CLI wi
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import os
 import signal
 import socket
@@ -23,6 +24,7 @@ from pathlib import Path
 import rerun as rr
 
 from ballbot.model.fileio import atomic_target
+from ballbot.model.lifeline import dying_with_this_process
 from ballbot.model.trajectory import Trajectory
 
 from .log import APPLICATION_ID, RunLogger, default_blueprint
@@ -56,6 +58,22 @@ def rerun_cli() -> list[str]:
     """The rerun CLI that ships with rerun-sdk (beside this Python, else ``python -m rerun``)."""
     exe = Path(sys.executable).parent / "rerun"
     return [str(exe)] if exe.exists() else [sys.executable, "-m", "rerun"]
+
+
+def rerun_program() -> list[str]:
+    """The rerun executable itself, for a server or viewer that ends with this process: the
+    CLI of :func:`rerun_cli` is a Python wrapper (``rerun_cli/__main__.py``) that runs this
+    executable as a child of its own, which the wrapper's death would leave running. Like the
+    wrapper it honours ``RERUN_CLI_PATH``; off Linux, and where it is not found, the wrapper."""
+    if not sys.platform.startswith("linux"):
+        return rerun_cli()
+    if os.environ.get("RERUN_CLI_PATH"):
+        return [os.environ["RERUN_CLI_PATH"]]
+    spec = importlib.util.find_spec("rerun_cli")
+    for folder in (spec.submodule_search_locations or []) if spec else []:
+        if (exe := Path(folder) / "rerun").is_file():
+            return [str(exe)]
+    return rerun_cli()
 
 
 def _wait_for_port(port: int, timeout: float = 20.0) -> None:
@@ -201,16 +219,20 @@ class LiveSession:
             grpc_port, web_port = free_port(), free_port()
             self._server = subprocess.Popen(
                 start_new_session=True,  # its own process group: stopped as a whole
-                args=[
-                    *rerun_cli(),
-                    "--serve-web",
-                    "--bind",
-                    "127.0.0.1",
-                    "--port",
-                    str(grpc_port),
-                    "--web-viewer-port",
-                    str(web_port),
-                ],
+                # and killed by the kernel if this process dies first (a SIGKILL); the signal
+                # follows the thread that starts it: this one, the main thread, lives to the end
+                args=dying_with_this_process(
+                    [
+                        *rerun_program(),
+                        "--serve-web",
+                        "--bind",
+                        "127.0.0.1",
+                        "--port",
+                        str(grpc_port),
+                        "--web-viewer-port",
+                        str(web_port),
+                    ]
+                ),
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
             )

@@ -10,7 +10,8 @@ from pathlib import Path
 
 from rerun.chunk import RrdReader
 
-from ballbot.viz.stream import rerun_cli
+from ballbot.model.lifeline import dying_with_this_process
+from ballbot.viz.stream import rerun_cli, rerun_program
 
 from .common import UsageError
 
@@ -38,8 +39,10 @@ def run(args) -> int:
             f"serve it to a browser instead: {Path(rerun_cli()[0]).name} --serve-web --bind "
             f"127.0.0.1 {args.file}, or run the scenario with ballbot simulate ... --serve"
         )
-    # the viewer's own gRPC server binds to this machine only, not every interface
-    return subprocess.call([*rerun_cli(), "--bind", "127.0.0.1", str(args.file)])
+    # the viewer's own gRPC server binds to this machine only, not every interface; the
+    # viewer ends with this process, SIGKILL included (ballbot.model.lifeline)
+    viewer = [*rerun_program(), "--bind", "127.0.0.1", str(args.file)]
+    return subprocess.call(dying_with_this_process(viewer))
 
 
 def _check_rrd(path: Path) -> None:
