@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 REPORT_DIR ?= out/report
 
-.PHONY: test test-fast report lint venv clean
+.PHONY: test test-fast typecheck report lint venv clean
 
 $(STAMP): pyproject.toml model/_core.c
 	$(PYTHON) -m venv $(VENV)
@@ -17,7 +17,18 @@ venv: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check .
+	$(MAKE) --no-print-directory typecheck
 	$(BIN)/pytest -q
+
+# mypy over .venv/typeroot, a tree of links that gives it the import names (see pyproject.toml)
+TYPEROOT := $(VENV)/typeroot
+typecheck: $(STAMP)
+	@mkdir -p $(TYPEROOT)/ballbot
+	@for d in model mjcf validation viz; do ln -sfn $(CURDIR)/$$d $(TYPEROOT)/ballbot/$$d; done
+	cd $(TYPEROOT) && $(CURDIR)/$(BIN)/mypy --config-file $(CURDIR)/pyproject.toml --strict \
+		-p ballbot.model -p ballbot.mjcf
+	cd $(TYPEROOT) && $(CURDIR)/$(BIN)/mypy --config-file $(CURDIR)/pyproject.toml \
+		-p ballbot.validation -p ballbot.viz
 
 # The inner loop: the physics and unit tests of the model, its controllers and the design's
 # citations (under a minute on 2 cores); `make test` runs everything.

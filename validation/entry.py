@@ -89,7 +89,7 @@ def main() -> int:
         signal.signal(sig, interrupt)
     for stream in (sys.stdout, sys.stderr):  # a path in a message never fails to print
         with contextlib.suppress(AttributeError, ValueError):
-            stream.reconfigure(errors="backslashreplace")
+            stream.reconfigure(errors="backslashreplace")  # type: ignore[union-attr]  # a TextIOWrapper
     if problem := _bad_mplbackend():
         print(f"ballbot: error: {problem}", file=sys.stderr)
         return 2

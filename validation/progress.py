@@ -5,6 +5,7 @@ silent when stderr is not a terminal). Two shapes: runs done of a batch of scena
 from __future__ import annotations
 
 import shutil
+from typing import Any
 
 from tqdm import tqdm
 
@@ -50,7 +51,7 @@ class Progress:
     def __init__(self, label: str, enabled: bool = True) -> None:
         self.label = label
         self.enabled = enabled
-        self.bar = None
+        self.bar: Any = None  # a tqdm bar, made on the first call (when the total is known)
 
     def __call__(self, done: float, total: float) -> None:
         if self.bar is None:

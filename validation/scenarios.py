@@ -155,15 +155,16 @@ def make_simulator(s: Scenario):
     )
     reference = make_reference(s.reference, math.radians(s.amplitude_deg), s.period, s.t_setup)
     if s.engine == "standalone":
-        options = SimulationOptions(sample_rate=s.sample_rate)
-        return StandaloneSimulator(model, controller, reference, options)
+        return StandaloneSimulator(
+            model, controller, reference, SimulationOptions(sample_rate=s.sample_rate)
+        )
     if s.engine in ("mujoco", "mjx"):
         from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
 
         if s.twin_params:
             params = params.with_overrides(s.twin_params)
 
-        options = MuJoCoOptions(
+        twin_options = MuJoCoOptions(
             timestep=s.mujoco_timestep,
             integrator=s.mujoco_integrator,
             imd=s.mujoco_imd,
@@ -174,8 +175,8 @@ def make_simulator(s: Scenario):
         if s.engine == "mjx":
             from ballbot.mjcf.mjx import MJXSimulator
 
-            return MJXSimulator(params, s.variant, controller, reference, options)
-        return MuJoCoSimulator(params, s.variant, controller, reference, options)
+            return MJXSimulator(params, s.variant, controller, reference, twin_options)
+        return MuJoCoSimulator(params, s.variant, controller, reference, twin_options)
     raise ValueError(f"unknown engine {s.engine!r}")
 
 
@@ -629,7 +630,7 @@ def iter_results(
     if len(set(names)) != len(names):
         raise ValueError("scenario names must be unique")
     own = pool is None
-    pool = open_pool(jobs, scheduler) if own else pool
+    pool = open_pool(jobs, scheduler) if pool is None else pool
     try:
         todo = []
         for s in scenarios:

@@ -20,6 +20,7 @@ import threading
 import time
 import urllib.parse
 from pathlib import Path
+from typing import Literal
 
 import rerun as rr
 
@@ -193,7 +194,7 @@ class LiveSession:
         self.rec: rr.RecordingStream | None = None
         self.logger: RunLogger | None = None
         self._tmp: Path | None = None
-        self._file = None
+        self._file: contextlib.AbstractContextManager[Path] | None = None
         self._server: subprocess.Popen | None = None
         self.web_url: str | None = None
 
@@ -204,7 +205,7 @@ class LiveSession:
     def __enter__(self) -> LiveSession:
         if not self.active:
             return self
-        sinks = []
+        sinks: list[rr.FileSink | rr.GrpcSink] = []
         if self.rrd:
             self._file = atomic_target(self.rrd)
             self._tmp = self._file.__enter__()
@@ -256,6 +257,7 @@ class LiveSession:
         stop with :class:`RecordingError` if it refuses them: whatever listens at an address
         passes the TCP check of :func:`unreachable` (a proxy answered a private address that
         no machine had, and the run's data went nowhere with status 0)."""
+        assert self.rec is not None  # called from __enter__, once the stream is made
         failed = _flush(self.rec, deadline_s=CONNECT_DEADLINE_S)
         if failed and not failed[1]:  # refused (a timeout is a slow viewer: streaming goes on)
             self._abandon_sinks()
@@ -267,8 +269,9 @@ class LiveSession:
     def _abandon_sinks(self) -> None:
         """Close the sinks of a session that stops before its run (the temporary .rrd is
         removed by the caller's exit)."""
+        assert self.rec is not None
         _disconnect(self.rec)
-        if self._tmp is not None:
+        if self._tmp is not None and self._file is not None:
             self._file.__exit__(RecordingError, None, None)
             self._tmp = None
         if self._server is not None:
@@ -292,7 +295,7 @@ class LiveSession:
             self._flush()
 
     def _flush(self) -> None:
-        if self._pending:
+        if self._pending and self.logger is not None:
             self.logger.append(Trajectory.concatenate(self._pending))
             self._pending = []
 
@@ -301,7 +304,7 @@ class LiveSession:
             self._flush()
             self.logger.finish(traj)
 
-    def __exit__(self, exc_type, exc, tb) -> bool:
+    def __exit__(self, exc_type, exc, tb) -> Literal[False]:
         if self.rec is None:
             return False
         try:
@@ -317,8 +320,8 @@ class LiveSession:
         finally:
             if exc_type is None:  # a failure of the flush itself counts as one
                 exc_type, exc, tb = sys.exc_info()
-            if self._tmp is not None:  # renamed into place on success, removed otherwise
-                self._file.__exit__(exc_type, exc, tb)
+            if self._tmp is not None and self._file is not None:  # renamed into place on
+                self._file.__exit__(exc_type, exc, tb)  # success, removed otherwise
             if self._server is not None:
                 if exc_type is None:
                     print(f"serving at {self.web_url}; press Ctrl-C to stop", file=sys.stderr)
