@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
-from ballbot.model import BallbotParams, SpatialModel
+from ballbot.model import BallbotParams, SpatialModel, fast
 from ballbot.model import quaternion as quat
 
 VARIANTS = ("unconstrained", "damped", "ball_yaw", "imd")
@@ -19,6 +21,34 @@ def params() -> BallbotParams:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20120801)
+
+
+#: the two paths a physics test runs on (model/fast.py): the compiled C core and the readable
+#: Python code. A slip made in only one of them must fail a physics test on that path, not only
+#: the compiled-vs-Python comparison of tests/test_fast.py.
+PATHS = ("compiled", "python")
+#: the paths the fixture below runs, a comma-separated subset of PATHS in $BALLBOT_TEST_PATHS
+#: (default: both); tools/mutants.py names the one path its mutant is on, the other is skipped
+SELECTED_PATHS = tuple(
+    name.strip() for name in os.environ.get("BALLBOT_TEST_PATHS", ",".join(PATHS)).split(",")
+)
+if not set(SELECTED_PATHS) <= set(PATHS):
+    raise ValueError(f"BALLBOT_TEST_PATHS={','.join(SELECTED_PATHS)}: choose from {PATHS}")
+
+
+@pytest.fixture(params=PATHS)
+def implementation(request) -> str:
+    """Run the test on each path: within it ``implementation="auto"`` (the default of
+    SpatialModel, and through it of the simulators and the controllers' internal models) means
+    this one, whatever ``$BALLBOT_IMPLEMENTATION`` says outside (fast.forced sets it for the
+    test). Objects made before the test (module fixtures, caches) keep the path they were made
+    on, so a test using this fixture builds its models itself."""
+    if request.param not in SELECTED_PATHS:
+        pytest.skip(f"the {request.param} path is not selected (BALLBOT_TEST_PATHS)")
+    if request.param == "compiled" and not fast.available():
+        pytest.skip("the compiled fast path is not built")
+    with fast.forced(request.param):
+        yield request.param
 
 
 def random_state(model: SpatialModel, rng: np.random.Generator, tilt=0.15, rate=0.6, roll=3.0):

@@ -82,14 +82,15 @@ def test_the_lqr_is_stable_optimal_and_keeps_the_planes_apart(params, rng, varia
     assert ctrl.K[0, tx] == pytest.approx(ctrl.K[1, ty], rel=0.01)
 
 
-def _linear_error(params, variant, tilt_deg):
+def _linear_error(params, variant, tilt_deg, duration=4.0, rtol=1e-10):
     m = SpatialModel(params, variant)
     ctrl = C.make_controller("lqr", m, keep_station=True)
     A, B = C._full_coordinates(m.linearize())
     x0 = initial_state(m, (math.radians(tilt_deg), 0.0))
     z0 = L._full(m, L.coordinates(m, x0))
-    opts = SimulationOptions(rtol=1e-10, atol=1e-12, sample_rate=25.0)
-    tr = StandaloneSimulator(m, ctrl, UP, opts).run(4.0, x0)
+    opts = SimulationOptions(rtol=rtol, atol=1e-2 * rtol, sample_rate=25.0)
+    tr = StandaloneSimulator(m, ctrl, UP, opts).run(duration, x0)
+    assert tr.ok and tr.metadata["implementation"] == ("compiled" if m.compiled else "python")
     pick = [L.COORDINATES.index(c) for c in ("theta_x", "v_y")]
     z = np.column_stack([tr.attitude[:, 0], tr.v_r[:, 1]])
     z_lin = np.array([(expm((A - B @ ctrl.K) * t) @ z0)[pick] for t in tr.times])
@@ -97,11 +98,17 @@ def _linear_error(params, variant, tilt_deg):
 
 
 @pytest.mark.parametrize("variant", L.LINEARIZED_VARIANTS)
-def test_the_nonlinear_closed_loop_follows_the_linear_one_to_second_order(params, variant):
+def test_the_nonlinear_closed_loop_follows_the_linear_one_to_second_order(
+    params, variant, implementation
+):
     """From a 1° tilt the full model under the LQR follows exp((A − BK) t) z0 to ~5e-4
     (relative); the gap is the model's nonlinearity, O(θ²): doubling the tilt quadruples it.
-    A wrong chart, frame or sign in the feedback breaks both."""
-    e1, e2 = _linear_error(params, variant, 1.0), _linear_error(params, variant, 2.0)
+    A wrong chart, frame or sign in the feedback breaks both. The Python loop runs 0.3 s at
+    rtol 1e-8 (4 s at 1e-10 cost it ~8 s): the largest gap, 3.3e-4, is at 0.08 s, and an
+    integration error of ~1e-8 moves the ratio by 1e-5."""
+    kw = {"duration": 0.3, "rtol": 1e-8} if implementation == "python" else {}
+    e1 = _linear_error(params, variant, 1.0, **kw)
+    e2 = _linear_error(params, variant, 2.0, **kw)
     assert e1 < 1e-3
     assert 3.5 < e2 / e1 < 4.5
 
@@ -134,7 +141,9 @@ def test_the_linear_feedback_is_yaw_equivariant(params, rng, variant):
 
 
 @pytest.mark.parametrize("variant", L.LINEARIZED_VARIANTS)
-def test_a_push_changes_the_angular_momentum_about_the_contact_by_its_moment(params, variant):
+def test_a_push_changes_the_angular_momentum_about_the_contact_by_its_moment(
+    params, variant, implementation
+):
     """initial_state's impulse J at the body's COM: the constraints answer with impulses at the
     contact point (ground) or between the bodies (joint, IMD) or about the vertical (ball
     yaw), so about the contact point the horizontal angular momentum changes by (p_b − c) × J

@@ -67,9 +67,17 @@ def _state_in_plane(model, axis, phi, dphi, alpha_dot):
     )
 
 
-@pytest.mark.parametrize("variant", VARIANTS)
-@pytest.mark.parametrize("axis", [0, 1])
-def test_3d_model_on_a_line_reduces_to_planar(params, variant, axis):
+# Every variant and axis on the compiled path; on the Python one (~2 s a case) the IMD about
+# y, the variant with every constraint and the damper (the model's code has no per-axis branch;
+# the axes' signs are held on both paths by the mirror test of tests/test_spatial.py).
+REDUCTIONS = [("compiled", v, axis) for axis in (0, 1) for v in VARIANTS]
+REDUCTIONS += [("python", "imd", 1)]
+
+
+@pytest.mark.parametrize(
+    ("implementation", "variant", "axis"), REDUCTIONS, indirect=["implementation"]
+)
+def test_3d_model_on_a_line_reduces_to_planar(params, variant, axis, implementation):
     """Thesis §3.4 / Fig 3.3, open loop: a 3D run confined to a sagittal plane equals the planar
     model with the "ground" damping reading (erratum E2) to integration accuracy (≤ 1e-8 rad)."""
     p = dataclasses.replace(params, D_v=1.3)  # a visible damping, so the reading matters

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.integrate import simpson, trapezoid
 
 from ballbot.model import ModelError, SpatialModel
 from ballbot.model import quaternion as quat
@@ -156,3 +157,48 @@ def test_bad_options_are_rejected():
         SimulationOptions(rtol=0.0)
     with pytest.raises(ValueError, match="reset_interval"):
         SimulationOptions(reset_interval=-1.0)
+
+
+# -- on either path (issue 23): the compiled loop and record, and the Python ones ------------
+
+
+def test_the_implementation_fixture_puts_every_model_on_its_path(params, implementation):
+    """What tests/conftest.py's ``implementation`` promises: a model, the closed loop around it
+    and a controller's internal model made in the test run on the path under test."""
+    m = SpatialModel(params, "ball_yaw")
+    c = ID3DController(Gains(1000.0, 200.0), SpatialModel(params, "ball_yaw"))
+    assert m.compiled == c.model.compiled == (implementation == "compiled")
+    assert StandaloneSimulator(m, c, UprightReference()).implementation == implementation
+
+
+def test_the_energy_gained_is_the_motors_work_less_the_dampers_loss(params, implementation):
+    """The first 2 s of Fig 4.3 (3D ID spiralling out onto the circle), as recorded: the
+    constraint forces do no work, so the energy gained equals ∫ τ_W · (ω_b − ω_r) − D_v |ω_r,xy|²
+    dt, integrated by Simpson's rule over the 100 Hz samples (measured 1.2e-6 J apart of 4.6 J;
+    bound 1e-5 of ∫|P| dt: Simpson at 10 ms, the integrator's rtol 1e-5 and the resets'
+    corrections of < 1e-6). The recorded energy is the textbook one of the recorded state,
+    ½ Σ (m v² + ω · I_W ω) + g Σ m z, with v_b from the joint (measured 4e-10 J; bound 1e-7 J,
+    the joint velocity's residual of ~1e-9 m/s times the momenta)."""
+    traj = fig43(params, duration=2.0)
+    assert traj.ok and traj.metadata["implementation"] == implementation
+    p = params
+    R = np.array([quat.to_matrix(q) for q in traj.q_b])
+    tau_w = np.einsum("nij,nj->ni", R, traj.tau_b)
+    power = np.einsum("ni,ni->n", tau_w, traj.w_b - traj.w_r) - p.D_v * (
+        traj.w_r[:, 0] ** 2 + traj.w_r[:, 1] ** 2
+    )
+    work = simpson(power, x=traj.times)
+    gained = traj.energy[-1] - traj.energy[0]
+    assert gained > 1.0  # the robot did speed up
+    assert abs(gained - work) < 1e-5 * trapezoid(np.abs(power), x=traj.times)
+    v_b = traj.v_r + np.cross(traj.w_b, traj.p_b - traj.p_r)
+    inertia = np.einsum("nij,j,nkj->nik", R, np.asarray(p.I_b), R)
+    kinetic = 0.5 * (
+        p.m_b * np.sum(v_b**2, axis=1)
+        + np.einsum("ni,nij,nj->n", traj.w_b, inertia, traj.w_b)
+        + p.m_r * np.sum(traj.v_r**2, axis=1)
+        + p.I_r * np.sum(traj.w_r**2, axis=1)
+    )
+    potential = p.g * (p.m_b * traj.p_b[:, 2] + p.m_r * traj.p_r[:, 2])
+    assert traj.energy == pytest.approx(kinetic + potential, abs=1e-7)
+    assert traj.metadata["n_resets"] == 1

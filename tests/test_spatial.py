@@ -1,5 +1,9 @@
 """Invariants of the 3D free-body model (thesis §3.2): energy, power balance, constraints,
-momentum, inverse dynamics, symmetry."""
+momentum, inverse dynamics, symmetry.
+
+Every test of what the model computes on either path (the derivative, the projection and so
+consistent_state) takes the ``implementation`` fixture (tests/conftest.py): it runs on the
+compiled path and on the Python one, each held to the physics on its own."""
 
 import dataclasses
 
@@ -32,7 +36,7 @@ def test_input_shape_is_checked(params):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_upright_rest_is_an_equilibrium(params, variant):
+def test_upright_rest_is_an_equilibrium(params, variant, implementation):
     m = SpatialModel(params, variant)
     x = m.consistent_state()
     u = m.solve(x, np.zeros(m.n_inputs))
@@ -44,7 +48,7 @@ def test_upright_rest_is_an_equilibrium(params, variant):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_energy_is_conserved_without_input_or_damping(params, rng, variant):
+def test_energy_is_conserved_without_input_or_damping(params, rng, variant, implementation):
     """DESIGN §3: with τ = 0 and D_v = 0 the constraint forces do no work.
 
     Relative drift is taken against the initial *kinetic* energy (stricter than against the
@@ -71,30 +75,36 @@ def test_energy_is_conserved_without_input_or_damping(params, rng, variant):
     assert np.ptp([m.kinetic_energy(x) for x in sol.y.T]) > 1e-3
 
 
+def _power(m, x, dx):
+    """dE/dt along ẋ = dx: Σ v · Ṗ + ω · L̇ over both bodies, plus the weights' rate."""
+    k, p = m.kinematics(x), m.params
+    return (
+        k.v_b @ dx[S.MOM_B]
+        + k.w_b @ dx[S.ANG_B]
+        + k.v_r @ dx[S.MOM_R]
+        + k.w_r @ dx[S.ANG_R]
+        + p.g * (p.m_b * k.v_b[2] + p.m_r * k.v_r[2])
+    )
+
+
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_power_balance(params, rng, variant):
+def test_power_balance(params, rng, variant, implementation):
     """dE/dt = τ_W · (ω_b − ω_r) − D_v |ω_r,xy|² exactly: constraint forces do no work, the
     input torque acts between body and ball, the damper on the ball (thesis (3.39), E3)."""
     m = SpatialModel(dataclasses.replace(params, D_v=1.7), variant)
     for _ in range(5):
         x = random_state(m, rng)
         tau = _tau(m, rng)
-        # the state derivative itself (the compiled path by default), not the Python solve
+        # the state derivative itself (on the path under test), not the Python solve
         dx = m.derivative(x, tau)
         k = m.kinematics(x)
-        dE = (
-            k.v_b @ dx[S.MOM_B]
-            + k.w_b @ dx[S.ANG_B]
-            + k.v_r @ dx[S.MOM_R]
-            + k.w_r @ dx[S.ANG_R]
-            + params.g * (params.m_b * k.v_b[2] + params.m_r * k.v_r[2])
-        )
+        dE = _power(m, x, dx)
         tau_w = k.R_b @ np.r_[tau, np.zeros(3 - len(tau))]
         expected = tau_w @ (k.w_b - k.w_r) - m.damping * (k.w_r[0] ** 2 + k.w_r[1] ** 2)
         assert dE == pytest.approx(expected, rel=1e-9, abs=1e-9)
 
 
-def test_unconstrained_ignores_damping(params, rng):
+def test_unconstrained_ignores_damping(params, rng, implementation):
     x = random_state(SpatialModel(params, "unconstrained"), rng)
     d0 = SpatialModel(dataclasses.replace(params, D_v=0.0), "unconstrained").derivative(
         x, [1, 2, 3]
@@ -108,7 +118,7 @@ def test_unconstrained_ignores_damping(params, rng):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_solved_accelerations_keep_velocity_constraints(params, rng, variant):
+def test_solved_accelerations_keep_velocity_constraints(params, rng, variant, implementation):
     """The acceleration-level constraints (3.31), (3.33), (3.41), (3.48) are the time derivatives
     of the velocity constraints: along ẋ the velocity residuals do not change (central
     difference, h = 1e-6, error O(h²) ≈ 1e-10 relative to rates of ~10)."""
@@ -131,7 +141,7 @@ def test_solved_accelerations_keep_velocity_constraints(params, rng, variant):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_newton_on_the_whole_robot(params, rng, variant):
+def test_newton_on_the_whole_robot(params, rng, variant, implementation):
     """Internal force F_b cancels: Ṗ_b + Ṗ_r = F_r + (m_b + m_r) g_w (thesis (3.15)+(3.16));
     the ball's yaw constraint torque is the only vertical torque on the ball from outside."""
     m = SpatialModel(params, variant)
@@ -144,7 +154,7 @@ def test_newton_on_the_whole_robot(params, rng, variant):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_consistent_state_and_projection(params, rng, variant):
+def test_consistent_state_and_projection(params, rng, variant, implementation):
     m = SpatialModel(params, variant)
     x = random_state(m, rng)
     assert m.residuals(x).max() < 1e-13
@@ -169,7 +179,9 @@ def test_consistent_state_and_projection(params, rng, variant):
 
 
 @pytest.mark.parametrize("variant", ["unconstrained", "ball_yaw", "imd"])
-def test_inverse_dynamics_achieves_imposed_angular_momentum_rate(params, rng, variant):
+def test_inverse_dynamics_achieves_imposed_angular_momentum_rate(
+    params, rng, variant, implementation
+):
     """Thesis (4.2)–(4.5): the solved torque, applied forward, gives the imposed L̇_b."""
     m = SpatialModel(params, variant)
     for _ in range(5):
@@ -199,9 +211,13 @@ def mirror_state(x):
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_mirror_symmetry_open_loop(params, rng, variant):
-    """Mirrored initial state and mirrored input (τ_b → −S τ_b) ⇒ mirrored trajectory."""
+def test_mirror_symmetry_open_loop(params, rng, variant, implementation):
+    """Mirrored initial state and mirrored input (τ_b → −S τ_b) ⇒ mirrored trajectory (to
+    1e-8, the integration's accuracy at rtol 1e-11). The Python path integrates half as long,
+    0.75 s (~0.4 s of its time a case): a slip that breaks the symmetry is O(1) in the
+    derivative and far beyond 1e-8 within the first step."""
     m = SpatialModel(params, variant)
+    t_end = 0.75 if implementation == "python" else 1.5
     x0 = random_state(m, rng)
     a = rng.normal(size=3) * 3
 
@@ -213,17 +229,17 @@ def test_mirror_symmetry_open_loop(params, rng, variant):
         full = np.concatenate([tau(t), np.zeros(3 - m.n_inputs)]) * np.array([-1.0, 1.0, -1.0])
         return full[: m.n_inputs]
 
-    kw = dict(method="DOP853", rtol=1e-11, atol=1e-12, t_eval=np.linspace(0, 1.5, 16))
-    sol = solve_ivp(bounded(lambda t, x: m.derivative(x, tau(t))), (0, 1.5), x0, **kw)
+    kw = dict(method="DOP853", rtol=1e-11, atol=1e-12, t_eval=np.linspace(0, t_end, 16))
+    sol = solve_ivp(bounded(lambda t, x: m.derivative(x, tau(t))), (0, t_end), x0, **kw)
     sol_m = solve_ivp(
-        bounded(lambda t, x: m.derivative(x, tau_mirror(t))), (0, 1.5), mirror_state(x0), **kw
+        bounded(lambda t, x: m.derivative(x, tau_mirror(t))), (0, t_end), mirror_state(x0), **kw
     )
     assert sol.success and sol_m.success
     for xa, xb in zip(sol.y.T, sol_m.y.T, strict=True):
         assert np.max(np.abs(mirror_state(xa) - xb)) < 1e-8
 
 
-def test_inertia_parameters_enter(params, rng):
+def test_inertia_parameters_enter(params, rng, implementation):
     """Changing I_b changes the dynamics (guards against an unused field)."""
     m1 = SpatialModel(params, "ball_yaw")
     m2 = SpatialModel(BallbotParams(I_b=(12.0, 12.48, 0.66)), "ball_yaw")
@@ -273,7 +289,9 @@ def test_bad_input_fails_alike_on_both_paths(params):
 # -- physics checks that stand on their own on either path (issue 23's held-out mutants) ------
 
 
-def test_consistent_state_holds_the_body_angular_momentum_by_its_definition(params, rng):
+def test_consistent_state_holds_the_body_angular_momentum_by_its_definition(
+    params, rng, implementation
+):
     """L_b = R_b I_b R_bᵀ ω_b (thesis (3.13): momenta in W, I_b in B), for tilted and yawed
     bodies whose inertia is not isotropic (Rᵀ I R would differ). The unconstrained variant
     keeps the given rates (nothing to project away)."""
@@ -289,7 +307,9 @@ def test_consistent_state_holds_the_body_angular_momentum_by_its_definition(para
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_the_derivative_does_not_depend_on_the_quaternions_norms(params, rng, variant):
+def test_the_derivative_does_not_depend_on_the_quaternions_norms(
+    params, rng, variant, implementation
+):
     """The model normalises q_b and q_r inside every evaluation (DESIGN §3), so a state whose
     quaternions have drifted off unit norm (a long run without resets) has the same dynamics:
     every derivative entry but the quaternions' own equals the normalised state's, and those
@@ -307,7 +327,7 @@ def test_the_derivative_does_not_depend_on_the_quaternions_norms(params, rng, va
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
-def test_energy_rises_by_the_weight_times_the_height(params, rng, variant):
+def test_energy_rises_by_the_weight_times_the_height(params, rng, variant, implementation):
     """Raising the whole robot by h (ball and body, the joint kept) adds (m_b + m_r) g h to the
     energy and nothing else: the potential energy of each part with its sign (the ball's too,
     which a grounded run never sees change)."""
@@ -325,3 +345,42 @@ def test_energy_rises_by_the_weight_times_the_height(params, rng, variant):
     body_only[S.P_B][2] += 0.01
     assert m.energy(ball_only) - m.energy(x) == pytest.approx(params.m_r * params.g * 0.01)
     assert m.energy(body_only) - m.energy(x) == pytest.approx(params.m_b * params.g * 0.01)
+
+
+@pytest.mark.parametrize("variant", ["damped", "ball_yaw", "imd"])
+def test_the_damper_dissipates_the_balls_world_horizontal_rate_at_any_attitude(
+    params, rng, variant, implementation
+):
+    """The ball–ground damper is −D_v diag(1, 1, 0) ω_r in W (thesis (3.39), erratum E3): it
+    brakes the ball's rolling over the ground, whatever the body does. So without input the
+    robot loses energy at exactly D_v (ω_r,x² + ω_r,y²), here for a body tilted 0.3 rad and
+    turned up to 180° about the vertical while the ball rolls at ~0.6 m/s. A damper read in the
+    body's frame (R_b D R_bᵀ ω_r) or turned with the body (R_b D ω_r) would dissipate
+    2–100 % less at these states (checked below); the power balance holds to round-off
+    (rel 1e-9, as in test_power_balance)."""
+    p = dataclasses.replace(params, D_v=2.0)
+    m = SpatialModel(p, variant)
+    D = np.diag([1.0, 1.0, 0.0])
+    for psi in (0.0, 0.9, np.pi / 2, 2.6, np.pi):
+        lean = rng.uniform(0.0, 2.0 * np.pi)
+        swing = quat.from_rotation_vector(0.3 * np.array([np.cos(lean), np.sin(lean), 0.0]))
+        q_b = quat.product(swing, quat.from_axis_angle(np.array([0.0, 0.0, 1.0]), psi))
+        z_b = quat.to_matrix(q_b)[:, 2]
+        # the ball rolls toward where the body leans (so that z_b · ω_r is far from 0), with a
+        # random part; no ball yaw (constraint 3) and ω_b chosen to meet the IMD's constraint,
+        # so that consistent_state keeps these rates
+        w_r = 6.0 * z_b * np.array([1.0, 1.0, 0.0]) / np.linalg.norm(z_b[:2])
+        w_r[:2] += rng.normal(size=2)
+        w_b = rng.normal(size=3) * 0.5
+        w_b += (z_b @ (w_r - w_b)) * z_b
+        x = m.consistent_state(q_b, w_b, w_r)
+        k = m.kinematics(x)
+        assert k.w_r == pytest.approx(w_r, abs=1e-12)  # the rates were kept
+        dx = m.derivative(x, np.zeros(m.n_inputs))
+        dissipated = p.D_v * (k.w_r[0] ** 2 + k.w_r[1] ** 2)
+        assert _power(m, x, dx) == pytest.approx(-dissipated, rel=1e-9)
+        # the check has teeth: the wrong frames would dissipate measurably less here
+        in_body = p.D_v * k.w_r @ k.R_b @ D @ k.R_b.T @ k.w_r
+        turned = p.D_v * k.w_r @ k.R_b @ D @ k.w_r
+        assert abs(in_body - dissipated) > 0.02 * dissipated
+        assert abs(turned - dissipated) > 0.02 * dissipated

@@ -15,6 +15,11 @@ working tree is never touched), and runs only its named killers against that cop
   and ``model/_core.c`` alike, so their killers are physics tests (energy, the power balance,
   the constraint derivatives, the reduction to the planar model, symmetry, inverse dynamics,
   closed-loop behaviour), never the compiled-vs-Python comparison of ``tests/test_fast.py``.
+  Most physics tests take the ``implementation`` fixture (tests/conftest.py) and run on both
+  paths whatever the environment says, so the default test run holds the Python code to the
+  same physics as the compiled one: a Python mutant fails their ``[python-…]`` cases (the
+  killers run only the mutant's path's cases: ``BALLBOT_TEST_PATHS``); the environment still
+  decides the tests without the fixture (the long closed loops).
 - C mutants rebuild ``_core`` in the copy and run the same physics tests on the compiled path.
 - MJCF mutants (the builder, the state map) are killed by the harness itself:
   ``run_checks(Twin(), quick=True)`` (stages 1, 2, 3, 5) must fail some check. A slip in a
@@ -79,6 +84,21 @@ INERTIA = f"{T_SPATIAL}::test_inertia_parameters_enter"
 REST = f"{T_SPATIAL}::test_upright_rest_is_an_equilibrium"
 PLANAR = f"{T_PLANAR}::test_3d_model_on_a_line_reduces_to_planar"
 PLANAR_LOOP = f"{T_PLANAR}::test_closed_loop_line_reduces_to_planar"
+T_REF = "tests/test_references.py"
+T_SIMREC = f"{T_SIM}::test_the_energy_gained_is_the_motors_work_less_the_dampers_loss"
+# the physics of the damper, the measurement and the closed loops, on either path (issue 23)
+DAMPER = f"{T_SPATIAL}::test_the_damper_dissipates_the_balls_world_horizontal_rate_at_any_attitude"
+MEASURED = f"{T_CTRL}::test_the_measured_state_of_a_rolling_robot_is_its_state"
+ROLLING_UPRIGHT = (
+    f"{T_CTRL}::test_inverse_dynamics_keeps_a_rolling_body_upright_against_the_damping"
+)
+FF_ACCEL = f"{T_CTRL}::test_feedforward_gives_the_references_acceleration_in_both_axes"
+FF_LOOP = f"{T_CTRL}::test_feedforward_follows_a_lean_that_starts_from_rest_in_both_axes"
+YAW_LAW = f"{T_CTRL}::test_the_yaw_loop_of_an_upright_body_is_the_pd_law"
+TILT_LAW = f"{T_CTRL}::test_3d_inverse_dynamics_makes_a_sagittal_tilt_the_pd_law"
+CIRCLE_RATES = f"{T_REF}::test_the_rates_are_the_derivatives_of_the_attitude"
+CIRCLE_SHAPE = f"{T_REF}::test_the_circle_spirals_out_then_is_traced_at_constant_speed"
+LINE_LEAN = f"{T_REF}::test_the_line_leans_toward_its_heading_then_back_by_as_much"
 PHYSICS = [ENERGY, POWER, CONSTRAINTS, NEWTON, PROJECTION, INVERSE, MIRROR, PLANAR, REST]
 
 
@@ -129,6 +149,16 @@ CATALOGUE: list[Mutant] = [
        "-self.damping * np.array([k.w_r[0], k.w_r[1], 0.0])",
        "-self.damping * np.array([k.w_b[0], k.w_b[1], 0.0])",
        "damping on the wrong velocity: the body's rate instead of the ball's", [POWER]),
+    _m("damping-in-body-frame", "model", "model/spatial.py",
+       "-self.damping * np.array([k.w_r[0], k.w_r[1], 0.0])",
+       "-self.damping * (k.R_b @ (np.array([1.0, 1.0, 0.0]) * (k.R_b.T @ k.w_r)))",
+       "the damper D_v diag(1, 1, 0) taken in the body's frame (R_b D R_bᵀ ω_r), not the world's",
+       [DAMPER, POWER]),
+    _m("damping-turned-with-body", "model", "model/spatial.py",
+       "-self.damping * np.array([k.w_r[0], k.w_r[1], 0.0])",
+       "-self.damping * (k.R_b @ np.array([k.w_r[0], k.w_r[1], 0.0]))",
+       "the damper's torque turned with the body (R_b D ω_r), as an input torque in B would be",
+       [DAMPER, POWER]),
     _m("ball-inertia-off", "model", "model/spatial.py",
        "M[R_OMEGA_R, U_WDOT_R] = p.I_r * eye", "M[R_OMEGA_R, U_WDOT_R] = 1.02 * p.I_r * eye",
        "the ball's moment of inertia 2 % off in Euler's equation only", [ENERGY, NEWTON],
@@ -157,7 +187,7 @@ CATALOGUE: list[Mutant] = [
        "potential = p.g * (p.m_b * x[S.P_B][2] + p.m_r * x[S.P_R][2])",
        "potential = p.g * (p.m_b * x[S.P_B][2] - p.m_r * x[S.P_R][2])",
        "the ball's potential energy with the wrong sign (a grounded run never sees it change)",
-       [f"{T_SPATIAL}::test_energy_rises_by_the_weight_times_the_height"]),
+       [f"{T_SPATIAL}::test_energy_rises_by_the_weight_times_the_height", T_SIMREC]),
     _m("imd-row-sign", "model", "model/spatial.py",
        "M[r, U_WDOT_R] = -z_b", "M[r, U_WDOT_R] = z_b",
        "a sign in the IMD constraint's row (constraint 4)", [CONSTRAINTS, ENERGY], fast=True),
@@ -192,19 +222,24 @@ CATALOGUE: list[Mutant] = [
     _m("c-imd-row-sign", "model-c", "model/_core.c",
        "A[row * n + 3 + i] = -zb[i];", "A[row * n + 3 + i] = zb[i];",
        "a sign in the C model's IMD constraint row", [CONSTRAINTS, ENERGY]),
+    _m("c-damping-turned-with-body", "model-c", "model/_core.c",
+       "const double damp[3] = {m->D * k->w_r[0], m->D * k->w_r[1], 0.0};",
+       "const double wxy[3] = {m->D * k->w_r[0], m->D * k->w_r[1], 0.0};\n"
+       "    double damp[3];\n    matvec3(k->R, wxy, damp);",
+       "the C model's damper torque turned with the body (R_b D ω_r)", [DAMPER, POWER]),
     # -- controllers and references -----------------------------------------------------------
     _m("pd-damping-sign", "controller", "model/controllers.py",
        "tau_xy = g.kp * e + g.kd * e_dot", "tau_xy = g.kp * e - g.kd * e_dot",
        "the PD's derivative term with the wrong sign (an unstable loop)",
-       [f"{T_CTRL}::test_pd_error_shrinks_with_gain_but_does_not_vanish"], fast=True),
+       [TILT_LAW, f"{T_CTRL}::test_pd_error_shrinks_with_gain_but_does_not_vanish"], fast=True),
     _m("tilt-error-sign", "controller", "model/controllers.py",
        "e = ref.theta - theta", "e = theta - ref.theta",
        "the tilt error measured the wrong way round",
-       [f"{T_CTRL}::test_3d_inverse_dynamics_beats_pd_at_the_same_gains"]),
+       [TILT_LAW, f"{T_CTRL}::test_3d_inverse_dynamics_beats_pd_at_the_same_gains"]),
     _m("yaw-damping-sign", "controller", "model/controllers.py",
        "- g.kd_yaw * float(meas.w_b[2])", "+ g.kd_yaw * float(meas.w_b[2])",
        "the yaw loop's damping with the wrong sign",
-       [f"{T_SIM}::test_fig43_at_thesis_tolerance"]),
+       [YAW_LAW, f"{T_SIM}::test_fig43_at_thesis_tolerance"]),
     _m("torque-frame-transposed", "controller", "model/controllers.py",
        "tau_b = quat.to_matrix(quat.normalize(np.asarray(q_b, dtype=float))).T @ tau_w",
        "tau_b = quat.to_matrix(quat.normalize(np.asarray(q_b, dtype=float))) @ tau_w",
@@ -214,7 +249,48 @@ CATALOGUE: list[Mutant] = [
        "return np.array([-v_r[1] / radius, v_r[0] / radius, 0.0])",
        "return np.array([v_r[1] / radius, -v_r[0] / radius, 0.0])",
        "the ball rate inferred from odometry with the wrong handedness",
-       [f"{T_CTRL}::test_id25_is_exact_within_a_sagittal_plane"]),
+       [MEASURED, f"{T_CTRL}::test_id25_is_exact_within_a_sagittal_plane"]),
+    _m("measured-ball-rate-times-r", "controller", "model/spatial.py",
+       "w_r = np.array([-v_r[1] / p.r, v_r[0] / p.r, 0.0])",
+       "w_r = np.array([-v_r[1] * p.r, v_r[0] * p.r, 0.0])",
+       "the measured state's ball rate v r instead of v / r (id3d's internal state)",
+       [MEASURED, ROLLING_UPRIGHT]),
+    _m("id25-ball-rate-times-r", "controller", "model/controllers.py",
+       "return np.array([-v_r[1] / radius, v_r[0] / radius, 0.0])",
+       "return np.array([-v_r[1] * radius, v_r[0] * radius, 0.0])",
+       "the ball rate inferred from odometry as v r instead of v / r (id25's damping term)",
+       [ROLLING_UPRIGHT, MEASURED]),
+    _m("id3d-feedforward-one-axis", "controller", "model/controllers.py",
+       "target[:2] += (I_bw @ np.array([ref.theta_ddot[0], ref.theta_ddot[1], 0.0]))[:2]",
+       "target[:1] += (I_bw @ np.array([ref.theta_ddot[0], ref.theta_ddot[1], 0.0]))[:1]",
+       "id3d's feed-forward I_b,W θ̈_ref added on the x axis only",
+       [FF_ACCEL, FF_LOOP]),
+    # -- the controllers and references, C (their physics in the compiled closed loop) -------
+    _m("c-measured-ball-rate-times-r", "model-c", "model/_core.c",
+       "w_r[3] = {-me->v_r[1] / im->r, me->v_r[0] / im->r, 0.0};",
+       "w_r[3] = {-me->v_r[1] * im->r, me->v_r[0] * im->r, 0.0};",
+       "the C id3d's measured ball rate v r instead of v / r", [ROLLING_UPRIGHT]),
+    _m("c-id25-ball-rate-times-r", "model-c", "model/_core.c",
+       "w_r[2] = {-me->v_r[1] / p->r, me->v_r[0] / p->r};",
+       "w_r[2] = {-me->v_r[1] * p->r, me->v_r[0] * p->r};",
+       "the C id25's measured ball rate v r instead of v / r", [ROLLING_UPRIGHT]),
+    _m("c-id3d-feedforward-one-axis", "model-c", "model/_core.c",
+       "target[1] += ff[1];", "target[1] += 0.0 * ff[1];",
+       "the C id3d's feed-forward on the x axis only", [FF_LOOP]),
+    _m("c-tilt-error-sign", "model-c", "model/_core.c",
+       "e[i] = ref->theta[i] - theta[i];", "e[i] = theta[i] - ref->theta[i];",
+       "the C controllers' tilt error measured the wrong way round", [TILT_LAW]),
+    _m("c-yaw-damping-sign", "model-c", "model/_core.c",
+       ") -\n              c->kd_yaw * me->w_b[2];", ") +\n              c->kd_yaw * me->w_b[2];",
+       "the C yaw loop's damping with the wrong sign", [YAW_LAW]),
+    _m("c-circle-phase-swapped", "model-c", "model/_core.c",
+       "o->theta[0] = a * s;\n        o->theta[1] = a * c;",
+       "o->theta[0] = a * c;\n        o->theta[1] = a * s;",
+       "the C circle reference's tilt components swapped (its rates not)",
+       [f"{T_CTRL}::test_3d_inverse_dynamics_error_is_the_pd_lag_not_zero"]),
+    _m("c-line-return-sign", "model-c", "model/_core.c",
+       "double sign = t < 0.5 * T ? 1.0 : -1.0;", "double sign = 1.0;",
+       "the C line reference never brakes", [PLANAR_LOOP]),
     # -- the LQR and the generic linear feedback (the Python path; then the C one) ------------
     _m("lqr-feedback-sign", "controller", "model/controllers.py",
        "u = self.N @ r - self.K @ e", "u = self.N @ r + self.K @ e",
@@ -227,7 +303,7 @@ CATALOGUE: list[Mutant] = [
     _m("lqr-feedforward-sign", "controller", "model/controllers.py",
        "N[:2, 4:6] = B_inv", "N[:2, 4:6] = -B_inv",
        "the reference's acceleration fed forward with the wrong sign",
-       [f"{T_LQR}::test_lqr_tracks_the_circle_and_the_imd_yaw_runs_free"]),
+       [FF_ACCEL, f"{T_LQR}::test_lqr_tracks_the_circle_and_the_imd_yaw_runs_free"]),
     _m("twist-rate-sign", "controller", "model/quaternion.py",
        "return float(zb @ (np.asarray(w_world, dtype=float) - w_swing))",
        "return float(zb @ (np.asarray(w_world, dtype=float) + w_swing))",
@@ -244,12 +320,13 @@ CATALOGUE: list[Mutant] = [
     _m("circle-phase-swapped", "reference", "model/references.py",
        "theta = np.array([a * s, a * c])", "theta = np.array([a * c, a * s])",
        "the circle reference's components swapped (it turns the other way)",
-       [f"{T_CTRL}::test_3d_inverse_dynamics_error_is_the_pd_lag_not_zero",
+       [CIRCLE_RATES, CIRCLE_SHAPE,
+        f"{T_CTRL}::test_3d_inverse_dynamics_error_is_the_pd_lag_not_zero",
         f"{T_SIM}::test_fig43_at_thesis_tolerance"]),
     _m("line-return-sign", "reference", "model/references.py",
        "sign = 1.0 if t < 0.5 * T else -1.0", "sign = 1.0",
        "the line reference never brakes (no sign change at half period)",
-       [PLANAR_LOOP]),
+       [LINE_LEAN, PLANAR_LOOP]),
     # -- the MJCF twin and the state map (killed by the harness checks) -----------------------
     _m("mjcf-body-mass-2pc", "mjcf", "mjcf/builder.py",
        "robot.mass = p.m_b", "robot.mass = 1.02 * p.m_b",
@@ -379,6 +456,9 @@ def _build_core(model_dir: Path) -> None:
 
 def _env(copy: Path, python_path: bool) -> dict[str, str]:
     env = {**os.environ, "PYTHONPATH": str(copy), "PYTHONDONTWRITEBYTECODE": "1"}
+    # the tests that run on both paths (tests/conftest.py's ``implementation``) run only the
+    # mutant's: the other path's cases run the unmutated code
+    env["BALLBOT_TEST_PATHS"] = "python" if python_path else "compiled"
     if python_path:
         env["BALLBOT_IMPLEMENTATION"] = "python"
     else:
