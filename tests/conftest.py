@@ -1,4 +1,4 @@
-"""Shared fixtures. All randomness is seeded (DEVELOPERS.md: tests assert real behaviour)."""
+"""Shared fixtures. All randomness is seeded (the project rule: tests assert real behaviour)."""
 
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ end (exact inverse dynamics, the yaw loop, the feed-forward, the measurement) ta
 ``implementation`` fixture (tests/conftest.py) and run on the compiled and the Python path.
 
 Where this project's numbers differ from the thesis, the tests assert what is measured here and
-say why (DEVELOPERS.md: do not tune results into agreement)."""
+say why (the project rule: do not tune results into agreement)."""
 
 import functools
 
@@ -140,7 +140,7 @@ def test_make_controller_rejects_unknown_names(params):
 
 def test_imd_tracking_error_comes_from_the_world_frame_tilt_rate():
     """The thesis finds the IMD under 3D ID far worse than ball_yaw (Fig 4.11; here 4.7° vs
-    0.19°). The cause measured here: the D term uses ω_b,xy as the tilt rate (DESIGN §4), and
+    0.19°). The cause measured here: the D term uses ω_b,xy as the tilt rate (docs/design.md §4), and
     the yawing IMD body (ψ̇ ≈ −2.4 rad/s) adds ψ̇ (z_x, z_y) ≈ 0.4 rad/s to it. With the exact
     swing-angle rate the IMD tracks as well as ball_yaw."""
     world = circle_run("imd", "id3d", 1000, 200).attitude_error_rms_deg

@@ -262,7 +262,7 @@ def test_state_mapping_round_trip(variant):
 
 
 def test_motor_applies_plus_body_minus_ball_torque():
-    """DESIGN §2: ctrl u on robot_rot is +R_b u on the robot and −R_b u on the ball."""
+    """docs/design.md §2: ctrl u on robot_rot is +R_b u on the robot and −R_b u on the ball."""
     model = build_model(None, "ball_yaw")
     data = mujoco.MjData(model)
     smap = StateMap(model)

@@ -1,4 +1,4 @@
-"""Quaternion algebra of thesis §3.1 and the swing–twist angles of DESIGN §4."""
+"""Quaternion algebra of thesis §3.1 and the swing–twist angles of docs/design.md §4."""
 
 import numpy as np
 import pytest
@@ -63,7 +63,7 @@ def test_swing_twist_round_trip(tx, ty, psi):
     theta, psi_out = quat.swing_twist(q)
     assert np.allclose(theta, [tx, ty], atol=1e-12)
     assert psi_out == pytest.approx(psi, abs=1e-12)
-    # the swing angles do not depend on the twist (DESIGN §4: yaw-independent)
+    # the swing angles do not depend on the twist (docs/design.md §4: yaw-independent)
     theta_other, _ = quat.swing_twist(quat.from_swing_twist(np.array([tx, ty]), psi + 1.0))
     assert np.allclose(theta, theta_other, atol=1e-12)
 

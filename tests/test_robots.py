@@ -153,7 +153,7 @@ def test_claims_about_the_thesis_robot_are_not_applicable_to_another():
 
 def test_steady_speed_sensitivity_to_damping_and_ball_inertia():
     """Thesis §4.3.5 point on the standalone model: more ball–ground damping takes energy from
-    the rolling ball, so the steady speed falls (DESIGN E6 expects ~20 % at D_v = 3.68; at least
+    the rolling ball, so the steady speed falls (erratum E6 expects ~20 % at D_v = 3.68; at least
     10 % is asked). The ball's inertia is a small part of the rolling inertia I_r + (m_b + m_r) r²,
     so the I_r question (0.018 vs 0.0174) moves the speed by at most twice the relative change of
     that sum (0.1 %), smaller I_r (lighter ball rolling) being faster."""

@@ -49,7 +49,7 @@ def test_upright_rest_is_an_equilibrium(params, variant, implementation):
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_energy_is_conserved_without_input_or_damping(params, rng, variant, implementation):
-    """DESIGN §3: with τ = 0 and D_v = 0 the constraint forces do no work.
+    """docs/design.md §3: with τ = 0 and D_v = 0 the constraint forces do no work.
 
     Relative drift is taken against the initial *kinetic* energy (stricter than against the
     total, which includes ~400 J of potential energy); 1e-8 over 2 s at rtol = atol = 1e-12.
@@ -310,7 +310,7 @@ def test_consistent_state_holds_the_body_angular_momentum_by_its_definition(
 def test_the_derivative_does_not_depend_on_the_quaternions_norms(
     params, rng, variant, implementation
 ):
-    """The model normalises q_b and q_r inside every evaluation (DESIGN §3), so a state whose
+    """The model normalises q_b and q_r inside every evaluation (docs/design.md §3), so a state whose
     quaternions have drifted off unit norm (a long run without resets) has the same dynamics:
     every derivative entry but the quaternions' own equals the normalised state's, and those
     scale with the norm."""

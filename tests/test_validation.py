@@ -237,7 +237,7 @@ def test_validate_exit_status_and_bad_input(tmp_path, capsys, monkeypatch):
 
 
 def test_bench_writes_its_measurements(tmp_path):
-    """``ballbot bench``'s parts measure and report; no timing is asserted (DEVELOPERS.md)."""
+    """``ballbot bench``'s parts measure and report; no timing is asserted."""
     import ballbot.validation.bench as B
 
     result = {

@@ -1,4 +1,4 @@
-"""Rerun recordings read back with rerun.chunk.RrdReader (DESIGN §7): entities, row counts,
+"""Rerun recordings read back with rerun.chunk.RrdReader (docs/design.md §7): entities, row counts,
 exact round trips (xyzw), blueprint; strict mode on and every warning an error. Live streaming
 is checked against an in-process gRPC server on 127.0.0.1; no viewer is ever spawned."""
 
