@@ -22,13 +22,14 @@ import itertools
 import math
 
 from ballbot.mjcf.builder import imd_of
+from ballbot.mjcf.names import MJCF_VARIANTS
 
 from .scenarios import Scenario, run_all
 
 INTEGRATORS = ("Euler", "implicitfast", "RK4")
 TIMESTEPS = (1e-3, 2e-3, 5e-3, 10e-3)
 OPTION_SETS = ("scene", "defaults")
-VARIANTS = ("ball_yaw", "imd")
+VARIANTS = MJCF_VARIANTS  # the twin's variants (mjcf.names)
 #: the IMD forms of the table: the file's (None) and the 0.3.0 file's soft damper
 IMD_FORMS = (None, "damper")
 

@@ -33,14 +33,14 @@ from __future__ import annotations
 
 import math
 
-from ballbot.model.controllers import DEFAULT_GAINS
+from ballbot.mjcf.names import MJCF_VARIANTS
+from ballbot.model.controllers import CONTROLLERS, DEFAULT_GAINS
 
 from .checks import check
 from .experiments import sweep_forms
 from .scenarios import Scenario, run_all
 
-CONTROLLERS = ("pd", "id25", "id3d", "lqr")
-VARIANTS = ("ball_yaw", "imd")
+VARIANTS = MJCF_VARIANTS  # the twin's variants (mjcf.names)
 #: N m per component of τ_b for Table 3.3: an assumption (the thesis gives no motor data), a
 #: seventh of the body's gravity torque lying flat (m_b g l = 350 N m), so that it holds an 8.2°
 #: lean statically; another robot gets the same fraction of its own m_b g l (:func:`torque_limit`)

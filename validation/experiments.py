@@ -18,7 +18,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ballbot.model import BallbotParams, SpatialModel
-from ballbot.model.controllers import Gains, PDController
+from ballbot.model.controllers import DEFAULT_GAINS, Gains, PDController
+from ballbot.model.params import DEFAULT_DAMPING
 from ballbot.model.planar import PlanarModel
 from ballbot.model.references import LineReference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
@@ -47,7 +48,8 @@ PD_GAINS = {
     ],
     "imd": [(300, 15), (1000, 50), (30000, 400), (100000, 500), (500000, 600)],
 }
-ID_GAINS = {"id25": (80.0, 16.0), "id3d": (1000.0, 200.0)}  # see controllers.DEFAULT_GAINS
+#: the inverse-dynamics controllers' (kp, kd): their defaults (model.controllers.DEFAULT_GAINS)
+ID_GAINS = {name: (DEFAULT_GAINS[name].kp, DEFAULT_GAINS[name].kd) for name in ("id25", "id3d")}
 THESIS_RANGES = {"ball_yaw": ((3, 15), (2, 10)), "imd": ((1, 10), (5, 20))}  # (A deg), (T s)
 
 
@@ -89,13 +91,13 @@ def plan(level: str, engines: tuple[str, ...] = ("standalone", "mujoco")) -> Pla
                 "imd": ((1.0, 4.0, 7.0, 10.0), (5.0, 10.0, 15.0, 20.0)),
             },
             engines,
-            (0.0, 0.5, 3.68),
+            SENSITIVITY_D_V,
         )
     grid = {
         v: (tuple(float(a) for a in range(a0, a1 + 1)), tuple(float(t) for t in range(t0, t1 + 1)))
         for v, ((a0, a1), (t0, t1)) in THESIS_RANGES.items()
     }
-    return Plan(level, engines, 60.0, PD_GAINS, (10.0, 15.0), grid, engines, (0.0, 0.5, 3.68))
+    return Plan(level, engines, 60.0, PD_GAINS, (10.0, 15.0), grid, engines, SENSITIVITY_D_V)
 
 
 def scenarios(
@@ -366,7 +368,11 @@ def steady_speed(results: dict, params: BallbotParams | None = None) -> dict:
 #: the I_r of the CMU planar simulation for the thesis's robot (rshum19/ballbot_ctrl_sim,
 #: models/get_ballbot2D_model_params.m): the other side of the thesis's I_r question (erratum E7)
 CMU_I_R = 0.0174  # kg m²
-SENSITIVITY_D_V = (0.0, 0.5, 3.68)  # N m s/rad: none, the workbench default, erratum E6's CMU value
+SENSITIVITY_D_V = (
+    0.0,
+    DEFAULT_DAMPING,
+    3.68,
+)  # N m s/rad: none, the default, erratum E6's CMU value
 
 
 def speed_sensitivity(params: BallbotParams | None = None, duration: float = 60.0) -> dict:

@@ -16,6 +16,7 @@ import os
 import time
 from pathlib import Path
 
+from ballbot.mjcf.names import MJCF_VARIANTS
 from ballbot.model.fileio import atomic_target, strict_json
 from ballbot.model.simulation import PACKAGE_VERSION
 
@@ -25,7 +26,7 @@ from .scenarios import Scenario, _Pool, iter_results
 from .staging import check_outputs, claim_outputs
 
 GRIDS = {"thesis": "full", "default": "default", "quick": "quick"}  # grid -> plan level
-VARIANTS = ("ball_yaw", "imd")
+VARIANTS = MJCF_VARIANTS  # the twin's variants (mjcf.names)
 ENGINES = ("standalone", "mujoco")
 FIGURES = ("speed_mps", "radius_m", "yaw_rate_radps", "attitude_error_rms_deg")
 

@@ -117,13 +117,9 @@ def _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler,
     speed = E.steady_speed(results, params)
     speed["sensitivity"] = E.speed_sensitivity(params)  # standalone, about 1 s
     by_name = {s.name: s for s in scen}
-    headline = {}
-    for variant in ("ball_yaw",):
-        headline[variant] = {
-            e: load_trajectory(by_name[f"fig4_3/{variant}/{e}"], cache)
-            for e in engines
-            if by_name[f"fig4_3/{variant}/{e}"].keep_trajectory
-        }
+    kept = headline_all(results, by_name, cache, engines)  # each kept trajectory loaded once
+    ball_yaw = kept.get("ball_yaw", {})  # the Fig 4.3 recording: the engines' own runs only
+    headline = {"ball_yaw": {e: ball_yaw[e] for e in engines if e in ball_yaw}}
     fig43_sa = results.get("fig4_3/ball_yaw/standalone", {})
     residuals = {
         "max_constraint_residual": max(
@@ -163,9 +159,7 @@ def _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler,
     with StagedOutput(out) as stage:
         fig_dir = stage / "figures"
         fig_dir.mkdir()
-        figs = figures(
-            fig_dir, results, fig33, checks, headline_all(results, by_name, cache, engines), speed
-        )
+        figs = figures(fig_dir, results, fig33, checks, kept, speed)
         if len(headline["ball_yaw"]) == 2:
             save_rrd(
                 {
@@ -179,7 +173,7 @@ def _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler,
         elif headline["ball_yaw"]:
             save_rrd(next(iter(headline["ball_yaw"].values())), stage / "fig4_3.rrd")
         provenance["wall_time_s"] = time.perf_counter() - t0
-        forms = E.forms_table(results, checks, headline_all(results, by_name, cache, engines))
+        forms = E.forms_table(results, checks, kept)
         m = report.metrics(
             provenance, checks, results, claims_table, speed, fig33, grids, forms, side_by_side
         )
