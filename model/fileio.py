@@ -7,7 +7,7 @@ import contextlib
 import os
 import stat
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 
@@ -37,10 +37,30 @@ def existing_target(path: str | Path, noun: str = "file") -> os.stat_result | No
     return st
 
 
+def _process_stream(path: Path) -> str | None:
+    """The /proc or /dev/fd link that ``path`` is or leads through (``/dev/stdout`` →
+    ``/proc/self/fd/1``), else None. Such a name stands for an open file of a process: the
+    rename of an all-or-nothing write would replace the file a shell redirected there instead
+    of writing through it."""
+    here = Path(os.path.abspath(path))
+    for _ in range(40):  # the kernel's own limit on a chain of links
+        if here.parts[1:2] == ("proc",) or here.parts[1:3] == ("dev", "fd"):
+            return str(here)
+        if not here.is_symlink():
+            return None
+        here = Path(os.path.abspath(here.parent / os.readlink(here)))
+    return None
+
+
 def check_file_target(path: str | Path) -> None:
     """Raise :class:`NotAFileError` when ``path`` exists (as itself, not through a symlink) and
     is not a regular file: writing "into" ``/dev/null``, a fifo or a folder must not replace it
     (and, as :func:`existing_target`, when nothing can be written there)."""
+    if stream := _process_stream(Path(path)):
+        raise NotAFileError(
+            f"{path} is a process's open file ({stream}), not a file name: a replacement would "
+            "not reach what it leads to; give a file name"
+        )
     st = existing_target(path)
     if st is None:
         return
@@ -59,46 +79,11 @@ def check_file_target(path: str | Path) -> None:
         raise NotAFileError(f"{path} exists and is {kind}; not writing over it")
 
 
-class NotOursError(NotAFileError):
-    """The target is a regular file, but not one this kind of output wrote: not replaced."""
-
-
-def check_own_file(path: str | Path, own: Callable[[Path], bool], what: str) -> None:
-    """:func:`check_file_target`, and when ``path`` is an existing non-empty file, refuse it
-    with :class:`NotOursError` unless ``own(path)`` recognises it as ``what`` (a previous output
-    of the same kind). A command line replaces its own outputs, never a user's notes."""
-    path = Path(path)
-    check_file_target(path)
-    try:
-        size = path.stat().st_size
-    except (FileNotFoundError, NotADirectoryError):
-        return
-    if size and not own(path):
-        raise NotOursError(
-            f"{path} exists and is not {what}; not writing over it (remove it or pick another name)"
-        )
-
-
 def current_umask() -> int:
     """The process's umask (reading it means setting it: set back at once)."""
     umask = os.umask(0)
     os.umask(umask)
     return umask
-
-
-def json_with_keys(*keys: str) -> Callable[[Path], bool]:
-    """A recogniser of JSON objects holding ``keys`` (e.g. a previous benchmark record)."""
-
-    def own(path: Path) -> bool:
-        import json
-
-        try:
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return False
-        return isinstance(data, dict) and all(k in data for k in keys)
-
-    return own
 
 
 def _followed(path: Path) -> Path:
@@ -211,6 +196,37 @@ def atomic_target(path: str | Path, tidy: bool = True) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
         if stage is not None:
             shutil.rmtree(stage, ignore_errors=True)
+
+
+class DamagedFile(ValueError):
+    """A file this tool reads back (a cache entry, a manifest) that is not what it wrote."""
+
+
+def read_regular(path: Path, limit: int) -> bytes | None:
+    """The bytes of a regular file of at most ``limit`` bytes (None: there is none), read
+    without following a link and without blocking (a fifo, a device or a link to /dev/zero in
+    its place is :class:`DamagedFile`, never opened for reading)."""
+    try:
+        st = path.lstat()
+    except FileNotFoundError:
+        return None
+    if not stat.S_ISREG(st.st_mode):
+        raise DamagedFile("is not a regular file")
+    if st.st_size > limit:
+        raise DamagedFile(f"has {st.st_size} bytes, more than it can have ({limit})")
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise DamagedFile("is not a regular file")
+        chunks, size = [], 0
+        while chunk := os.read(fd, 1 << 20):
+            chunks.append(chunk)
+            size += len(chunk)
+            if size > limit:
+                raise DamagedFile(f"has more than {limit} bytes")
+    finally:
+        os.close(fd)
+    return b"".join(chunks)
 
 
 def strict_json(obj: object, indent: int | None = 1, note_nulls: bool = False) -> str:

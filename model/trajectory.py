@@ -32,6 +32,7 @@ metadata         dict       variant, controller, reference, parameters, versions
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -44,6 +45,7 @@ from .fileio import atomic_target
 #: metadata entries that readers use, and the JSON types they must have
 _TEXT_METADATA = ("engine", "status", "reason", "variant", "implementation")
 _GEOMETRY_LENGTHS = {"size": 3, "pos": 3, "quat": 4, "rgba": 4}
+_ENGINE_NAME = re.compile(r"[A-Za-z0-9_.-]{1,64}")
 
 
 def _number(v: object) -> bool:
@@ -57,6 +59,9 @@ def _metadata_problem(meta: object) -> str | None:
     for key in _TEXT_METADATA:
         if key in meta and not isinstance(meta[key], str):
             return f"metadata {key!r} is {type(meta[key]).__name__}, not text"
+    engine = meta.get("engine", "run")
+    if not _ENGINE_NAME.fullmatch(engine):  # it names the recording's entities
+        return f"metadata 'engine' is {engine[:40]!r}, not a name (letters, digits, '_', '-', '.')"
     params = meta.get("parameters", {})
     if not isinstance(params, dict):
         return f"metadata 'parameters' is {type(params).__name__}, not an object"
@@ -126,6 +131,10 @@ def attitude_series(q_b: np.ndarray, w_b: np.ndarray) -> tuple[np.ndarray, np.nd
     return theta, np.unwrap(psi), psi_dot
 
 
+#: the largest time a record may hold (s): 31 years; Rerun's time line counts nanoseconds in 64 bits
+MAX_TIME_S = 1e9
+
+
 @dataclass
 class Trajectory:
     """Sampled run record; see the module docstring for the fields."""
@@ -153,7 +162,10 @@ class Trajectory:
         n = len(self.times)
         widths = {"q_b": 4, "q_r": 4, "reference": 2, "attitude": 2}
         for name in ARRAY_FIELDS:
-            value = np.asarray(getattr(self, name), dtype=float)
+            raw = np.asarray(getattr(self, name))
+            if np.iscomplexobj(raw):  # a cast would drop the imaginary part with a warning
+                raise ValueError(f"Trajectory.{name} is complex")
+            value = raw.astype(float)
             setattr(self, name, value)
             if len(value) != n:
                 raise ValueError(f"Trajectory.{name} has {len(value)} samples, times has {n}")
@@ -165,6 +177,11 @@ class Trajectory:
                 expected = (n, widths.get(name, 3))
             if value.shape != expected:
                 raise ValueError(f"Trajectory.{name} must have shape {expected}, got {value.shape}")
+        t = self.times
+        if len(t) and not (np.all(np.isfinite(t)) and np.all(np.abs(t) <= MAX_TIME_S)):
+            raise ValueError(f"Trajectory.times must be finite and within ±{MAX_TIME_S:g} s")
+        if np.any(np.diff(t) < 0):
+            raise ValueError("Trajectory.times must not decrease")
         self.residual_names = tuple(self.residual_names)
 
     # -- convenience -----------------------------------------------------------------------------

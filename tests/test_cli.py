@@ -399,9 +399,11 @@ def test_a_staging_folder_left_by_a_killed_run_is_cleaned_up_and_a_users_is_not(
 
 
 @pytest.mark.parametrize(
-    "args", [["--help"], ["simulate", "--help"], ["simulate", "--duration", "1"]]
+    "args",
+    [["--help"], ["simulate", "--help"], ["simulate", "--duration", "1"], ["linearize"]],
 )
-def test_a_closed_output_pipe_ends_quietly(tmp_path, args):
+@pytest.mark.parametrize("entry", ["ballbot.validation.cli", "ballbot.validation.entry"])
+def test_a_closed_output_pipe_ends_quietly(tmp_path, args, entry):
     """``ballbot … | head -0``: the reader is gone before the first line; no traceback, and the
     status a SIGPIPE death would give (141). The run's files are still written."""
     import subprocess
@@ -412,14 +414,16 @@ def test_a_closed_output_pipe_ends_quietly(tmp_path, args):
     r, w = os.pipe()
     os.close(r)  # no reader: the first write fails with EPIPE
     child = subprocess.run(
-        [sys.executable, "-m", "ballbot.validation.cli", *args],
+        [sys.executable, "-c", f"import sys; from {entry} import main; sys.exit(main())", *args],
         stdout=w,
         stderr=subprocess.PIPE,
         text=True,
         timeout=120,
     )
     os.close(w)
-    # --help's text waits in stdout's buffer until the exit, where Python drops it quietly
+    # a command's output is flushed inside it, so a closed pipe is caught there (the
+    # interpreter's own flush at exit said "Exception ignored" and gave status 120); --help's
+    # text is dropped quietly, status 0
     assert child.returncode == (0 if "--help" in args else 141), child.stderr
     assert "Traceback" not in child.stderr and "Exception ignored" not in child.stderr
     if "--out" in args:
@@ -894,3 +898,78 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_work(
         assert sorted(os.listdir(ro)) == []
     finally:
         _writable_again(ro)
+
+
+@pytest.mark.parametrize("command", [["linearize"], ["bench", "--quick", "--grid", "sample"]])
+def test_a_json_record_replaces_only_its_own_file(tmp_path, monkeypatch, capsys, command):
+    """--json replaces a file only when the folder's manifest lists it as this tool's: a user's
+    file that merely has a record's keys was replaced (the third campaign's flags-bench-001,
+    flags-linearize-000, own-007)."""
+    monkeypatch.chdir(tmp_path)
+    keys = {"A": 1, "B": 2, "eigenvalues": 3, "coordinates": 4, "versions": 5, "machine": 6,
+            "step_cost": 7}  # fmt: skip
+    Path("mine.json").write_text(json.dumps(keys))
+    with pytest.raises(SystemExit) as info:
+        main([*command, "--json", "mine.json"])
+    assert info.value.code == 2 and "not a" in capsys.readouterr().err
+    assert json.loads(Path("mine.json").read_text()) == keys
+    if command[0] == "linearize":  # its own record is replaced on the next run
+        assert main([*command, "--json", "own.json"]) == 0
+        assert main([*command, "--json", "own.json"]) == 0
+
+
+@pytest.mark.parametrize("flag", ["--rrd", "--json"])
+def test_a_process_stream_is_not_a_file_name(tmp_path, capsys, flag):
+    """--rrd /dev/stdout replaced the file the shell had redirected stdout to (the rename of
+    an all-or-nothing write does not write through); such a name is refused at once."""
+    argv = (["simulate", "--duration", "1", "--out", str(tmp_path / "o"), "--rrd", "/dev/stdout"]
+            if flag == "--rrd" else ["linearize", "--json", "/dev/stderr"])  # fmt: skip
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "is a process's open file (/proc/self/fd/" in err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("value", ["off", "0", "False"])
+def test_rerun_turned_off_is_refused_where_a_recording_is_written(tmp_path, monkeypatch, capsys,
+                                                                  value):  # fmt: skip
+    """RERUN=off makes rerun-sdk drop every call with a warning: a --rrd, an rrd or a report's
+    recording would silently be empty or missing."""
+    monkeypatch.setenv("RERUN", value)
+    recording = ["simulate", "--duration", "1", "--out", str(tmp_path / "o"), "--rrd",
+                 str(tmp_path / "r.rrd")]  # fmt: skip
+    for argv in (recording, ["validate", "--quick", "--out", str(tmp_path / "v")]):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        assert info.value.code == 2 and "turns Rerun's recording off" in capsys.readouterr().err
+    assert sorted(os.listdir(tmp_path)) == []
+    assert main(["simulate", "--duration", "1", "--quiet", "--out", str(tmp_path / "o")]) == 0
+
+
+@pytest.mark.parametrize("damage", ["fifo", "/dev/zero", "deep nesting", "bad utf-8"])
+def test_a_damaged_manifest_neither_hangs_nor_crashes(tmp_path, capsys, damage):
+    """The manifest is read as a cache entry is: a fifo there hung mjcf, a link to /dev/zero was
+    a MemoryError, deep nesting a RecursionError (the third campaign's manifest cases). A
+    fifo or device is refused before the work; garbage reads as no manifest."""
+    out = tmp_path / "out"
+    out.mkdir()
+    manifest = out / ".ballbot-outputs.json"
+    if damage == "fifo":
+        os.mkfifo(manifest)
+    elif damage == "/dev/zero":
+        manifest.symlink_to("/dev/zero")
+    elif damage == "deep nesting":
+        manifest.write_text("[" * 100_000 + "]" * 100_000)
+    else:
+        manifest.write_bytes(b"\xff\xfe{")
+    code = None
+    try:
+        code = main(["mjcf", "--out", str(out)])
+    except SystemExit as exc:
+        code = exc.code
+    if damage in ("fifo", "/dev/zero"):
+        assert code == 2 and "not this tool's manifest" in capsys.readouterr().err
+        assert sorted(os.listdir(out)) == [manifest.name]
+    else:
+        assert code == 0 and (out / "scene.xml").is_file()

@@ -98,12 +98,18 @@ def main(argv: list[str] | None = None) -> int:
                 parser.exit(
                     EXIT_USAGE, f"ballbot: error: argument {token[:-3]}: expected a value\n"
                 )
-        args = parser.parse_args(argv)
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit:  # --help, --version or a usage error: flushed here, where a closed
+            sys.stdout.flush()  # pipe is caught, not at the interpreter's exit (status 120)
+            raise
         args.argv = argv
         try:
             for flag, path in output_flags(parser, args):  # before any work, naming the flag
                 require_writable(flag, path)
-            return args.func(args)
+            code = args.func(args)
+            sys.stdout.flush()  # the same for what the command printed
+            return code
         except (UsageError, OutputConflict) as exc:
             parser.exit(EXIT_USAGE, f"ballbot: error: {exc}\n")
         except KeyboardInterrupt:

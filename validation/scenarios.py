@@ -30,7 +30,6 @@ import multiprocessing
 import os
 import signal
 import socket
-import stat
 import sys
 import tempfile
 import time
@@ -45,7 +44,7 @@ import numpy as np
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model.analysis import steady_metrics_for
 from ballbot.model.controllers import Gains, make_controller
-from ballbot.model.fileio import NotAFileError, atomic_target
+from ballbot.model.fileio import DamagedFile, NotAFileError, atomic_target, read_regular
 from ballbot.model.lifeline import exit_with_parent, start_quiet_resource_tracker
 from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator, starting_state
@@ -301,29 +300,11 @@ def _digest(entry: dict) -> str:
 
 
 def _read_regular(path: Path, limit: int) -> bytes | None:
-    """The bytes of a regular file of at most ``limit`` bytes (None: there is none), read
-    without following a link and without blocking; anything else raises :class:`_Damaged`."""
+    """:func:`~ballbot.model.fileio.read_regular`, its damage as :class:`_Damaged`."""
     try:
-        st = path.lstat()
-    except FileNotFoundError:
-        return None
-    if not stat.S_ISREG(st.st_mode):
-        raise _Damaged("is not a regular file")
-    if st.st_size > limit:
-        raise _Damaged(f"has {st.st_size} bytes, more than a result can have ({limit})")
-    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise _Damaged("is not a regular file")
-        chunks, size = [], 0
-        while chunk := os.read(fd, 1 << 20):
-            chunks.append(chunk)
-            size += len(chunk)
-            if size > limit:
-                raise _Damaged(f"has more than {limit} bytes")
-    finally:
-        os.close(fd)
-    return b"".join(chunks)
+        return read_regular(path, limit)
+    except DamagedFile as exc:
+        raise _Damaged(str(exc)) from None
 
 
 def read_cached(s: Scenario, cache_dir: Path | None, warn: bool = True) -> dict | None:

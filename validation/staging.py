@@ -33,7 +33,11 @@ from typing import Literal
 from ballbot.model.fileio import (  # noqa: F401 - STAGE_* are part of this module's API
     STAGE_MARKER,
     STAGE_PREFIX,
+    NotAFileError,
+    atomic_target,
+    check_file_target,
     make_stage,
+    read_regular,
     remove_stale_stages,
 )
 
@@ -44,6 +48,7 @@ except ImportError:  # pragma: no cover - not POSIX: no lock
     fcntl = None
 
 MANIFEST = ".ballbot-outputs.json"
+MAX_MANIFEST_BYTES = 4 << 20  # a report's manifest is ~2 kB; a figure folder adds ~60 B a file
 
 
 class OutputConflict(Exception):
@@ -83,9 +88,10 @@ def _same(now, recorded) -> bool:
 def _manifest(out: Path) -> dict[str, list[int] | dict | None]:
     """name → fingerprint of this tool's files in ``out`` (None: an older manifest's name,
     trusted as a regular file only)."""
-    try:
-        data = json.loads((out / MANIFEST).read_text())
-    except (OSError, ValueError):
+    try:  # read back with care: a fifo, /dev/zero or deep nesting there is no manifest
+        raw = read_regular(out / MANIFEST, MAX_MANIFEST_BYTES)
+        data = json.loads(raw) if raw is not None else {}
+    except (OSError, ValueError, RecursionError):  # DamagedFile and bad UTF-8 are ValueErrors
         return {}
     if isinstance(data, dict) and isinstance(data.get("files"), dict):
         return {str(k): v for k, v in data["files"].items()}
@@ -107,6 +113,12 @@ def check_outputs(out: str | Path, names) -> None:
     out = Path(out)
     if not out.is_dir():
         return
+    try:  # the manifest itself: a fifo or device there is refused before anything is moved
+        check_file_target(out / MANIFEST)
+    except NotAFileError as exc:
+        raise OutputConflict(
+            f"{exc}: it is not this tool's manifest of {out} (move it away)"
+        ) from None
     manifest = _manifest(out)
     taken = sorted(n for n in names if (out / n).exists() or (out / n).is_symlink())
     foreign = [n for n in taken if not _ours(out, n, manifest)]
@@ -171,7 +183,13 @@ class StagedOutput:
     def _write_manifest(folder: Path, names: list[str], previous: dict) -> None:
         files = {n: v for n, v in previous.items() if (folder / n).exists()}
         files.update({n: _fingerprint(folder / n) for n in names})
-        (folder / MANIFEST).write_text(json.dumps({"files": files}, indent=1) + "\n")
+        try:  # whole or not at all; a fifo or device in its place is refused, never opened
+            with atomic_target(folder / MANIFEST) as tmp:
+                tmp.write_text(json.dumps({"files": files}, indent=1) + "\n")
+        except NotAFileError as exc:
+            raise OutputConflict(
+                f"{exc}: it is not this tool's manifest of {folder} (move it away)"
+            ) from None
 
 
 def claim_outputs(out: str | Path, names, exact: bool = True) -> None:

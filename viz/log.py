@@ -301,7 +301,12 @@ class RunLogger:
         self._static_done = True
 
     def append(self, traj: Trajectory) -> None:
-        """Log the samples of ``traj`` (consecutive to what was appended before)."""
+        """Log the samples of ``traj`` (consecutive to what was appended before). Values beyond
+        float32 (a diverged run's) become ±inf in Rerun's columns, without numpy's warning."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            self._append(traj)
+
+    def _append(self, traj: Trajectory) -> None:
         if not self._static_done:
             self.log_static(traj.metadata, traj.residual_names)
         n = len(traj)

@@ -5,12 +5,9 @@ from __future__ import annotations
 
 import argparse
 
-from ballbot.model.fileio import json_with_keys
+from ballbot.validation.staging import claim_file
 
-from .common import check_jobs, output_path, require_file_target
-
-#: a previous `ballbot bench --json` record, which --json may replace
-BENCH_RECORD = json_with_keys("versions", "machine", "step_cost")
+from .common import check_jobs, output_path, require_own_file
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -47,10 +44,11 @@ def run(args) -> int:
     from ballbot.validation.bench import bench, table, write_json
 
     check_jobs(args.jobs)
-    require_file_target("--json", args.json, BENCH_RECORD, "a benchmark record")
+    require_own_file("--json", args.json, "a benchmark record")  # proved by the manifest
     result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid)
     print(table(result))
     if args.json is not None:
         write_json(result, args.json)
+        claim_file(args.json)  # ours now: a later run may replace it
         print(f"wrote {args.json}")
     return 0

@@ -16,7 +16,6 @@ from ballbot.model import BallbotParams, ParameterError
 from ballbot.model.fileio import (
     NotAFileError,
     check_file_target,
-    check_own_file,
     existing_target,
 )
 from ballbot.model.simulation import MAX_FALL_TILT_DEG
@@ -149,6 +148,22 @@ def require_writable(flag: str, path: Path | None) -> None:
         ) from None
 
 
+#: values of $RERUN with which rerun-sdk records nothing (its own reading of the variable)
+RERUN_OFF = ("0", "false", "off", "no")
+
+
+def require_rerun(what: str) -> None:
+    """Refuse, before any work, a command that records ``what`` with Rerun while ``$RERUN``
+    turns Rerun off: rerun-sdk would drop every call with a warning and the recording would
+    silently be empty or missing."""
+    value = os.environ.get("RERUN", "")
+    if value.strip().lower() in RERUN_OFF:
+        raise UsageError(
+            f"RERUN={value} turns Rerun's recording off, and this command writes {what}; unset "
+            "RERUN (or set it to on)"
+        )
+
+
 def require_folder(flag: str, path: Path | None) -> None:
     """Reject a ``path`` given for ``flag`` that exists and is not a folder, or is a dangling
     symlink (None: not given). A symlink to a folder is a folder."""
@@ -162,19 +177,14 @@ def require_folder(flag: str, path: Path | None) -> None:
         raise UsageError(f"{flag} {path} exists and is not a folder")
 
 
-def require_file_target(flag: str, path: Path | None, own=None, what: str = "") -> None:
+def require_file_target(flag: str, path: Path | None) -> None:
     """Reject, before any work, an output file for ``flag`` that cannot be written: an existing
     device, fifo, socket or folder (never written over), a dangling symlink, or a path under a
-    file (:func:`~ballbot.model.fileio.check_file_target`); with ``own``, also an existing file
-    that ``own`` does not recognise as ``what``, a previous output of this kind
-    (:func:`~ballbot.model.fileio.check_own_file`)."""
+    file (:func:`~ballbot.model.fileio.check_file_target`)."""
     if path is None:
         return
     try:
-        if own is None:
-            check_file_target(path)
-        else:
-            check_own_file(path, own, what)
+        check_file_target(path)
     except NotAFileError as exc:
         raise UsageError(f"{flag} {exc}") from None
 

@@ -9,19 +9,17 @@ import argparse
 import numpy as np
 
 from ballbot.model import ParameterError, SpatialModel
-from ballbot.model.fileio import atomic_target, json_with_keys, strict_json
+from ballbot.model.fileio import atomic_target, strict_json
 from ballbot.model.linear import LINEARIZED_VARIANTS
+from ballbot.validation.staging import claim_file
 
 from .common import (
     UsageError,
     add_param_flags,
     load_params,
     output_path,
-    require_file_target,
+    require_own_file,
 )
-
-#: a previous `ballbot linearize --json` record, which --json may replace
-LINEARIZE_RECORD = json_with_keys("A", "B", "eigenvalues", "coordinates")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -54,7 +52,7 @@ def _matrix(name: str, M: np.ndarray, rows, cols) -> list[str]:
 
 
 def run(args) -> int:
-    require_file_target("--json", args.json, LINEARIZE_RECORD, "a linearization record")
+    require_own_file("--json", args.json, "a linearization record")  # proved by the manifest
     try:
         params = load_params(args)
     except ParameterError as exc:
@@ -83,5 +81,6 @@ def run(args) -> int:
                 "parameter_set": args.params or "thesis",
             }
             tmp.write_text(strict_json(record))
+        claim_file(args.json)  # ours now: a later run may replace it
         print(f"wrote {args.json}")
     return 0

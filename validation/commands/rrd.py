@@ -9,7 +9,7 @@ from ballbot.model.trajectory import Trajectory
 from ballbot.validation.staging import claim_file
 from ballbot.viz import save_rrd
 
-from .common import UsageError, output_path, require_own_file
+from .common import UsageError, output_path, require_own_file, require_rerun
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -44,6 +44,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    require_rerun(f"a recording ({args.out})")
     runs = {}
     for path in args.trajectories:
         try:

@@ -56,6 +56,7 @@ from .common import (
     positive,
     require_folder,
     require_own_file,
+    require_rerun,
 )
 
 
@@ -478,6 +479,8 @@ def run(args) -> int:
     check_outputs(args.out, OUTPUT_NAMES)  # fail early
 
     require_own_file("--rrd", args.rrd, "a Rerun recording")
+    if args.rrd or args.spawn or args.connect or args.serve:
+        require_rerun("a Rerun recording or stream (--rrd, --spawn, --connect, --serve)")
     if args.rrd is not None:
         rrd, out = args.rrd.resolve(), args.out.resolve()
         if rrd == out or (rrd.parent == out and rrd.name in OUTPUT_NAMES):

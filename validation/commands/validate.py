@@ -15,6 +15,7 @@ from .common import (
     add_param_flags,
     add_scenario_flags,
     check_scenario_flags,
+    require_rerun,
     resolve_params_flag,
 )
 
@@ -59,6 +60,7 @@ def run(args) -> int:
     except ParameterError as exc:
         raise UsageError(str(exc)) from None
     check_scenario_flags(args)
+    require_rerun("the report's Fig 4.3 recording (fig4_3.rrd)")
     level = "quick" if args.quick else ("full" if args.full else "default")
     engines = ("standalone", "mujoco") if args.engine == "both" else (args.engine,)
     with _open_pool(args) as pool:  # connect first: a bad scheduler fails before any work

@@ -6,6 +6,7 @@ import argparse
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 from rerun.chunk import RrdReader
@@ -49,8 +50,16 @@ def _check_rrd(path: Path) -> None:
     if not path.is_file():
         raise UsageError(f"{path}: no such file")
     try:
-        reader = RrdReader(path)
-        ok = bool(reader.recordings())
+        with warnings.catch_warnings(record=True) as seen:  # said below, in one line
+            warnings.simplefilter("always")
+            reader = RrdReader(path)
+            ok = bool(reader.recordings())
+        if any("no footer" in str(w.message) for w in seen):
+            print(
+                f"ballbot: note: {path} has no footer (a recording cut short, or streamed); "
+                "the viewer reads it whole",
+                file=sys.stderr,
+            )
     except Exception as exc:  # the reader's errors are plain exceptions
         raise UsageError(f"{path}: not a Rerun recording ({exc})") from None
     if not ok:
