@@ -973,3 +973,23 @@ def test_a_damaged_manifest_neither_hangs_nor_crashes(tmp_path, capsys, damage):
         assert sorted(os.listdir(out)) == [manifest.name]
     else:
         assert code == 0 and (out / "scene.xml").is_file()
+
+
+@pytest.mark.parametrize("damage", ["fifo", "folder", "/dev/zero"])
+def test_a_lock_that_is_not_a_file_is_refused_at_once(tmp_path, capsys, damage):
+    """A fifo in place of the sweep's lock blocked its open for ever (the third campaign's one
+    hang after the first fixes); a folder or a link to a device there is not ours either."""
+    out = tmp_path / "out"
+    out.mkdir()
+    lock = out / ".ballbot-lock"
+    if damage == "fifo":
+        os.mkfifo(lock)
+    elif damage == "folder":
+        lock.mkdir()
+    else:
+        lock.symlink_to("/dev/zero")
+    with pytest.raises(SystemExit) as info:
+        main(["sweep", "--grid", "quick", "--engine", "standalone", "--variant", "ball_yaw",
+              "--jobs", "1", "--quiet", "--out", str(out)])  # fmt: skip
+    assert info.value.code == 2 and "is not this tool's lock" in capsys.readouterr().err
+    assert sorted(os.listdir(out)) == [lock.name]

@@ -231,7 +231,16 @@ def exclusive(out: str | Path) -> Iterator[None]:
     instead of mixing its records in. The lock goes with the process (``flock``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    fd = os.open(out / LOCK, os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW, 0o666)
+    lock = out / LOCK
+    try:  # never blocks: a fifo opened without a reader fails at once (ENXIO)
+        fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o666)
+    except OSError as exc:
+        raise OutputConflict(
+            f"{lock} is not this tool's lock ({exc.strerror}); move it away"
+        ) from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise OutputConflict(f"{lock} is not this tool's lock (not a regular file); move it away")
     try:
         try:
             if fcntl is not None:
