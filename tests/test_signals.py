@@ -117,25 +117,83 @@ def test_sigterm_stops_a_served_run_and_its_rerun_server(tmp_path):
                 os.kill(pid, signal.SIGKILL)
 
 
-def test_an_interrupt_during_start_up_is_one_line_and_status_130(tmp_path):
-    """SIGINT (Ctrl-C) or SIGTERM while the command is still importing its libraries."""
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        child = subprocess.Popen(
-            [
-                sys.executable,
-                "-c",
-                "from ballbot.validation.entry import main; import sys; sys.exit(main())",
-                "--help",
-            ],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        time.sleep(0.3)  # inside the imports (numpy, MuJoCo, Rerun, matplotlib: ~2.5 s here)
-        child.send_signal(sig)
-        _, err = child.communicate(timeout=30)
-        assert child.returncode == 130, (sig, child.returncode, err)
-        assert "Traceback" not in err and "interrupted" in err
+#: a child that sends itself ``signal`` when the import of ``module`` begins, then runs the
+#: command line: the signal comes inside the imports at a known point, not after a guessed sleep
+_SIGNAL_AT_IMPORT = """\
+import importlib.abc, os, signal, sys
+module, sig = sys.argv[1], getattr(signal, sys.argv[2])
+del sys.argv[1:3]
+class SignalAt(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == module:
+            os.kill(os.getpid(), sig)
+sys.meta_path.insert(0, SignalAt())
+from ballbot.validation.entry import main
+sys.exit(main())
+"""
+
+
+@pytest.mark.parametrize(
+    "module, sig",
+    [
+        # MuJoCo's extension modules turn an interrupted initialisation into ImportError
+        # ("initialization failed"): the traceback and status 1 the third campaign met
+        ("mujoco._enums", "SIGTERM"),
+        ("mujoco._structs", "SIGINT"),
+        ("numpy", "SIGHUP"),
+        ("rerun", "SIGTERM"),
+        ("matplotlib.pyplot", "SIGINT"),
+    ],
+)
+def test_an_interrupt_during_start_up_is_one_line_and_status_130(tmp_path, module, sig):
+    """Ctrl-C, SIGTERM or SIGHUP while the command still imports its libraries."""
+    lin = tmp_path / "lin.json"
+    child = subprocess.run(
+        [sys.executable, "-c", _SIGNAL_AT_IMPORT, module, sig, "linearize", "--json", str(lin)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert child.returncode == 130, (child.returncode, child.stderr)
+    assert child.stderr.strip() == "ballbot: interrupted while starting; nothing was written"
+    assert not lin.exists() and not child.stdout
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize(
+    "sig, when", [("SIGTERM", "forkserver"), ("SIGINT", "forkserver"), ("SIGTERM", "workers")]
+)
+def test_a_signal_while_the_pool_starts_is_answered_without_a_worker_traceback(
+    tmp_path, sig, when
+):
+    """The signal comes as soon as the forkserver exists (the first worker is being asked for)
+    or both workers do (they still unpickle their start data, which imports numpy and MuJoCo:
+    seconds). A worker whose start the signal cut short was one the main process had no handle
+    on; it released the pool's semaphore under it (a FileNotFoundError traceback from that
+    worker). Runs the pool was about to fail were cancelled first (an InvalidStateError
+    traceback from the pool's thread)."""
+    out = tmp_path / "sweep"
+    args = ["sweep", "--grid", "quick", "--engine", "mujoco", "--variant", "ball_yaw"]
+    child = _start([*args, "--jobs", "2", "--quiet", "--out", str(out)], tmp_path)
+    try:
+
+        def workers_started() -> bool:  # two children of the forkserver
+            tree = _tree(child.pid)
+            servers = {pid for pid in tree if "forkserver import main" in _cmdline(pid)}
+            return sum((st := _stat(pid)) is not None and st[1] in servers for pid in tree) >= 2
+
+        def forkserver_started() -> bool:
+            return any("forkserver import main" in _cmdline(pid) for pid in _tree(child.pid))
+
+        _wait_for(forkserver_started if when == "forkserver" else workers_started, 120)
+        child.send_signal(getattr(signal, sig))
+        assert child.wait(timeout=15) == 130
+        assert _group_gone(child.pid, within=10), "workers outlived the sweep"
+        err = child.stderr.read()
+        assert "Traceback" not in err and "Error" not in err, err
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
 
 
 def test_the_compiled_loops_answer_a_signal_within_a_second(tmp_path):

@@ -23,9 +23,17 @@ import time
 HARD_EXIT_S = 5.0
 
 
+#: the stop signal received, if any: a C extension whose import a signal interrupts does not
+#: pass the KeyboardInterrupt on but fails as an ImportError ("initialization failed" from
+#: MuJoCo, "PyCapsule_Import could not import module" from numpy), so start-up failures are
+#: judged by this, not by the exception's type
+_received: list[int] = []
+
+
 def interrupt(signum, frame) -> None:
-    """The SIGTERM handler of the command line: SIGTERM takes Ctrl-C's path (workers, servers
-    and staged files are cleaned up as for a KeyboardInterrupt)."""
+    """The stop-signal handler of the command line: SIGTERM and SIGHUP take Ctrl-C's path
+    (workers, servers and staged files are cleaned up as for a KeyboardInterrupt)."""
+    _received.append(signum)
     raise KeyboardInterrupt
 
 
@@ -83,31 +91,43 @@ def _bad_mplbackend() -> str | None:
     return None
 
 
+def _start():
+    """Import the command line and return its ``main``, or the exit status if the start-up
+    was refused or interrupted (the message is printed)."""
+    try:
+        if problem := _bad_mplbackend():
+            print(f"ballbot: error: {problem}", file=sys.stderr)
+            return 2
+        from ballbot.validation.cli import main as run
+    except BaseException as exc:
+        if _received or isinstance(exc, KeyboardInterrupt):
+            print("ballbot: interrupted while starting; nothing was written", file=sys.stderr)
+            return 130
+        if isinstance(exc, RuntimeError):  # e.g. mujoco refusing MUJOCO_GL=bogus at import
+            print(f"ballbot: error: cannot start: {exc}", file=sys.stderr)
+            return 2
+        raise  # a broken installation: its traceback is the useful report
+    return run
+
+
 def main() -> int:
     start_watchdog()
     for sig in STOP_SIGNALS:  # kept to the end: a signal while exiting is still status 130
         signal.signal(sig, interrupt)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, interrupt)  # the same KeyboardInterrupt, remembered
     for stream in (sys.stdout, sys.stderr):  # a path in a message never fails to print
         with contextlib.suppress(AttributeError, ValueError):
             stream.reconfigure(errors="backslashreplace")  # type: ignore[union-attr]  # a TextIOWrapper
-    if problem := _bad_mplbackend():
-        print(f"ballbot: error: {problem}", file=sys.stderr)
-        return 2
     try:
-        try:
-            from ballbot.validation.cli import main as run
-        except KeyboardInterrupt:
-            print("ballbot: interrupted while starting; nothing was written", file=sys.stderr)
-            return 130
-        except RuntimeError as exc:  # e.g. mujoco refusing MUJOCO_GL=bogus at import
-            print(f"ballbot: error: cannot start: {exc}", file=sys.stderr)
-            return 2
+        run = _start()
+        if isinstance(run, int):
+            return run
         status = run()
+        from ballbot.viz.stream import abandoned
     except KeyboardInterrupt:  # a second Ctrl-C during the first one's cleanup, or a late one
         print("ballbot: interrupted", file=sys.stderr)
         return 130
-    from ballbot.viz.stream import abandoned
-
     if abandoned():  # rerun's exit hook would wait without end on a stuck viewer connection
         sys.stdout.flush()
         sys.stderr.flush()
