@@ -32,6 +32,7 @@ import signal
 import socket
 import sys
 import tempfile
+import threading
 import time
 import traceback
 from collections.abc import Iterator
@@ -50,7 +51,7 @@ from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator, starting_state
 from ballbot.model.trajectory import Trajectory
 
-from .entry import no_mujoco_log_file
+from .entry import STOP_SIGNALS, no_mujoco_log_file
 from .progress import ProgressBar
 
 # 2: MuJoCo results depend on the MJCF files and MuJoCo; 3: steadiness, tilt series;
@@ -425,8 +426,10 @@ class _Pool:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    def _windowed(self, todo, submit, wait_first, take):
-        """Submit up to ``window`` runs, yield each as it completes, top the window up."""
+    def _windowed(self, todo, submit, wait_first, take, cancel=True):
+        """Submit up to ``window`` runs, yield each as it completes, top the window up; on the
+        way out the runs still pending are cancelled (unless ``cancel`` is false: the caller
+        stops them itself)."""
         pending: dict = {}
         queue = iter(todo)
         try:
@@ -445,7 +448,7 @@ class _Pool:
                     del fut
                     yield s, result, npz
         finally:
-            for fut in pending:
+            for fut in pending if cancel else ():
                 fut.cancel()
 
 
@@ -464,6 +467,62 @@ def _worker_init() -> None:
     os.environ.setdefault("MUJOCO_GL", "disable")
     no_mujoco_log_file()
     exit_with_parent()
+
+
+#: the signals held while a worker starts (see _submit)
+HELD_SIGNALS = (signal.SIGINT, *STOP_SIGNALS)
+#: how long a stopped worker is waited for (SIGTERM ends it at once; this is slack for a busy
+#: machine, and SIGKILL follows)
+STOP_WAIT_S = 2.0
+
+
+def _submit(pool: ProcessPoolExecutor, s: Scenario):
+    """``pool.submit(_compute, s)`` with the stop signals held until it returns: a submit may
+    start a worker, and a worker whose start is cut short is one the pool has no handle on
+    (the forkserver has forked it, its pid is not read yet), so :func:`_stop_workers` could not
+    end it. A signal that comes meanwhile is raised again as soon as the submit returns.
+
+    Held at Python's level (the handlers), not with ``pthread_sigmask``: the kernel hands a
+    process's signal to any thread that does not block it, and Python runs the handler in the
+    main thread whichever thread received it."""
+    if threading.current_thread() is not threading.main_thread():
+        return pool.submit(_compute, s)  # only the main thread has handlers to hold
+    held: list[int] = []
+    previous = {sig: signal.signal(sig, lambda n, f: held.append(n)) for sig in HELD_SIGNALS}
+    try:
+        return pool.submit(_compute, s)
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if held:
+            signal.raise_signal(held[0])  # the handler it would have met: ours raises
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """End ``pool``'s workers now and wait until they are gone, before the pool's queues and
+    semaphores are released.
+
+    Two races of concurrent.futures when a pool is stopped in the middle (Python 3.11):
+
+    - A worker still starting unpickles the call queue's semaphore; if the main process
+      unlinks it first, that worker prints a FileNotFoundError traceback. So every started
+      child is ended, not only the table's (see :func:`_submit`), and waited for.
+    - The pool's manager thread marks each pending run failed when it sees a worker gone
+      (BrokenProcessPool); a run cancelled before that makes it raise InvalidStateError, a
+      thread traceback. So the pending runs are not cancelled: the pool fails them itself,
+      and shutdown waits for that.
+    """
+    workers = {*getattr(pool, "_processes", {}).values(), *multiprocessing.active_children()}
+    for process in workers:
+        with contextlib.suppress(OSError, ValueError):
+            process.terminate()
+    deadline = time.monotonic() + STOP_WAIT_S
+    for process in workers:
+        with contextlib.suppress(OSError, ValueError, AssertionError):
+            process.join(max(0.0, deadline - time.monotonic()))
+            if process.is_alive():
+                process.kill()
+                process.join(STOP_WAIT_S)
 
 
 class LocalPool(_Pool):
@@ -499,18 +558,17 @@ class LocalPool(_Pool):
         try:
             yield from self._windowed(
                 todo,
-                lambda s: pool.submit(_compute, s),
+                lambda s: _submit(pool, s),
                 lambda fs: wait(fs, return_when=FIRST_COMPLETED).done,
                 lambda fut: fut.result(),
+                cancel=False,
             )
         except BaseException:  # Ctrl-C, SIGTERM (the CLI raises it as KeyboardInterrupt), or
             # the caller stopped early (GeneratorExit): the workers stop now, not after their run
-            for process in list(getattr(pool, "_processes", {}).values()):
-                with contextlib.suppress(OSError):
-                    process.terminate()
+            _stop_workers(pool)
+            pool.shutdown(wait=True, cancel_futures=False)
             raise
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        pool.shutdown(wait=True)
 
 
 class DaskPool(_Pool):
@@ -621,11 +679,15 @@ def iter_results(
             else:
                 pool.stats["cached"] += 1
                 yield s.name, cached
-        for s, result, npz in pool.run(todo):
-            if cache_dir is not None and not result.get("worker_error"):
-                _store(s, cache_dir, result, npz)
-            pool.stats["computed"] += 1
-            yield s.name, result
+        runs = pool.run(todo)
+        try:
+            for s, result, npz in runs:
+                if cache_dir is not None and not result.get("worker_error"):
+                    _store(s, cache_dir, result, npz)
+                pool.stats["computed"] += 1
+                yield s.name, result
+        finally:  # the workers stop here, before anything of the pool is released
+            runs.close()
     finally:
         if own:
             pool.close()
@@ -644,8 +706,9 @@ def run_all(
     ``scheduler`` (or an open ``pool``); results by name."""
     results: dict[str, dict] = {}
     bar = ProgressBar(label, len(scenarios), quiet=quiet)
-    for name, result in iter_results(scenarios, cache_dir, jobs, scheduler, pool):
-        results[name] = result
-        bar.step(result)
+    with contextlib.closing(iter_results(scenarios, cache_dir, jobs, scheduler, pool)) as runs:
+        for name, result in runs:  # closed on the way out: see run_sweep
+            results[name] = result
+            bar.step(result)
     bar.close()
     return {s.name: results[s.name] for s in scenarios}

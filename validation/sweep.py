@@ -93,8 +93,9 @@ def run_sweep(
     bar = ProgressBar(label, len(scenarios), quiet=quiet)
     lines = JsonLines(out / "results.jsonl")
     claim_outputs(out, ["results.jsonl"], exact=False)  # it grows: ours while a regular file
+    results = iter_results(scenarios, cache_dir, pool=pool)
     try:
-        for name, result in iter_results(scenarios, cache_dir, pool=pool):
+        for name, result in results:
             lines.write({"name": name, **result})
             slim[name] = _slim(result)
             if result.get("status") != "ok":
@@ -102,7 +103,8 @@ def run_sweep(
                     {"name": name, "status": result.get("status"), "reason": result.get("reason")}
                 )
             bar.step(result)
-    finally:
+    finally:  # closed now, not when the traceback is freed: an interrupted pool stops its
+        results.close()  # workers before the process exits (scenarios._stop_workers)
         lines.close()
         bar.close()
     wall = time.perf_counter() - t0
