@@ -3,8 +3,10 @@ exact round trips (xyzw), blueprint; strict mode on and every warning an error. 
 is checked against an in-process gRPC server on 127.0.0.1; no viewer is ever spawned."""
 
 import os
+import shutil
 import signal
 import subprocess
+import sys
 import threading
 import time
 import warnings
@@ -331,6 +333,69 @@ def test_view_without_a_display_says_how_to_serve_instead(tmp_path, capsys, monk
         main(["view", str(tmp_path / "run.rrd")])
     err = capsys.readouterr().err
     assert info.value.code == 2 and "no display" in err and "--serve-web --bind 127.0.0.1" in err
+    # a DISPLAY nothing answers at (the campaign's DISPLAY=:99): the viewer exited 1 with a
+    # winit line only; now the same refusal, before any viewer starts
+    monkeypatch.setenv("DISPLAY", f":{_unused_display()}")
+    with pytest.raises(SystemExit) as info:
+        main(["view", str(tmp_path / "run.rrd")])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "no display answers at DISPLAY=" in err
+
+
+def _unused_display() -> int:
+    return next(n for n in range(4000, 5000) if not os.path.exists(f"/tmp/.X11-unix/X{n}"))
+
+
+def test_spawn_without_a_display_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
+    """``--spawn`` with no display took ~25 s (rr.spawn waiting for a viewer that could not
+    start), printed the viewer's noise and exited 0 with nothing shown."""
+    from ballbot.validation.cli import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--duration", "0.5", "--quiet", "--out", str(out), "--spawn"])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "--spawn: no display" in err and "--serve" in err
+    assert not out.exists()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="probes are Linux only")
+def test_a_display_that_answers_is_found(tmp_path, monkeypatch, capsys):
+    """The probe's other side: a listening X11 socket (abstract, as Xorg and Xvfb make them) or
+    a Wayland socket in XDG_RUNTIME_DIR counts as a display; a bare number does not."""
+    import socket
+
+    from ballbot.viz.stream import no_display
+
+    number = _unused_display()
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setenv("DISPLAY", f":{number}")
+    assert no_display() == f"no display answers at DISPLAY=':{number}'"
+    with socket.socket(socket.AF_UNIX) as x11:
+        x11.bind(f"\0/tmp/.X11-unix/X{number}")
+        x11.listen()
+        assert no_display() is None
+        monkeypatch.setenv("DISPLAY", f"unix:{number}.0")
+        assert no_display() is None
+        # a viewer that then fails anyway (here: a stand-in that exits 1) is named, one line
+        from ballbot.validation.cli import main
+
+        rrd = tmp_path / "run.rrd"
+        assert main(["simulate", "--duration", "0.5", "--quiet", "--out", str(tmp_path / "r"),
+                     "--rrd", str(rrd)]) == 0  # fmt: skip
+        monkeypatch.setenv("RERUN_CLI_PATH", shutil.which("false"))
+        assert main(["view", str(rrd)]) == 1
+        assert "ballbot: error: the Rerun viewer exited with status 1" in capsys.readouterr().err
+    monkeypatch.delenv("DISPLAY")
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
+    monkeypatch.setenv("WAYLAND_DISPLAY", "wayland-test")
+    assert no_display() is not None
+    with socket.socket(socket.AF_UNIX) as wayland:
+        wayland.bind(str(tmp_path / "wayland-test"))
+        wayland.listen()
+        assert no_display() is None
 
 
 def test_connect_to_a_server_that_is_not_rerun_is_refused_before_the_run(tmp_path, capsys):

@@ -96,6 +96,55 @@ CONNECT_DEADLINE_S = 5.0
 DEFAULT_GRPC_PORT = 9876  # Rerun's
 
 
+def _accepts(family: int, address, timeout: float) -> bool:
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.settimeout(timeout)
+        try:
+            s.connect(address)
+        except OSError:
+            return False
+        return True
+
+
+def no_display(timeout: float = 1.0) -> str | None:
+    """Why a native viewer could not open a window here, or None when it probably can.
+
+    The Rerun viewer (winit) fails late and loudly without a display: ``rerun FILE`` prints a
+    backtrace-like line and exits 1, ``rr.spawn`` waits for a viewer that never listens. So a
+    display is probed first, the way a client would reach it: Wayland's socket in
+    ``XDG_RUNTIME_DIR``; X11's ``:N`` on its local socket (abstract or in /tmp/.X11-unix) or
+    ``HOST:N`` on TCP port 6000 + N. Only reachability is checked (not authorisation); off
+    Linux nothing is probed."""
+    if not sys.platform.startswith("linux"):
+        return None
+    wayland, x11 = os.environ.get("WAYLAND_DISPLAY"), os.environ.get("DISPLAY")
+    if not wayland and not x11:
+        return "no display (neither DISPLAY nor WAYLAND_DISPLAY is set)"
+    if wayland:
+        runtime = os.environ.get("XDG_RUNTIME_DIR", "")
+        path = wayland if os.path.isabs(wayland) else os.path.join(runtime, wayland)
+        if _accepts(socket.AF_UNIX, path, timeout):
+            return None
+    if x11:
+        host, _, rest = x11.rpartition(":")
+        number = rest.split(".")[0]
+        if number.isdigit() and host in ("", "unix"):
+            local = f"/tmp/.X11-unix/X{number}"
+            if _accepts(socket.AF_UNIX, "\0" + local, timeout) or _accepts(
+                socket.AF_UNIX, local, timeout
+            ):
+                return None
+        elif number.isdigit():
+            family = socket.AF_INET6 if ":" in host else socket.AF_INET
+            if _accepts(family, (host.strip("[]"), 6000 + int(number)), timeout):
+                return None
+    shown = " and ".join(
+        f"{name}={value!r}" for name, value in (("DISPLAY", x11), ("WAYLAND_DISPLAY", wayland))
+        if value
+    )
+    return f"no display answers at {shown}"
+
+
 class RecordingError(OSError):
     """The .rrd file could not be written whole (a full disk, say)."""
 

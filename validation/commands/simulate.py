@@ -40,7 +40,7 @@ from ballbot.model.spatial import RESIDUAL_NAMES, ModelError
 from ballbot.validation import plots
 from ballbot.validation.progress import Progress
 from ballbot.validation.staging import StagedOutput, check_outputs, claim_file
-from ballbot.viz.stream import LiveSession, unreachable
+from ballbot.viz.stream import LiveSession, no_display, unreachable
 
 from .common import (
     ENGINES,
@@ -500,6 +500,11 @@ def run(args) -> int:
         raise UsageError(
             f"--connect {args.connect!r} is not a Rerun address "
             f"({' or '.join(s + '…' for s in RERUN_SCHEMES)}, e.g. rerun+http://127.0.0.1:9876/proxy)"
+        )
+    if args.spawn and (problem := no_display()):
+        raise UsageError(
+            f"--spawn: {problem} for a viewer window; use --serve (a web viewer on this "
+            "machine) or --rrd FILE.rrd and open it later with ballbot view"
         )
     if args.connect is not None and (reason := unreachable(args.connect)):
         raise UsageError(f"--connect {args.connect}: {reason}; start the viewer first")

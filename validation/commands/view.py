@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import warnings
@@ -12,7 +11,7 @@ from pathlib import Path
 from rerun.chunk import RrdReader
 
 from ballbot.model.lifeline import dying_with_this_process
-from ballbot.viz.stream import rerun_cli, rerun_program
+from ballbot.viz.stream import no_display, rerun_cli, rerun_program
 
 from .common import UsageError
 
@@ -32,18 +31,23 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     _check_rrd(args.file)
-    if sys.platform.startswith("linux") and not (
-        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-    ):
+    if problem := no_display():
         raise UsageError(
-            "no display to open the viewer on (neither DISPLAY nor WAYLAND_DISPLAY is set); "
-            f"serve it to a browser instead: {Path(rerun_cli()[0]).name} --serve-web --bind "
-            f"127.0.0.1 {args.file}, or run the scenario with ballbot simulate ... --serve"
+            f"{problem} to open the viewer on; serve it to a browser instead: "
+            f"{Path(rerun_cli()[0]).name} --serve-web --bind 127.0.0.1 {args.file}, "
+            "or run the scenario with ballbot simulate ... --serve"
         )
     # the viewer's own gRPC server binds to this machine only, not every interface; the
     # viewer ends with this process, SIGKILL included (ballbot.model.lifeline)
     viewer = [*rerun_program(), "--bind", "127.0.0.1", str(args.file)]
-    return subprocess.call(dying_with_this_process(viewer))
+    status = subprocess.call(dying_with_this_process(viewer))
+    if status != 0:  # the viewer said why above (its own lines); this names who failed
+        print(
+            f"ballbot: error: the Rerun viewer exited with status {status} "
+            f"({' '.join(viewer[:1])} {args.file})",
+            file=sys.stderr,
+        )
+    return status
 
 
 def _check_rrd(path: Path) -> None:
