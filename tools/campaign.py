@@ -42,15 +42,19 @@ Each case is classified into these categories (each must be 0):
 
 Usage::
 
-    .venv/bin/python tools/campaign.py                   # 540 cases, --jobs 2 (see below)
-    .venv/bin/python tools/campaign.py --sample 30       # a fast deterministic sample
+    .venv/bin/python tools/campaign.py                   # 540 cases, --jobs 2: ~20 min
+    .venv/bin/python tools/campaign.py --sample 20       # a fast deterministic sample
     .venv/bin/python tools/campaign.py --only rrd --json rrd.json
     .venv/bin/python tools/campaign.py --list            # the generated cases, not run
     .venv/bin/python tools/campaign.py --case params-012 --keep   # one case again, kept
 
-``--json OUT`` writes the tally and every failing case (command line, environment, setup,
-exit status, reasons, stderr tail) as strict JSON. The exit status is 0 when every category is
-0, else 1.
+(measured: 540 cases in 1226 s on 2 cores shared with other work; the validate fixture alone,
+``validate --quick``, takes 1.5-4 min). ``--json OUT`` writes the tally, every failing case
+(command line, environment, setup, exit status, reasons, stderr tail) and a line per case, as
+strict JSON. The exit status is 0 when every category is 0, else 1. Run as root, the campaign
+makes read-only folders and a full disk real in a mount namespace of its own per case
+(``unshare``; without it, read-only means chmod 555); every case runs under a 6 GiB
+address-space limit (``prlimit``), so that a hostile input cannot take the machine's memory.
 """
 
 from __future__ import annotations
@@ -420,7 +424,7 @@ class Generator:
     #: family -> (weight: its cases out of 540, cap or None)
     FAMILIES: ClassVar = {
         "usage": (30, 30),
-        "flags-simulate": (61, None),
+        "flags-simulate": (57, None),
         "flags-mjcf": (14, None),
         "flags-render": (12, None),
         "flags-accuracy": (14, None),
@@ -439,7 +443,7 @@ class Generator:
         "manifest": (17, 17),
         "env": (37, 37),
         "kill": (16, 16),
-        "signal": (22, 22),
+        "signal": (26, 26),
         "concurrency": (6, 6),
         "own": (20, 20),
     }
@@ -1228,6 +1232,9 @@ class Generator:
             ("simulate", "SIGHUP", "leader"), ("mjcf", "SIGTERM", "leader"),
             ("serve", "SIGINT", "group"), ("sweep-mujoco", "SIGTERM", "group"),
             ("simulate-startup", "SIGINT", "group"), ("sweep-startup", "SIGTERM", "leader"),
+            # while the command line imports numpy, MuJoCo, Rerun (about the first 2 s)
+            ("linearize-startup", "SIGTERM", "leader"), ("linearize-startup", "SIGINT", "group"),
+            ("linearize-startup", "SIGTERM", "leader"), ("linearize-startup", "SIGHUP", "leader"),
         ]
         what, sig, to = plans[index % len(plans)]
         trigger: dict = {"after": "delay", "delay": round(rng.uniform(0.5, 6.0), 2)}
@@ -1270,9 +1277,11 @@ class Generator:
             post = [["thin-cache", "out/cache", 4]]
             trigger = {"after": "delay", "delay": round(rng.uniform(2, 20), 1)}
             rerun, outputs, cost = True, [f"out/{n}" for n in VALIDATE_OUTPUTS], 90
-        elif what == "linearize":
+        elif what.startswith("linearize"):
             argv = ["linearize", "--json", "lin.json"]
             trigger = {"after": "delay", "delay": round(rng.uniform(0.2, 3.0), 2)}
+            if what == "linearize-startup":
+                trigger = {"after": "delay", "delay": round(rng.uniform(0.5, 1.8), 2)}
             cost = 4
         else:  # mjcf
             argv = ["mjcf", "--out", "out"]
