@@ -341,7 +341,7 @@ class MuJoCoSimulator:
     ) -> tuple[str, str, int, float, float]:
         """The same loop in C (:func:`ballbot.model.fast`), one call per simulated second."""
         m, d, opt = self.model, self.data, self.options
-        core, step = fast.core(), fast.mj_step_address()
+        core, step = fast.compiled, fast.mj_step_address()
         m_addr, d_addr = m._address, d._address
         number = d.warning.number  # a strided view of mjData.warning[].number (int32)
         if number.dtype != np.int32:
@@ -377,7 +377,7 @@ class MuJoCoSimulator:
         states = buf.states[sl].copy()
         if self.thesis.compiled:
             kin = np.empty((len(states), 7))
-            fast.core().thesis_kinematics(self.thesis.spec, states, kin)
+            fast.compiled.thesis_kinematics(self.thesis.spec, states, kin)
             w_b, w_r, energy = kin[:, 0:3], kin[:, 3:6], kin[:, 6]
         else:
             kins = [self.thesis.kinematics(x) for x in states]

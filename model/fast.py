@@ -25,7 +25,7 @@ import math
 import os
 import sys
 from collections.abc import Iterator
-from typing import TYPE_CHECKING, Protocol, cast
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -42,70 +42,18 @@ if TYPE_CHECKING:
 
     _F64 = npt.NDArray[np.float64]
 
-    class _Core(Protocol):
-        """The extension module's functions (``model/_core.pyi``, which documents them);
-        mypy checks the imported module against this."""
 
-        def derivative(self, model_spec: _F64, x: _F64, tau: _F64, out: _F64, /) -> int: ...
-        def solve(
-            self, model_spec: _F64, x: _F64, tau_or_target: _F64, inverse: object, out: _F64, /
-        ) -> int: ...
-        def project(self, model_spec: _F64, x: _F64, out: _F64, /) -> int: ...
-        def torque(
-            self, ctrl_spec: _F64, ref_spec: _F64, t: float, meas: _F64, out: _F64, /
-        ) -> int: ...
-        def reference(self, ref_spec: _F64, t: float, out: _F64, /) -> None: ...
-        def segment(
-            self,
-            sim_spec: _F64,
-            t0: float,
-            t_bound: float,
-            y0: _F64,
-            y_end: _F64,
-            times: _F64,
-            states: _F64,
-            filled: int,
-            budget: int,
-            /,
-        ) -> tuple[int, int, float, int]: ...
-        def record(self, sim_spec: _F64, times: _F64, states: _F64, out: _F64, /) -> None: ...
-        def thesis_kinematics(self, model_spec: _F64, states: _F64, out: _F64, /) -> None: ...
-        def to_thesis(self, map_spec: _F64, qpos: _F64, qvel: _F64, out: _F64, /) -> None: ...
-        def mj_loop(
-            self,
-            spec: _F64,
-            mj_step: int,
-            model: int,
-            data: int,
-            qpos: _F64,
-            qvel: _F64,
-            ctrl: _F64,
-            warnings: tuple[int, int, int],
-            qacc_warmstart: _F64,
-            i: int,
-            n_steps: int,
-            every: int,
-            report_every: int,
-            s_times: _F64,
-            s_states: _F64,
-            s_tau: _F64,
-            s_ref: _F64,
-            s_qpos: _F64,
-            s_qvel: _F64,
-            s_warm: _F64,
-            s_ctrl: _F64,
-            filled: int,
-            ctrl_log: _F64 | None,
-            /,
-        ) -> tuple[int, int, int, float, float, int]: ...
-        def abi(self) -> tuple[int, int, int, int, int, int, int, int]: ...
-
-
-_core: _Core | None
+# The extension module, typed by its stub (model/_core.pyi, the one statement of its
+# signatures). Without a build it is None; callers reach it only after available() or
+# resolve() said the compiled path runs, so its type leaves None out.
 try:
     from . import _core
+
+    compiled = _core
+    _BUILT = True
 except ImportError:  # pragma: no cover - a source tree without the built extension
-    _core = None
+    compiled = None  # type: ignore[assignment]
+    _BUILT = False
 
 IMPLEMENTATIONS = ("auto", "compiled", "python")
 ENV_VAR = "BALLBOT_IMPLEMENTATION"
@@ -119,7 +67,7 @@ MAP_SIZE = 52
 MJ_SPEC_SIZE = MAP_SIZE + CTRL_SIZE + REF_SIZE + 2
 REC_COLS = 39
 
-if _core is not None and _core.abi() != (
+if _BUILT and compiled.abi() != (
     CORE_ABI,
     MODEL_SIZE,
     CTRL_SIZE,
@@ -130,7 +78,7 @@ if _core is not None and _core.abi() != (
     REC_COLS,
 ):  # pragma: no cover - a stale build
     raise ImportError(
-        f"ballbot.model._core is stale (layout {_core.abi()}); reinstall: pip install -e ."
+        f"ballbot.model._core is stale (layout {compiled.abi()}); reinstall: pip install -e ."
     )
 
 # status codes of _core.segment / _core.mj_loop
@@ -139,7 +87,7 @@ ST_OK, ST_FELL, ST_STATE, ST_CTRL, ST_DERIV, ST_MODEL, ST_SMALL, ST_WARNING, ST_
 
 def available() -> bool:
     """Whether the compiled extension is built and importable."""
-    return _core is not None
+    return _BUILT
 
 
 def resolve(implementation: str = "auto") -> bool:
@@ -157,12 +105,12 @@ def resolve(implementation: str = "auto") -> bool:
             )
     if implementation == "python":
         return False
-    if implementation == "compiled" and _core is None:
+    if implementation == "compiled" and not _BUILT:
         raise RuntimeError(
             "the compiled fast path (ballbot.model._core) is not built; install the package "
             "with a C compiler available (pip install -e .)"
         )
-    return _core is not None
+    return _BUILT
 
 
 @contextlib.contextmanager
@@ -178,13 +126,6 @@ def forced(implementation: str) -> Iterator[None]:
             os.environ.pop(ENV_VAR, None)
         else:
             os.environ[ENV_VAR] = old
-
-
-def core() -> _Core:
-    """The extension module (raises when it is not built)."""
-    if _core is None:
-        raise RuntimeError("ballbot.model._core is not built")
-    return _core
 
 
 # -- specs --------------------------------------------------------------------------------------

@@ -310,7 +310,7 @@ class StandaloneSimulator:
         """One reset interval in :mod:`ballbot.model.fast`'s C loop (as :meth:`_segment_python`)."""
         x_end = np.empty(S.STATE_SIZE)
         # self.spec is not None: run() steps by this method only on the compiled path
-        code, filled, t_stop, nfev = fast.core().segment(
+        code, filled, t_stop, nfev = fast.compiled.segment(
             cast("np.ndarray", self.spec),
             t,
             t_end,
@@ -414,7 +414,7 @@ class StandaloneSimulator:
         times = np.ascontiguousarray(times, dtype=float)
         table = np.empty((len(times), fast.REC_COLS))
         # self.spec is not None: record() calls this method only on the compiled path
-        fast.core().record(
+        fast.compiled.record(
             cast("np.ndarray", self.spec), times, np.ascontiguousarray(states, dtype=float), table
         )
         out, col = {}, 0

@@ -409,7 +409,7 @@ class SpatialModel:
             x = np.ascontiguousarray(S.check_state(x))
             tau3 = np.ascontiguousarray(self._input_body(tau_b))
             out = np.empty(S.STATE_SIZE)
-            if fast.core().derivative(self.spec, x, tau3, out):
+            if fast.compiled.derivative(self.spec, x, tau3, out):
                 raise ModelError("singular or non-finite constraint system")
             return out
         return self.derivative_python(x, tau_b, k)
@@ -527,7 +527,7 @@ class SpatialModel:
         if self.compiled:
             x = np.ascontiguousarray(x)
             out = np.empty(S.STATE_SIZE)
-            if fast.core().project(self.spec, x, out):
+            if fast.compiled.project(self.spec, x, out):
                 raise ModelError("singular constraint Jacobian in the projection")
             return out
         return self.project_python(x)

@@ -56,7 +56,7 @@ def test_derivative_matches_the_full_system(params, rng, variant):
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_forward_and_inverse_solves_match(params, rng, variant):
     mc, mp = _pair(params, variant)
-    core = fast.core()
+    core = fast.compiled
     for _ in range(30):
         x = random_state(mp, rng)
         tau = rng.normal(size=3) * 30.0
@@ -94,7 +94,7 @@ def _references():
 
 
 def test_references_match():
-    core = fast.core()
+    core = fast.compiled
     out = np.empty(7)
     for ref in _references():
         spec = fast.reference_spec(ref)
@@ -125,7 +125,7 @@ def _assert_same_torques(plant, ctrl, ref, rng, n):
         meas = Measurement(t, k.q_b, k.w_b, x[13:16].copy(), k.v_r)
         out = np.empty(3)
         m = np.concatenate([meas.q_b, meas.w_b, meas.p_r, meas.v_r])
-        assert fast.core().torque(spec, rspec, t, m, out) == 0
+        assert fast.compiled.torque(spec, rspec, t, m, out) == 0
         assert _close(out, ctrl.torque(meas, ref(t)))
 
 
@@ -234,7 +234,7 @@ def test_implementation_choice(params, monkeypatch):
 
 def test_bad_buffers_are_refused(params):
     m = SpatialModel(params, "ball_yaw", "compiled")
-    core = fast.core()
+    core = fast.compiled
     with pytest.raises(ValueError, match="x holds"):
         core.derivative(m.spec, np.zeros(10), np.zeros(3), np.empty(26))
     with pytest.raises(TypeError, match="float64"):
@@ -316,7 +316,7 @@ def test_quaternion_helpers_used_by_the_core_agree():
     for _ in range(50):
         q = quat.normalize(rng.normal(size=4))
         m = np.concatenate([q, np.zeros(9)])
-        fast.core().torque(spec, rspec, 0.0, m, out)
+        fast.compiled.torque(spec, rspec, 0.0, m, out)
         meas = Measurement(0.0, q, np.zeros(3), np.zeros(3), np.zeros(3))
         assert _close(out, ctrl.torque(meas, UprightReference()(0.0)), 1e-12)
 
@@ -392,7 +392,7 @@ def test_the_core_refuses_an_unsound_sim_spec(params, where, value, message):
     sim, x = _sim_parts(params)
     spec = sim.spec.copy()
     spec[where] = value
-    core = fast.core()
+    core = fast.compiled
     times, states = np.linspace(0.0, 1.0, 11), np.empty((11, 26))
     with pytest.raises(ValueError, match=message):
         core.segment(spec, 0.0, 1.0, x, np.empty(26), times, states, 0, 10_000)
@@ -402,7 +402,7 @@ def test_the_core_refuses_an_unsound_sim_spec(params, where, value, message):
 
 def test_the_core_refuses_bad_bounds_and_budgets(params):
     sim, x = _sim_parts(params)
-    core = fast.core()
+    core = fast.compiled
     times, states = np.linspace(0.0, 1.0, 11), np.empty((11, 26))
     for t_bound in (math.nan, math.inf, -1.0):
         with pytest.raises(ValueError, match="t0 <= t_bound"):
@@ -427,7 +427,7 @@ def test_the_core_bounds_checks_the_state_map(params, form):
     pd = make_controller("pd", SpatialModel(params, "ball_yaw"), Gains(10, 1))
     sim = MuJoCoSimulator(params, "ball_yaw", pd, UprightReference(), MuJoCoOptions(form=form))
     spec = fast.map_spec(sim.map)
-    core = fast.core()
+    core = fast.compiled
     qpos, qvel = sim.data.qpos.copy(), sim.data.qvel.copy()
     out = np.empty(26)
     core.to_thesis(spec, qpos, qvel, out)  # sound: runs

@@ -35,7 +35,7 @@ import tempfile
 import threading
 import time
 import traceback
-from collections.abc import Iterator
+from collections.abc import Generator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
@@ -414,7 +414,7 @@ class _Pool:
     def describe(self) -> dict:
         raise NotImplementedError
 
-    def run(self, todo: list[Scenario]) -> Iterator[tuple[Scenario, dict, bytes | None]]:
+    def run(self, todo: list[Scenario]) -> Generator[tuple[Scenario, dict, bytes | None], None, None]:
         raise NotImplementedError
 
     def close(self) -> None:
@@ -661,7 +661,7 @@ def iter_results(
     jobs: int | None = None,
     scheduler: str | None = None,
     pool: _Pool | None = None,
-) -> Iterator[tuple[str, dict]]:
+) -> Generator[tuple[str, dict], None, None]:
     """Yield ``(name, result)`` as runs complete: cached results first, then the rest on local
     processes or a Dask cluster (``scheduler``, or an open ``pool``); each new result is cached
     before it is yielded, so an interrupted sweep resumes where it stopped."""

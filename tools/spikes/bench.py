@@ -10,7 +10,7 @@ step_costs does it (its _best_steps: each batch restarts at the state and steps 
 Rows per variant (forward derivative, ẋ of the 26-state thesis layout):
   python            SpatialModel(..., "python").derivative  (the readable path)
   C API             SpatialModel(..., "compiled").derivative  (model/fast.py + model/_core.c)
-  C raw             fast.core().derivative(spec, x, tau, out), no argument checks
+  C raw             fast.compiled.derivative(spec, x, tau, out), no argument checks
   C in C loop       model/_core.c's parse+kinematics+model_solve in a C loop (core_harness.c)
   numba red. py     nb_model.derivative_reduced called from Python (dispatcher)
   numba full py     nb_model.derivative_full (whole M U = N, LAPACK) from Python
@@ -116,7 +116,7 @@ def main() -> int:
         mc = SpatialModel(mc0.params, variant, "compiled")
         p = nb.params_array(mp)
         spec = np.ascontiguousarray(mc.spec)
-        core = fast.core()
+        core = fast.compiled
         gen = getattr(lib, f"deriv_{variant}")
         gen_addr = ctypes.cast(gen, ctypes.c_void_p).value
         gen_inv = getattr(lib, f"inverse_{variant}")
@@ -149,7 +149,7 @@ def main() -> int:
             add("python", _best_of(lambda: mp.derivative(x, t_in), 5, max(1, N // 20)))
             add("C API (SpatialModel compiled)", _best_of(lambda: mc.derivative(x, t_in), 5, N))
             add(
-                "C raw (fast.core().derivative)",
+                "C raw (fast.compiled.derivative)",
                 _best_of(lambda: core.derivative(spec, x, tau, o26), 5, N),
             )
             add(
