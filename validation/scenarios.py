@@ -291,21 +291,9 @@ def _compute(s: Scenario) -> tuple[str, dict, bytes | None]:
         return s.name, result, npz.read_bytes() if npz.exists() else None
 
 
-class _Damaged(Exception):
-    """A cache entry that cannot be trusted (the message says why)."""
-
-
 def _digest(entry: dict) -> str:
     body = {k: v for k, v in entry.items() if k != "digest"}
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
-
-
-def _read_regular(path: Path, limit: int) -> bytes | None:
-    """:func:`~ballbot.model.fileio.read_regular`, its damage as :class:`_Damaged`."""
-    try:
-        return read_regular(path, limit)
-    except DamagedFile as exc:
-        raise _Damaged(str(exc)) from None
 
 
 def read_cached(s: Scenario, cache_dir: Path | None, warn: bool = True) -> dict | None:
@@ -315,28 +303,28 @@ def read_cached(s: Scenario, cache_dir: Path | None, warn: bool = True) -> dict 
         return None
     path = Path(cache_dir) / f"{s.key()}.json"
     try:
-        data = _read_regular(path, MAX_CACHE_BYTES)
+        data = read_regular(path, MAX_CACHE_BYTES)
         if data is None:
             return None
         try:
             entry = json.loads(data.decode("utf-8"))
         except (UnicodeDecodeError, ValueError, RecursionError):
-            raise _Damaged("is not JSON") from None
+            raise DamagedFile("is not JSON") from None
         if not isinstance(entry, dict):
-            raise _Damaged("is not a JSON object")
+            raise DamagedFile("is not a JSON object")
         if entry.get("digest") != _digest(entry):
-            raise _Damaged("does not match its digest")
+            raise DamagedFile("does not match its digest")
         if entry.get("key") != s.key() or entry.get("scenario") != _plain(asdict(s)):
-            raise _Damaged("is another scenario's")
+            raise DamagedFile("is another scenario's")
         if s.keep_trajectory:
-            npz = _read_regular(path.with_suffix(".npz"), MAX_NPZ_BYTES)
+            npz = read_regular(path.with_suffix(".npz"), MAX_NPZ_BYTES)
             if npz is None:
                 return None
             if hashlib.sha256(npz).hexdigest() != entry.get("npz_sha256"):
-                raise _Damaged("has a trajectory that does not match its digest")
-    except (_Damaged, OSError) as exc:
+                raise DamagedFile("has a trajectory that does not match its digest")
+    except (DamagedFile, OSError) as exc:
         if warn:
-            why = exc if isinstance(exc, _Damaged) else f"cannot be read ({exc.strerror or exc})"
+            why = exc if isinstance(exc, DamagedFile) else f"cannot be read ({exc.strerror or exc})"
             print(f"ballbot: warning: cache entry {path} {why}; recomputing it", file=sys.stderr)
         return None
     entry.pop("digest")
