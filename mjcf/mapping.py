@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from ballbot.model import fast
 from ballbot.model import quaternion as quat
 from ballbot.model import state as S
 
@@ -398,3 +399,30 @@ class FreeBodyMap(_Common):
             "wdot_r": quat.to_matrix(k.q_r) @ data.qacc[self.ball_dof + 3 : self.ball_dof + 6],
             "a_r": np.array(data.qacc[self.ball_dof : self.ball_dof + 3]),
         }
+
+
+def map_spec(state_map: StateMap | FreeBodyMap) -> np.ndarray:
+    """The state map (either form) as the compiled MuJoCo loop reads it
+    (:func:`ballbot.mjcf.plant.mj_spec`): its indices, the z shifts, the motors and the
+    inertials, in the float layout of ``MAP_SIZE`` entries that ``model/_core.c``'s ``Map``
+    unpacks."""
+    # the tree map keeps its indices and inertials in a Layout, the free-body map on itself
+    src: Layout | FreeBodyMap = state_map.layout if isinstance(state_map, StateMap) else state_map
+    spec = np.zeros(fast.MAP_SIZE)
+    spec[0] = 0 if isinstance(src, Layout) else 1
+    spec[1:5] = [src.ball_qpos, src.robot_qpos, src.ball_dof, src.robot_dof]
+    spec[23] = state_map.z_shift
+    spec[25:28] = [float(a) for a in state_map._motors]
+    spec[28] = state_map.model.nu
+    spec[29:31] = [src.m_b, src.m_r]
+    spec[31:34] = src.lever_b
+    spec[34:43] = np.asarray(src.I_b, dtype=float).reshape(9)
+    spec[43:52] = np.asarray(src.I_r, dtype=float).reshape(9)
+    if isinstance(src, Layout):  # the ball's slide joints
+        spec[5:8] = src.slide_qpos
+        spec[8:11] = src.slide_dof
+        spec[11:20] = np.asarray(src.slide_axis, dtype=float).reshape(9)
+        spec[20:23] = src.ball_origin
+    else:
+        spec[24] = src.z_shift_robot
+    return spec

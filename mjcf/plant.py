@@ -26,7 +26,10 @@ two take identical MuJoCo steps and agree to round-off.
 
 from __future__ import annotations
 
+import glob
 import math
+import os
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -44,16 +47,63 @@ from ballbot.model.spatial import ModelError
 from ballbot.model.trajectory import Trajectory, attitude_series
 
 from .builder import INTEGRATORS, build_model, visual_geoms
-from .mapping import state_map
+from .mapping import map_spec, state_map
 
 if TYPE_CHECKING:
     from ballbot.model.references import ReferenceSample
 
-    from .mapping import FreeBodyMap
+    from .mapping import FreeBodyMap, StateMap
 
 INTEGRATOR_NAMES = {int(v): k for k, v in INTEGRATORS.items()}
 QUALITY_NAMES = ("slip_speed", "ball_yaw_rate", "imd_rate", "penetration")
 
+
+
+def mj_spec(
+    smap: StateMap | FreeBodyMap,
+    controller: object,
+    reference: object,
+    fall_tilt_deg: float,
+    timestep: float,
+) -> np.ndarray | None:
+    """Spec of the compiled MuJoCo closed loop (``_core.mj_loop``): the state map, the
+    controller's and the reference's specs, cos(fall tilt) and the time step; None when the
+    controller or the reference is not a thesis one (the Python loop runs)."""
+    c, r = fast.controller_spec(controller), fast.reference_spec(reference)
+    if c is None or r is None:
+        return None
+    tail = np.array([math.cos(math.radians(fall_tilt_deg)), timestep])
+    return np.concatenate([map_spec(smap), c, r, tail])
+
+
+_MJ_STEP: int | None = None
+
+
+def mj_step_address() -> int | None:
+    """Address of ``mj_step`` in the shared library the ``mujoco`` bindings load, or None."""
+    global _MJ_STEP
+    if _MJ_STEP is None:
+        import ctypes
+
+        here = os.path.dirname(mujoco.__file__)
+        names = {"linux": "libmujoco.so*", "darwin": "libmujoco*.dylib", "win32": "mujoco.dll"}
+        pattern = names.get(sys.platform, "libmujoco.so*")
+        found = sorted(glob.glob(os.path.join(here, pattern)))
+        if not found:
+            _MJ_STEP = 0
+        else:
+            lib = ctypes.CDLL(found[-1])
+            _MJ_STEP = ctypes.cast(lib.mj_step, ctypes.c_void_p).value or 0
+    return _MJ_STEP or None
+
+def no_mujoco_log_file() -> None:
+    """MuJoCo's default handler appends its warnings to MUJOCO_LOG.TXT in the current
+    directory, even on a usage error. The command line records them itself (a run's status and
+    reason) and keeps MuJoCo's console output only. Library users keep MuJoCo's defaults: this
+    is called by the command line and its pool workers, not on import."""
+    config = mujoco.MjLogConfig.get()
+    config.logto_file = False
+    config.set()
 
 @dataclass(frozen=True)
 class MuJoCoOptions:
@@ -142,8 +192,8 @@ class MuJoCoSimulator:
         self.replay: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         #: the compiled loop's spec, None when the Python loop runs
         self.spec = None
-        if fast.resolve(opt.implementation) and fast.mj_step_address() is not None:
-            self.spec = fast.mj_spec(
+        if fast.resolve(opt.implementation) and mj_step_address() is not None:
+            self.spec = mj_spec(
                 self.map, controller, reference, opt.fall_tilt_deg, self.model.opt.timestep
             )
 
@@ -341,7 +391,7 @@ class MuJoCoSimulator:
     ) -> tuple[str, str, int, float, float]:
         """The same loop in C (:func:`ballbot.model.fast`), one call per simulated second."""
         m, d, opt = self.model, self.data, self.options
-        core, step = fast.compiled, fast.mj_step_address()
+        core, step = fast.compiled, mj_step_address()
         m_addr, d_addr = m._address, d._address
         number = d.warning.number  # a strided view of mjData.warning[].number (int32)
         if number.dtype != np.int32:

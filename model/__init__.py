@@ -1,19 +1,55 @@
-"""ballbot.model — the thesis model, standalone (numpy + scipy only; docs/design.md §1, §3)."""
+"""ballbot.model — the thesis model, standalone (numpy + scipy only; docs/design.md §1, §3).
 
-from . import quaternion
-from .params import DEFAULT_DAMPING, GRAVITY, BallbotParams, ParameterError
-from .spatial import VARIANTS, Kinematics, ModelError, Residuals, Solution, SpatialModel
+The names below load their module on first use (PEP 562), so that importing a stdlib-only
+module of this package (``ballbot.model.lifeline``, which the console script needs before
+numpy loads) does not import the model.
+"""
 
-__all__ = [
-    "DEFAULT_DAMPING",
-    "GRAVITY",
-    "VARIANTS",
-    "BallbotParams",
-    "Kinematics",
-    "ModelError",
-    "ParameterError",
-    "Residuals",
-    "Solution",
-    "SpatialModel",
-    "quaternion",
-]
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # the same names for the type checker (`X as X`: re-exported)
+    from . import quaternion as quaternion
+    from .params import DEFAULT_DAMPING as DEFAULT_DAMPING
+    from .params import GRAVITY as GRAVITY
+    from .params import BallbotParams as BallbotParams
+    from .params import ParameterError as ParameterError
+    from .spatial import VARIANTS as VARIANTS
+    from .spatial import Kinematics as Kinematics
+    from .spatial import ModelError as ModelError
+    from .spatial import Residuals as Residuals
+    from .spatial import Solution as Solution
+    from .spatial import SpatialModel as SpatialModel
+
+#: each exported name and the module that defines it
+_HOME = {
+    "DEFAULT_DAMPING": ".params",
+    "GRAVITY": ".params",
+    "BallbotParams": ".params",
+    "ParameterError": ".params",
+    "VARIANTS": ".spatial",
+    "Kinematics": ".spatial",
+    "ModelError": ".spatial",
+    "Residuals": ".spatial",
+    "Solution": ".spatial",
+    "SpatialModel": ".spatial",
+    "quaternion": ".quaternion",
+}
+
+__all__ = sorted(_HOME)
+
+
+def __getattr__(name: str) -> Any:
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    module = importlib.import_module(home, __name__)
+    value = module if name == "quaternion" else getattr(module, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_HOME})

@@ -9,7 +9,8 @@ The Python modules (:mod:`.spatial`, :mod:`.controllers`, :mod:`.references`,
 * the thesis controllers (pd, id25, id3d), linear state feedback (the LQR's) and the
   references (circle, line, upright);
 * a whole reset interval of the standalone closed loop, stepped as scipy's RK45 steps it;
-* the MuJoCo closed loop, calling ``mj_step`` from C.
+* the MuJoCo closed loop, calling ``mj_step`` from C (its spec is packed by
+  :func:`ballbot.mjcf.plant.mj_spec`: this package imports nothing of MuJoCo).
 
 Which path runs is chosen per object by ``implementation``: ``"compiled"``, ``"python"`` or
 ``"auto"`` (compiled when built; the environment variable ``BALLBOT_IMPLEMENTATION`` overrides
@@ -20,27 +21,87 @@ Python path. ``tests/test_fast.py`` holds the two paths to round-off of each oth
 from __future__ import annotations
 
 import contextlib
-import glob
 import math
 import os
-import sys
 from collections.abc import Iterator
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, Protocol, cast
 
 import numpy as np
 
 if TYPE_CHECKING:
     import numpy.typing as npt
 
-    from ballbot.mjcf.mapping import FreeBodyMap, Layout, StateMap
-
-    from .controllers import ID3DController, ID25Controller, LinearFeedback, PDController
     from .params import BallbotParams
-    from .references import CircleReference, LineReference
-    from .simulation import SimulationOptions
-    from .spatial import SpatialModel
 
     _F64 = npt.NDArray[np.float64]
+
+
+# What the spec packers read of the objects they are given, stated here: the model, the
+# controllers, the references and the simulator import this module, so it imports none of them
+# (docs/design.md §1: no cycle, type-only imports included). The classes named are these.
+class PackedModel(Protocol):
+    """:class:`~ballbot.model.spatial.SpatialModel`, as packed."""
+
+    params: BallbotParams
+    damping: float
+    has_ball_yaw: bool
+    has_imd: bool
+
+
+class PackedOptions(Protocol):
+    """:class:`~ballbot.model.simulation.SimulationOptions`, as packed."""
+
+    @property
+    def method(self) -> str: ...
+    @property
+    def rtol(self) -> float: ...
+    @property
+    def atol(self) -> float: ...
+    @property
+    def max_step(self) -> float: ...
+    @property
+    def fall_tilt_deg(self) -> float: ...
+
+
+class _Gains(Protocol):
+    kp: float
+    kd: float
+    kp_yaw: float
+    kd_yaw: float
+
+
+class _Controller(Protocol):  # every compiled controller (model/controllers.py)
+    actuated_yaw: bool
+    tilt_rate: str
+    torque_limit: float | None
+
+
+class _LinearFeedback(_Controller, Protocol):
+    K: np.ndarray
+    N: np.ndarray
+    station: np.ndarray
+
+
+class _Planar(Protocol):  # model/planar.py's Decoupled25DModel
+    params: BallbotParams
+    damping: str
+
+
+class _GainController(_Controller, Protocol):  # pd, id25 (a planar model), id3d (a 3D one)
+    gains: _Gains
+    model: _Planar | PackedModel
+
+
+class _Circle(Protocol):  # model/references.py
+    amplitude: float
+    period: float
+    t_setup: float
+
+
+class _Line(Protocol):
+    amplitude: float
+    period: float
+    heading: float
 
 
 # The extension module, typed by its stub (model/_core.pyi, the one statement of its
@@ -147,7 +208,7 @@ def _model_block(params: BallbotParams, damping: float, ball_yaw: bool, imd: boo
     ]
 
 
-def model_spec(model: SpatialModel) -> np.ndarray:
+def model_spec(model: PackedModel) -> np.ndarray:
     """Spec of a :class:`~ballbot.model.spatial.SpatialModel`."""
     return np.array(
         _model_block(model.params, model.damping, model.has_ball_yaw, model.has_imd), dtype=float
@@ -180,27 +241,28 @@ def controller_spec(controller: object) -> np.ndarray | None:
         return None
     # a class that declares its own core_kind is one of the compiled controllers: 0 pd, 1 id25,
     # 2 id3d, 3 the linear feedback (the casts only tell the type checker so)
-    ctrl = cast("PDController | ID25Controller | ID3DController | LinearFeedback", controller)
+    ctrl = cast("_Controller", controller)
     spec = np.zeros(CTRL_SIZE)
     spec[0] = kind
     spec[5] = float(ctrl.actuated_yaw)
     spec[6] = float(ctrl.tilt_rate == "swing")
     spec[10] = ctrl.torque_limit or 0.0
     if kind == 3:
-        feedback = cast("LinearFeedback", controller)
+        feedback = cast("_LinearFeedback", controller)
         lin = np.concatenate([feedback.K.reshape(-1), feedback.N.reshape(-1), feedback.station])
         spec[LIN_OFFSET : LIN_OFFSET + len(lin)] = lin
         return spec
-    g = cast("PDController | ID25Controller | ID3DController", controller).gains
+    gain_controller = cast("_GainController", controller)
+    g = gain_controller.gains
     spec[1:5] = [g.kp, g.kd, g.kp_yaw, g.kd_yaw]
     spec[7] = float(getattr(controller, "feedforward", False))
     if kind == 1:
-        planar = cast("ID25Controller", controller).model
+        planar = cast("_Planar", gain_controller.model)
         spec[8] = float(planar.damping == "thesis")
         spec[9] = planar.params.D_v
         spec[CTRL_HEAD:LIN_OFFSET] = _model_block(planar.params, 0.0, False, False)
     elif kind == 2:
-        spec[CTRL_HEAD:LIN_OFFSET] = model_spec(cast("ID3DController", controller).model)
+        spec[CTRL_HEAD:LIN_OFFSET] = model_spec(cast("PackedModel", gain_controller.model))
     return spec
 
 
@@ -209,10 +271,10 @@ def reference_spec(reference: object) -> np.ndarray | None:
     class itself as for the controllers), or None for any other reference class."""
     kind = _own_kind(reference)
     if kind == 0:
-        circle = cast("CircleReference", reference)  # the class declares it: see above
+        circle = cast("_Circle", reference)  # the class declares it: see above
         return np.array([0, circle.amplitude, circle.period, circle.t_setup, 0.0], float)
     if kind == 1:
-        line = cast("LineReference", reference)
+        line = cast("_Line", reference)
         return np.array([1, line.amplitude, line.period, 0.0, line.heading], float)
     if kind == 2:
         return np.array([2, 0.0, 1.0, 0.0, 0.0], float)
@@ -220,7 +282,7 @@ def reference_spec(reference: object) -> np.ndarray | None:
 
 
 def sim_spec(
-    model: SpatialModel, controller: object, reference: object, options: SimulationOptions
+    model: PackedModel, controller: object, reference: object, options: PackedOptions
 ) -> np.ndarray | None:
     """Spec of a standalone closed loop, or None when some part has no compiled counterpart."""
     c, r = controller_spec(controller), reference_spec(reference)
@@ -229,70 +291,6 @@ def sim_spec(
     cos_fall = math.cos(math.radians(options.fall_tilt_deg))
     tail = [options.rtol, options.atol, options.max_step, cos_fall]
     return np.concatenate([model_spec(model), c, r, np.array(tail, dtype=float)])
-
-
-def map_spec(state_map: StateMap | FreeBodyMap) -> np.ndarray:
-    """Spec of a :mod:`ballbot.mjcf.mapping` state map (either form)."""
-    tree = state_map.form == "tree"
-    # the tree map keeps its indices and inertials in a Layout, the free-body map on itself
-    src = cast("StateMap", state_map).layout if tree else cast("FreeBodyMap", state_map)
-    spec = np.zeros(MAP_SIZE)
-    spec[0] = 0 if tree else 1
-    spec[1:5] = [src.ball_qpos, src.robot_qpos, src.ball_dof, src.robot_dof]
-    spec[23] = state_map.z_shift
-    spec[25:28] = [float(a) for a in state_map._motors]
-    spec[28] = state_map.model.nu
-    spec[29:31] = [src.m_b, src.m_r]
-    spec[31:34] = src.lever_b
-    spec[34:43] = np.asarray(src.I_b, dtype=float).reshape(9)
-    spec[43:52] = np.asarray(src.I_r, dtype=float).reshape(9)
-    if tree:  # the ball's slide joints
-        layout = cast("Layout", src)
-        spec[5:8] = layout.slide_qpos
-        spec[8:11] = layout.slide_dof
-        spec[11:20] = np.asarray(layout.slide_axis, dtype=float).reshape(9)
-        spec[20:23] = layout.ball_origin
-    else:
-        spec[24] = cast("FreeBodyMap", state_map).z_shift_robot
-    return spec
-
-
-def mj_spec(
-    state_map: StateMap | FreeBodyMap,
-    controller: object,
-    reference: object,
-    fall_tilt_deg: float,
-    timestep: float,
-) -> np.ndarray | None:
-    """Spec of a MuJoCo closed loop, or None when controller or reference is not a thesis one."""
-    c, r = controller_spec(controller), reference_spec(reference)
-    if c is None or r is None:
-        return None
-    tail = np.array([math.cos(math.radians(fall_tilt_deg)), timestep])
-    return np.concatenate([map_spec(state_map), c, r, tail])
-
-
-_MJ_STEP: int | None = None
-
-
-def mj_step_address() -> int | None:
-    """Address of ``mj_step`` in the shared library the ``mujoco`` bindings load, or None."""
-    global _MJ_STEP
-    if _MJ_STEP is None:
-        import ctypes
-
-        import mujoco
-
-        here = os.path.dirname(mujoco.__file__)
-        names = {"linux": "libmujoco.so*", "darwin": "libmujoco*.dylib", "win32": "mujoco.dll"}
-        pattern = names.get(sys.platform, "libmujoco.so*")
-        found = sorted(glob.glob(os.path.join(here, pattern)))
-        if not found:
-            _MJ_STEP = 0
-        else:
-            lib = ctypes.CDLL(found[-1])
-            _MJ_STEP = ctypes.cast(lib.mj_step, ctypes.c_void_p).value or 0
-    return _MJ_STEP or None
 
 
 def failure(status: int, t: float, fall_tilt_deg: float) -> tuple[str, str]:

@@ -1,4 +1,8 @@
-"""Child processes that end with the process that started them, SIGKILL included.
+"""How the workbench's processes stop: the stop signals, and children that end with the process
+that started them, SIGKILL included.
+
+The command line and its pool stop on :data:`STOP_SIGNALS` as on Ctrl-C: :func:`interrupt` is
+the handler (a KeyboardInterrupt, remembered for :func:`stop_received`).
 
 A process killed with SIGKILL runs no cleanup of its own, so its children have to notice that
 it is gone. Two kinds of children, two ways (Linux; elsewhere nothing changes):
@@ -64,6 +68,29 @@ except OSError as exc:
     sys.stderr.write(sys.argv[2] + ": " + exc.strerror + "\\n")
     os._exit(127)
 """
+
+#: the signals that stop a command as Ctrl-C does: SIGTERM (kill, a service manager) and
+#: SIGHUP (its terminal closed)
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+#: the stop signals received, in order: a C extension whose import a signal interrupts does not
+#: pass the KeyboardInterrupt on but fails as an ImportError ("initialization failed" from
+#: MuJoCo, "PyCapsule_Import could not import module" from numpy), so start-up failures are
+#: judged by this, not by the exception's type
+_received: list[int] = []
+
+
+def interrupt(signum: int, frame: object) -> None:
+    """The stop-signal handler of the command line: SIGTERM and SIGHUP take Ctrl-C's path
+    (workers, servers and staged files are cleaned up as for a KeyboardInterrupt)."""
+    _received.append(signum)
+    raise KeyboardInterrupt
+
+
+def stop_received() -> bool:
+    """Whether :func:`interrupt` has handled a signal in this process."""
+    return bool(_received)
+
 
 
 def _linux() -> bool:

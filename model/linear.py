@@ -25,7 +25,7 @@ analytic linearization: 1e-10, tests/test_linear.py).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -36,7 +36,38 @@ if TYPE_CHECKING:
     import numpy.typing as npt
 
     from .params import BallbotParams
-    from .spatial import SpatialModel
+
+
+# What the linearization reads of a model, stated here so that this module needs no import of
+# model/spatial.py, which imports it for SpatialModel.linearize (docs/design.md §1: no cycle,
+# type-only imports included). SpatialModel, its Kinematics and its Solution are these.
+class _Kinematics(Protocol):
+    @property
+    def q_b(self) -> np.ndarray: ...
+    @property
+    def w_b(self) -> np.ndarray: ...
+    @property
+    def v_r(self) -> np.ndarray: ...
+
+
+class _Solution(Protocol):
+    @property
+    def wdot_b(self) -> np.ndarray: ...
+    @property
+    def Pdot_r(self) -> np.ndarray: ...
+
+
+class Linearizable(Protocol):
+    """The members of :class:`~ballbot.model.spatial.SpatialModel` this module uses."""
+
+    params: BallbotParams
+    variant: str
+    has_imd: bool
+    n_inputs: int
+
+    def kinematics(self, x: np.ndarray) -> _Kinematics: ...
+    def solve(self, x: np.ndarray, tau_b: npt.ArrayLike) -> _Solution: ...
+    def consistent_state(self) -> np.ndarray: ...
 
 COORDINATES = ("theta_x", "theta_y", "psi", "p_x", "p_y",
                "theta_x_dot", "theta_y_dot", "psi_dot", "v_x", "v_y")  # fmt: skip
@@ -77,12 +108,12 @@ def rate_jacobian(angles: np.ndarray) -> np.ndarray:
     return np.column_stack([angular_velocity(angles, e) for e in np.eye(3)])
 
 
-def _ball_rate(model: SpatialModel, v: np.ndarray) -> np.ndarray:
+def _ball_rate(model: Linearizable, v: np.ndarray) -> np.ndarray:
     r = model.params.r
     return np.array([-v[1] / r, v[0] / r, 0.0])  # rolling v_r = r_w × ω_r, and ω_r,z = 0
 
 
-def _full(model: SpatialModel, z: np.ndarray) -> np.ndarray:
+def _full(model: Linearizable, z: np.ndarray) -> np.ndarray:
     """The 10 coordinates with ψ̇ of a variant's own coordinates (for the IMD, ψ̇ from
     z_b · (ω_b − ω_r) = 0, which is linear in ψ̇)."""
     z = np.asarray(z, dtype=float)
@@ -96,11 +127,11 @@ def _full(model: SpatialModel, z: np.ndarray) -> np.ndarray:
     return np.concatenate([z[:7], [psi_dot], v])
 
 
-def _own(model: SpatialModel, z10: np.ndarray) -> np.ndarray:
+def _own(model: Linearizable, z10: np.ndarray) -> np.ndarray:
     return np.delete(z10, PSI_DOT) if model.has_imd else z10
 
 
-def state(model: SpatialModel, z: np.ndarray) -> np.ndarray:
+def state(model: Linearizable, z: np.ndarray) -> np.ndarray:
     """The constraint-consistent thesis state of coordinates ``z`` (ball orientation identity)."""
     z = _full(model, z)
     p = model.params
@@ -117,7 +148,7 @@ def state(model: SpatialModel, z: np.ndarray) -> np.ndarray:
                   p.I_r * w_r)  # fmt: skip
 
 
-def coordinates(model: SpatialModel, x: np.ndarray) -> np.ndarray:
+def coordinates(model: Linearizable, x: np.ndarray) -> np.ndarray:
     """The coordinates ``z`` of a thesis state (the inverse of :func:`state` on the manifold)."""
     x = S.check_state(x)
     k = model.kinematics(x)
@@ -127,7 +158,7 @@ def coordinates(model: SpatialModel, x: np.ndarray) -> np.ndarray:
     return _own(model, np.concatenate([angles, x[S.P_R][:2], rates, k.v_r[:2]]))
 
 
-def rate_of_change(model: SpatialModel, z: np.ndarray, u: np.ndarray) -> np.ndarray:
+def rate_of_change(model: Linearizable, z: np.ndarray, u: np.ndarray) -> np.ndarray:
     """ż = f(z, u) through the model's exact solve."""
     z = _full(model, z)
     x = state(model, _own(model, z))
@@ -199,7 +230,7 @@ class Linearization:
 
 
 def linearize(
-    model: SpatialModel, x0: np.ndarray | None = None, u0: npt.ArrayLike | None = None
+    model: Linearizable, x0: np.ndarray | None = None, u0: npt.ArrayLike | None = None
 ) -> Linearization:
     """A, B of ``model`` about the consistent state ``x0`` (default: upright rest) and input
     ``u0`` (default: zero). See the module docstring for the coordinates and the error."""

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ballbot.cli.app import main
 from ballbot.model.trajectory import Trajectory
-from ballbot.validation.cli import main
 
 FAST = ["--t-setup", "1", "--settle", "1", "--period", "2", "--duration", "6", "--quiet"]
 OUTPUTS = {
@@ -402,7 +402,7 @@ def test_a_staging_folder_left_by_a_killed_run_is_cleaned_up_and_a_users_is_not(
     "args",
     [["--help"], ["simulate", "--help"], ["simulate", "--duration", "1"], ["linearize"]],
 )
-@pytest.mark.parametrize("entry", ["ballbot.validation.cli", "ballbot.validation.entry"])
+@pytest.mark.parametrize("entry", ["ballbot.cli.app", "ballbot.cli.entry"])
 def test_a_closed_output_pipe_ends_quietly(tmp_path, args, entry):
     """``ballbot … | head -0``: the reader is gone before the first line; no traceback, and the
     status a SIGPIPE death would give (141). The run's files are still written."""
@@ -659,7 +659,7 @@ def test_a_bad_mplbackend_is_one_line_and_status_2(tmp_path):
 
     out = tmp_path / "run"
     bad = subprocess.run(
-        [sys.executable, "-c", "from ballbot.validation.entry import main; import sys; "
+        [sys.executable, "-c", "from ballbot.cli.entry import main; import sys; "
          "sys.exit(main())", "simulate", "--duration", "1", "--quiet", "--out", str(out)],
         env={**os.environ, "MPLBACKEND": "bogus"}, capture_output=True, text=True, timeout=120,
     )  # fmt: skip
@@ -712,7 +712,7 @@ def test_every_flag_of_every_command_says_what_it_is():
     command has a description or a help line of its own."""
     import argparse
 
-    from ballbot.validation.cli import build_parser
+    from ballbot.cli.app import build_parser
 
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     silent = []
@@ -760,7 +760,7 @@ def _flags_by_name():
     """{option string: [(command, action), …]} over every subcommand of ``ballbot``."""
     import argparse
 
-    from ballbot.validation.cli import build_parser
+    from ballbot.cli.app import build_parser
 
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     flags: dict[str, list] = {}

@@ -348,7 +348,7 @@ def test_a_collapsed_step_size_ends_within_bounded_effort():
     """--kp 1e12 --kd 1e12 (it once ran for hours, deaf to Ctrl-C): now a recorded failure."""
     import tempfile
 
-    from ballbot.validation.cli import main
+    from ballbot.cli.app import main
 
     with tempfile.TemporaryDirectory() as tmp:
         argv = ["simulate", "--t-setup", "0", "--settle", "0", "--period", "1", "--duration", "1"]
@@ -423,10 +423,11 @@ def test_the_core_bounds_checks_the_state_map(params, form):
     import mujoco
 
     from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
+    from ballbot.mjcf.mapping import map_spec
 
     pd = make_controller("pd", SpatialModel(params, "ball_yaw"), Gains(10, 1))
     sim = MuJoCoSimulator(params, "ball_yaw", pd, UprightReference(), MuJoCoOptions(form=form))
-    spec = fast.map_spec(sim.map)
+    spec = map_spec(sim.map)
     core = fast.compiled
     qpos, qvel = sim.data.qpos.copy(), sim.data.qvel.copy()
     out = np.empty(26)

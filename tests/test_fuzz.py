@@ -23,8 +23,8 @@ from pathlib import Path
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
+from ballbot.cli.app import main
 from ballbot.model import BallbotParams, ParameterError, SpatialModel
-from ballbot.validation.cli import main
 
 #: cases per test in the default run; a longer campaign: BALLBOT_FUZZ_EXAMPLES=2000
 EXAMPLES = int(os.environ.get("BALLBOT_FUZZ_EXAMPLES", "100"))

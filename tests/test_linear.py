@@ -11,9 +11,9 @@ import pytest
 from conftest import random_state
 from scipy.integrate import solve_ivp
 
+from ballbot.cli.app import main
 from ballbot.model import SpatialModel
 from ballbot.model import linear as L
-from ballbot.validation.cli import main
 from ballbot.validation.linearization import (
     LINEAR_MJ_TOL,
     LINEAR_MODEL_TOL,

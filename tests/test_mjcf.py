@@ -492,7 +492,7 @@ def test_soft_damper_lags_the_hard_imd_forms_which_agree():
 
 
 def test_cli_mujoco_engine_and_export(tmp_path):
-    from ballbot.validation.cli import main
+    from ballbot.cli.app import main
 
     out = tmp_path / "run"
     assert (
@@ -560,7 +560,7 @@ def test_cli_mujoco_engine_and_export(tmp_path):
     ],
 )
 def test_cli_engine_flag_errors(tmp_path, capsys, flags, message):
-    from ballbot.validation.cli import main
+    from ballbot.cli.app import main
 
     with pytest.raises(SystemExit) as info:
         main(["simulate", "--out", str(tmp_path / "o"), "--quiet", *flags])
@@ -652,7 +652,7 @@ def test_mjx_engine_follows_the_cpu_twin_on_the_mjx_scene(tmp_path):
     --option-set mjx`` (float64 CPU, the same scene and options): the same closed loop for 0.5 s
     of the line manoeuvre (Fig 3.3's reference). float32 round-off (~1e-7 relative) in a loop
     that tilts the body by 0.19 rad: measured 5.2e-7 rad apart, 1e-4 rad allowed."""
-    from ballbot.validation.cli import main
+    from ballbot.cli.app import main
 
     flags = ["--variant", "imd", "--controller", "pd", "--reference", "line", "--period", "2"]
     flags += ["--duration", "0.5", "--sample-rate", "20", "--quiet"]

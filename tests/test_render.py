@@ -6,8 +6,8 @@ import matplotlib.image
 import numpy as np
 import pytest
 
+from ballbot.cli.app import main
 from ballbot.mjcf.render import render_scenes, view_names
-from ballbot.validation.cli import main
 
 
 def test_render_draws_the_scene_offscreen(tmp_path):

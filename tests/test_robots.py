@@ -8,9 +8,9 @@ import mujoco
 import numpy as np
 import pytest
 
+from ballbot.cli.app import main
 from ballbot.model import BallbotParams, ParameterError
 from ballbot.model.params import provenance, resolve_params, robot_names, shadowed_set
-from ballbot.validation.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
 FIELDS = [f.name for f in dataclasses.fields(BallbotParams) if f.init]

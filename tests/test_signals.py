@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-BALLBOT = [sys.executable, "-m", "ballbot.validation.cli"]
+BALLBOT = [sys.executable, "-m", "ballbot.cli"]
 
 
 def _start(args, tmp_path, stderr=subprocess.PIPE):
@@ -128,7 +128,7 @@ class SignalAt(importlib.abc.MetaPathFinder):
         if name == module:
             os.kill(os.getpid(), sig)
 sys.meta_path.insert(0, SignalAt())
-from ballbot.validation.entry import main
+from ballbot.cli.entry import main
 sys.exit(main())
 """
 
@@ -232,11 +232,11 @@ def test_the_watchdog_ends_a_process_whose_main_thread_does_not_answer():
     """A library call that never returns would leave Ctrl-C unanswered; the console script's
     watchdog ends such a process HARD_EXIT_S after the signal (here the handler does nothing,
     standing in for a main thread stuck in native code)."""
-    from ballbot.validation.entry import HARD_EXIT_S
+    from ballbot.cli.entry import HARD_EXIT_S
 
     code = (
         "import signal, time\n"
-        "from ballbot.validation.entry import start_watchdog\n"
+        "from ballbot.cli.entry import start_watchdog\n"
         "start_watchdog()\n"
         "signal.signal(signal.SIGINT, lambda *a: None)\n"
         "print('ready', flush=True)\n"
@@ -274,7 +274,7 @@ def test_sighup_stops_a_run_like_ctrl_c_and_a_bad_mujoco_gl_is_a_usage_error(tmp
         if child.poll() is None:
             os.killpg(child.pid, signal.SIGKILL)
     bad = subprocess.run(
-        [sys.executable, "-c", "from ballbot.validation.entry import main; import sys; "
+        [sys.executable, "-c", "from ballbot.cli.entry import main; import sys; "
          "sys.exit(main())", "--help"],
         env={**os.environ, "MUJOCO_GL": "bogus"}, capture_output=True, text=True, timeout=60,
     )  # fmt: skip

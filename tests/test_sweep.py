@@ -19,8 +19,8 @@ from pathlib import Path
 import pytest
 from conftest import remark
 
+from ballbot.cli.app import main
 from ballbot.validation import sweep as sweep_mod
-from ballbot.validation.cli import main
 from ballbot.validation.scenarios import (
     DaskPool,
     Scenario,

@@ -8,9 +8,9 @@ import pytest
 from conftest import remark
 from rerun.chunk import RrdReader
 
+from ballbot.cli.app import main
 from ballbot.validation import report
 from ballbot.validation.checks import Twin, run_checks
-from ballbot.validation.cli import main
 from ballbot.validation.scenarios import Scenario, run_all
 
 RELEVANT = ("mapping_", "instant_ball_yaw_wdot_b", "instant_ball_yaw_F_r", "horizon_")

@@ -182,7 +182,7 @@ def test_cli_rrd_and_live_stream_to_an_in_process_server(tmp_path):
     """``ballbot simulate --connect URL`` against an in-process gRPC server bound to
     127.0.0.1; a headless client (the bundled CLI with ``--save``, no viewer) records what the
     server relays. The run arrives in one part per simulated second: streamed while it ran."""
-    from ballbot.validation.cli import main
+    from ballbot.cli.app import main
 
     port = free_port()
     host = rr.RecordingStream("test_server")
@@ -248,7 +248,7 @@ def test_cli_rrd_and_live_stream_to_an_in_process_server(tmp_path):
 
 
 def test_view_and_rrd_commands_reject_bad_files(tmp_path, capsys):
-    from ballbot.validation.cli import main
+    from ballbot.cli.app import main
 
     (tmp_path / "x.rrd").write_text("not a recording")
     for argv, message in (
@@ -269,8 +269,8 @@ def test_yaw_is_logged_continuous_across_the_live_parts(tmp_path):
     """A yawing IMD run on MuJoCo arrives in one part per simulated second, each part's ψ
     unwrapped on its own; the recording holds one continuous (unwrapped) ψ, the one in
     trajectory.npz, with no 2π jump at the part boundaries."""
+    from ballbot.cli.app import main
     from ballbot.model.trajectory import Trajectory
-    from ballbot.validation.cli import main
 
     out, rrd = tmp_path / "run", tmp_path / "run.rrd"
     args = ["simulate", "--engine", "mujoco", "--variant", "imd", "--t-setup", "2"]
@@ -322,7 +322,7 @@ def test_a_stuck_viewer_is_given_up_on_in_slices(monkeypatch):
 def test_view_without_a_display_says_how_to_serve_instead(tmp_path, capsys, monkeypatch):
     """No display (a server, CI): ``view`` stops before starting a viewer, exit 2, and names
     the browser route, bound to this machine only."""
-    from ballbot.validation.cli import main
+    from ballbot.cli.app import main
 
     out = tmp_path / "run"
     assert main(["simulate", "--duration", "1", "--quiet", "--out", str(out),
@@ -349,7 +349,7 @@ def _unused_display() -> int:
 def test_spawn_without_a_display_is_refused_before_the_run(tmp_path, capsys, monkeypatch):
     """``--spawn`` with no display took ~25 s (rr.spawn waiting for a viewer that could not
     start), printed the viewer's noise and exited 0 with nothing shown."""
-    from ballbot.validation.cli import main
+    from ballbot.cli.app import main
 
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
@@ -380,7 +380,7 @@ def test_a_display_that_answers_is_found(tmp_path, monkeypatch, capsys):
         monkeypatch.setenv("DISPLAY", f"unix:{number}.0")
         assert no_display() is None
         # a viewer that then fails anyway (here: a stand-in that exits 1) is named, one line
-        from ballbot.validation.cli import main
+        from ballbot.cli.app import main
 
         rrd = tmp_path / "run.rrd"
         assert main(["simulate", "--duration", "0.5", "--quiet", "--out", str(tmp_path / "r"),
@@ -406,7 +406,7 @@ def test_connect_to_a_server_that_is_not_rerun_is_refused_before_the_run(tmp_pat
     import http.server
     import threading
 
-    from ballbot.validation.cli import main
+    from ballbot.cli.app import main
 
     server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
     thread = threading.Thread(target=server.serve_forever, daemon=True)

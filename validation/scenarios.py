@@ -46,12 +46,11 @@ from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model.analysis import steady_metrics_for
 from ballbot.model.controllers import Gains, make_controller
 from ballbot.model.fileio import DamagedFile, NotAFileError, atomic_target, read_regular
-from ballbot.model.lifeline import exit_with_parent, start_quiet_resource_tracker
+from ballbot.model.lifeline import STOP_SIGNALS, exit_with_parent, start_quiet_resource_tracker
 from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator, starting_state
 from ballbot.model.trajectory import Trajectory
 
-from .entry import STOP_SIGNALS, no_mujoco_log_file
 from .progress import ProgressBar
 
 # 2: MuJoCo results depend on the MJCF files and MuJoCo; 3: steadiness, tilt series;
@@ -453,6 +452,8 @@ def _worker_init() -> None:
     all the same, for a user's MUJOCO_GL=glfw."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ.setdefault("MUJOCO_GL", "disable")
+    from ballbot.mjcf.plant import no_mujoco_log_file  # after MUJOCO_GL is set
+
     no_mujoco_log_file()
     exit_with_parent()
 

@@ -1,5 +1,5 @@
 """The ``ballbot`` command: ``ballbot COMMAND …``, one subcommand per module of
-:mod:`ballbot.validation.commands` (simulate, mjcf, render, accuracy, validate, sweep,
+:mod:`ballbot.cli.commands` (simulate, mjcf, render, accuracy, validate, sweep,
 bench, linearize, view, rrd).
 
 This module assembles the parser and runs the chosen command: bad input ends with
@@ -18,7 +18,10 @@ import sys
 import threading
 from pathlib import Path
 
+from ballbot.mjcf.plant import no_mujoco_log_file
+from ballbot.model.lifeline import STOP_SIGNALS, interrupt
 from ballbot.model.simulation import PACKAGE_VERSION
+from ballbot.validation.staging import OutputConflict
 
 from .commands import (
     accuracy,
@@ -33,8 +36,6 @@ from .commands import (
     view,
 )
 from .commands.common import EXIT_USAGE, UsageError, output_path, require_writable
-from .entry import STOP_SIGNALS, interrupt, no_mujoco_log_file
-from .staging import OutputConflict
 
 __all__ = ["EXIT_USAGE", "UsageError", "build_parser", "main"]
 

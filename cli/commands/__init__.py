@@ -1,8 +1,8 @@
-"""The ``ballbot`` subcommands, one module each (``ballbot.validation.cli`` assembles them).
+"""The ``ballbot`` subcommands, one module each (``ballbot.cli.app`` assembles them).
 
 Each command module has ``add_parser(subparsers)``, which registers its subcommand with its flags
 and ``func=run``, and ``run(args) -> int``, which returns the exit status or raises
-:class:`~ballbot.validation.commands.common.UsageError`.
+:class:`~ballbot.cli.commands.common.UsageError`.
 
 - ``common``: what several commands share: ``UsageError``/``EXIT_USAGE``, the number types for
   argparse, ``load_params``, the ``--jobs``/``--scheduler`` checks and pool.

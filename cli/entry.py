@@ -19,34 +19,10 @@ import sys
 import threading
 import time
 
+from ballbot.model.lifeline import STOP_SIGNALS, interrupt, stop_received
+
 #: how long after Ctrl-C or SIGTERM a stuck process is ended without its own cleanup
 HARD_EXIT_S = 5.0
-
-
-#: the stop signal received, if any: a C extension whose import a signal interrupts does not
-#: pass the KeyboardInterrupt on but fails as an ImportError ("initialization failed" from
-#: MuJoCo, "PyCapsule_Import could not import module" from numpy), so start-up failures are
-#: judged by this, not by the exception's type
-_received: list[int] = []
-
-
-def interrupt(signum, frame) -> None:
-    """The stop-signal handler of the command line: SIGTERM and SIGHUP take Ctrl-C's path
-    (workers, servers and staged files are cleaned up as for a KeyboardInterrupt)."""
-    _received.append(signum)
-    raise KeyboardInterrupt
-
-
-def no_mujoco_log_file() -> None:
-    """MuJoCo's default handler appends its warnings to MUJOCO_LOG.TXT in the current
-    directory, even on a usage error. The command line records them itself (a run's status and
-    reason) and keeps MuJoCo's console output only. Library users keep MuJoCo's defaults: this
-    is called by the command line and its pool workers, not on import."""
-    import mujoco
-
-    config = mujoco.MjLogConfig.get()
-    config.logto_file = False
-    config.set()
 
 
 def _watchdog(fd: int) -> None:
@@ -66,11 +42,6 @@ def start_watchdog() -> None:
     os.set_blocking(w, False)
     signal.set_wakeup_fd(w, warn_on_full_buffer=False)
     threading.Thread(target=_watchdog, args=(r,), name="ballbot-watchdog", daemon=True).start()
-
-
-#: the signals that stop a command as Ctrl-C does: SIGTERM (kill, a service manager) and
-#: SIGHUP (its terminal closed)
-STOP_SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 
 
 def _bad_mplbackend() -> str | None:
@@ -98,9 +69,9 @@ def _start():
         if problem := _bad_mplbackend():
             print(f"ballbot: error: {problem}", file=sys.stderr)
             return 2
-        from ballbot.validation.cli import main as run
+        from ballbot.cli.app import main as run
     except BaseException as exc:
-        if _received or isinstance(exc, KeyboardInterrupt):
+        if stop_received() or isinstance(exc, KeyboardInterrupt):
             print("ballbot: interrupted while starting; nothing was written", file=sys.stderr)
             return 130
         if isinstance(exc, RuntimeError):  # e.g. mujoco refusing MUJOCO_GL=bogus at import
