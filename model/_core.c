@@ -222,150 +222,59 @@ typedef struct {
     double q_b[4], q_r[4], R[9], d[3], v_b[3], v_r[3], w_b[3], w_r[3], Iw[9], L_b[3], L_r[3];
 } Kin;
 
-/* SpatialModel.kinematics */
-static void kinematics(const Model *m, const double *x, Kin *k) {
-    normalize4(x + 6, k->q_b);
-    normalize4(x + 19, k->q_r);
-    to_matrix(k->q_b, k->R);
-    rotate_diag(k->R, m->I, k->Iw);
-    memcpy(k->L_b, x + 10, 3 * sizeof(double));
-    memcpy(k->L_r, x + 23, 3 * sizeof(double));
-    /* ω_b = I_W⁻¹ L_b = R diag(1/I) Rᵀ L_b */
-    double t[3];
-    matTvec3(k->R, k->L_b, t);
-    for (int i = 0; i < 3; i++) t[i] /= m->I[i];
-    matvec3(k->R, t, k->w_b);
-    for (int i = 0; i < 3; i++) {
-        k->d[i] = k->R[3 * i + 2] * m->l;
-        k->v_b[i] = x[3 + i] / m->m_b;
-        k->v_r[i] = x[16 + i] / m->m_r;
-        k->w_r[i] = k->L_r[i] / m->I_r;
-    }
-}
-
 typedef struct {
     double Pdot_b[3], Ldot_b[3], wdot_b[3], Pdot_r[3], Ldot_r[3], wdot_r[3], F_b[3], F_r[3];
     double tau_rz, tau_bz, tau_b[3];
 } Sol;
 
-/* Solve the model at kinematics k. Forward dynamics when target == NULL (input tau_b in B,
- * z ignored for the IMD); inverse dynamics (thesis (4.2)–(4.5)) otherwise: the n_in input
- * torques become unknowns and L̇_b,i = target_i is imposed. Returns -1 when singular.
+/* The generated kinematics and reduced solves (tools/codegen.py, from model/equations.py). */
+#include "_generated.h"
+
+/* SpatialModel.kinematics (model/equations.py) */
+static void kinematics(const Model *m, const double *x, Kin *k) { gen_kinematics(m, x, k); }
+
+/* Solve the model at kinematics k (model/equations.py's rows, reduced by tools/codegen.py).
+ * Forward dynamics when target == NULL (input tau_b in B, z ignored for the IMD); inverse
+ * dynamics (thesis (4.2)–(4.5)) otherwise: the n_in input torques become unknowns and
+ * L̇_b,i = target_i is imposed. Returns -1 when singular or non-finite.
  *
- * Unknowns z: ω̇_b (0..2), ω̇_r (3..5), [τ_rz], [τ_bz], [τ_b,0..n_in-1]. With a_r = r_w × ω̇_r
- * (rolling), a_b = a_r − d × ω̇_b + c (joint, c = ω_b × (ω_b × d)), F_b = m_b a_b − m_b g,
- * F_r = m_r a_r + F_b − m_r g and L̇ = I ω̇ + ω × L substituted into the Euler rows (3.17) and
- * (3.39)/(3.42)/(3.49):
- *   (I_bW − m_b S_d S_d) ω̇_b + m_b S_d S_r ω̇_r − z_b τ_bz
- *        = τ_W − ω_b × L_b − m_b d × (c − g)
- *   m_b S_r S_d ω̇_b + (I_r 1 − (m_r + m_b) S_r S_r) ω̇_r − e_z τ_rz + z_b τ_bz
- *        = −τ_W − D ω_r,xy − ω_r × L_r + m_b r_w × (c − g) − m_r r_w × g
- * plus e_z · ω̇_r = 0 (ball yaw) and z_b · (ω̇_b − ω̇_r) = z_b · (ω_b × (ω_b − ω_r)) (IMD). */
+ * U's layout (model/equations.py's unknowns): Ṗ_b, L̇_b, ω̇_b, Ṗ_r, L̇_r, ω̇_r, F_b, F_r (3
+ * each), then τ_rz (ball yaw, IMD), τ_bz (IMD), τ_b (inverse, n_in). */
 static int model_solve(const Model *m, const Kin *k, const double *tau_b, const double *target,
                        Sol *s) {
-    double A[NMAX * NMAX], z[NMAX];
-    int inverse = target != NULL;
-    int n = 6;
-    int c_rz = -1, c_bz = -1, c_tau = -1;
-    if (m->ball_yaw) c_rz = n++;
-    if (m->imd) c_bz = n++;
-    if (inverse) {
-        c_tau = n;
-        n += m->n_in;
-    }
-    memset(A, 0, sizeof(double) * n * n);
-    const double r_w[3] = {0.0, 0.0, -m->r};
-    const double g_w[3] = {0.0, 0.0, -m->g};
-    double Sd[9], Sr[9], SdSd[9], SdSr[9], SrSd[9], SrSr[9];
-    skew(k->d, Sd);
-    skew(r_w, Sr);
-    matmul3(Sd, Sd, SdSd);
-    matmul3(Sd, Sr, SdSr);
-    matmul3(Sr, Sd, SrSd);
-    matmul3(Sr, Sr, SrSr);
-    double mt = m->m_r + m->m_b;
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++) {
-            A[i * n + j] = k->Iw[3 * i + j] - m->m_b * SdSd[3 * i + j];
-            A[i * n + 3 + j] = m->m_b * SdSr[3 * i + j];
-            A[(3 + i) * n + j] = m->m_b * SrSd[3 * i + j];
-            A[(3 + i) * n + 3 + j] = (i == j ? m->I_r : 0.0) - mt * SrSr[3 * i + j];
-        }
-    double c[3], cg[3], wL_b[3], wL_r[3], t3[3];
-    cross(k->w_b, k->d, t3);
-    cross(k->w_b, t3, c);
-    for (int i = 0; i < 3; i++) cg[i] = c[i] - g_w[i];
-    cross(k->w_b, k->L_b, wL_b);
-    cross(k->w_r, k->L_r, wL_r);
-    double tau_w[3] = {0.0, 0.0, 0.0};
+    double U[24 + 2 + 3];
     double tau3[3] = {0.0, 0.0, 0.0};
+    int inverse = target != NULL, rc;
     if (!inverse) {
         tau3[0] = tau_b[0];
         tau3[1] = tau_b[1];
         tau3[2] = m->imd ? 0.0 : tau_b[2];
-        matvec3(k->R, tau3, tau_w);
     }
-    double dcg[3], rcg[3], rg[3];
-    cross(k->d, cg, dcg);
-    cross(r_w, cg, rcg);
-    cross(r_w, g_w, rg);
-    const double damp[3] = {m->D * k->w_r[0], m->D * k->w_r[1], 0.0};
+    if (m->imd)
+        rc = inverse ? gen_solve_imd_inverse(m, k, target, U) : gen_solve_imd(m, k, tau3, U);
+    else if (m->ball_yaw)
+        rc = inverse ? gen_solve_ball_yaw_inverse(m, k, target, U)
+                     : gen_solve_ball_yaw(m, k, tau3, U);
+    else
+        rc = inverse ? gen_solve_free_inverse(m, k, target, U) : gen_solve_free(m, k, tau3, U);
+    if (rc != 0) return -1;
     for (int i = 0; i < 3; i++) {
-        z[i] = tau_w[i] - wL_b[i] - m->m_b * dcg[i];
-        z[3 + i] = -tau_w[i] - damp[i] - wL_r[i] + m->m_b * rcg[i] - m->m_r * rg[i];
+        s->Pdot_b[i] = U[i];
+        s->Ldot_b[i] = U[3 + i];
+        s->wdot_b[i] = U[6 + i];
+        s->Pdot_r[i] = U[9 + i];
+        s->Ldot_r[i] = U[12 + i];
+        s->wdot_r[i] = U[15 + i];
+        s->F_b[i] = U[18 + i];
+        s->F_r[i] = U[21 + i];
     }
-    int row = 6;
-    if (m->ball_yaw) {
-        A[5 * n + c_rz] = -1.0;
-        A[row * n + 5] = 1.0;
-        z[row++] = 0.0;
-    }
-    if (m->imd) {
-        double zb[3] = {k->R[2], k->R[5], k->R[8]};
-        double dw[3], t[3];
-        for (int i = 0; i < 3; i++) {
-            A[i * n + c_bz] = -zb[i];
-            A[(3 + i) * n + c_bz] = zb[i];
-            A[row * n + i] = zb[i];
-            A[row * n + 3 + i] = -zb[i];
-            dw[i] = k->w_b[i] - k->w_r[i];
-        }
-        cross(k->w_b, dw, t);
-        z[row++] = dot3(zb, t);
-    }
+    int c = 24;
+    s->tau_rz = m->ball_yaw ? U[c++] : 0.0;
+    s->tau_bz = m->imd ? U[c++] : 0.0;
     if (inverse) {
-        for (int a = 0; a < m->n_in; a++) {
-            for (int i = 0; i < 3; i++) {
-                A[i * n + c_tau + a] = -k->R[3 * i + a];
-                A[(3 + i) * n + c_tau + a] = k->R[3 * i + a];
-                A[row * n + i] = k->Iw[3 * a + i];
-            }
-            z[row++] = target[a] - wL_b[a];
-        }
-    }
-    if (lu_solve(A, z, n) != 0) return -1; /* also refuses a non-finite solution */
-    const double *wdb = z, *wdr = z + 3;
-    double a_r[3], dwd[3];
-    cross(r_w, wdr, a_r);
-    cross(k->d, wdb, dwd);
-    double Iw_wdb[3];
-    matvec3(k->Iw, wdb, Iw_wdb);
-    for (int i = 0; i < 3; i++) {
-        s->wdot_b[i] = wdb[i];
-        s->wdot_r[i] = wdr[i];
-        s->Pdot_r[i] = m->m_r * a_r[i];
-        s->Pdot_b[i] = m->m_b * (a_r[i] - dwd[i] + c[i]);
-        s->F_b[i] = s->Pdot_b[i] - m->m_b * g_w[i];
-        s->F_r[i] = s->Pdot_r[i] + s->F_b[i] - m->m_r * g_w[i];
-        s->Ldot_b[i] = Iw_wdb[i] + wL_b[i];
-        s->Ldot_r[i] = m->I_r * wdr[i] + wL_r[i];
-    }
-    s->tau_rz = m->ball_yaw ? z[c_rz] : 0.0;
-    s->tau_bz = m->imd ? z[c_bz] : 0.0;
-    if (inverse) {
-        s->tau_b[0] = z[c_tau];
-        s->tau_b[1] = z[c_tau + 1];
-        s->tau_b[2] = m->n_in == 3 ? z[c_tau + 2] : 0.0;
+        s->tau_b[0] = U[c];
+        s->tau_b[1] = U[c + 1];
+        s->tau_b[2] = m->n_in == 3 ? U[c + 2] : 0.0;
     } else {
         memcpy(s->tau_b, tau3, sizeof tau3);
     }

@@ -4,8 +4,9 @@ The Python modules (:mod:`.spatial`, :mod:`.controllers`, :mod:`.references`,
 :mod:`.simulation`, :mod:`ballbot.mjcf.plant`) are the straightforward reference implementation;
 ``_core`` computes the same things from flat float64 *spec* arrays packed here:
 
-* the model's derivative (the 6–10 unknown reduced form of M U = N), forward and inverse solves,
-  the reset projection;
+* the model's derivative (the 6–10 unknown reduced form of M U = N, generated from
+  :mod:`.equations` into ``model/_generated.h``), forward and inverse solves, the reset
+  projection;
 * the thesis controllers (pd, id25, id3d), linear state feedback (the LQR's) and the
   references (circle, line, upright);
 * a whole reset interval of the standalone closed loop, stepped as scipy's RK45 steps it;

@@ -2,7 +2,8 @@
 
 Two free rigid bodies (body B, ball R) with the state (3.13). At every evaluation the unknown
 vector U of accelerations and constraint forces is solved from the linear system M U = N
-(thesis (3.35), (3.44), (3.52)) built from
+(thesis (3.35), (3.44), (3.52)) built from these rows, declared once in :mod:`.equations`
+(the compiled path's reduced solves are generated from the same text, docs/design.md §8):
 
 =====================  ===========================================================  ===========
 rows                   equation                                                      thesis
@@ -44,6 +45,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import equations as EQ
 from . import fast, linear
 from . import quaternion as quat
 from . import state as S
@@ -55,28 +57,6 @@ if TYPE_CHECKING:
 VARIANTS = ("unconstrained", "damped", "ball_yaw", "imd")
 
 E_Z = np.array([0.0, 0.0, 1.0])
-
-# --- unknown vector U (thesis (3.34), (3.43), (3.51), (4.2), (4.3)) -----------------------------
-U_PDOT_B = slice(0, 3)
-U_LDOT_B = slice(3, 6)
-U_WDOT_B = slice(6, 9)
-U_PDOT_R = slice(9, 12)
-U_LDOT_R = slice(12, 15)
-U_WDOT_R = slice(15, 18)
-U_F_B = slice(18, 21)
-U_F_R = slice(21, 24)
-N_BASE_UNKNOWNS = 24
-
-# --- equation rows ----------------------------------------------------------------------------
-R_NEWTON_B = slice(0, 3)
-R_NEWTON_R = slice(3, 6)
-R_EULER_B = slice(6, 9)
-R_EULER_R = slice(9, 12)
-R_OMEGA_B = slice(12, 15)
-R_OMEGA_R = slice(15, 18)
-R_JOINT = slice(18, 21)
-R_ROLLING = slice(21, 24)
-
 
 class ModelError(RuntimeError):
     """The model cannot be evaluated at this state (singular system, non-finite values)."""
@@ -231,21 +211,12 @@ class SpatialModel:
         self._r_w = np.array([0.0, 0.0, -p.r])
         self._skew_rw = quat.skew(self._r_w)
         self._g_w = np.array([0.0, 0.0, -p.g])
-        # Unknown columns beyond the 24 of (3.34).
-        col = N_BASE_UNKNOWNS
-        self._col_tau_rz = None
-        self._col_tau_bz = None
-        if self.has_ball_yaw:
-            self._col_tau_rz = col
-            col += 1
-        if self.has_imd:
-            self._col_tau_bz = col
-            col += 1
-        self.n_unknowns = col
-        self._row_ball_yaw = 24 if self.has_ball_yaw else None
-        self._row_imd = 25 if self.has_imd else None
-        self._template_forward = self._template(inverse=False)
-        self._template_inverse = self._template(inverse=True)
+        #: the structure of M U = N (model/equations.py) and the parameters its rows read
+        self.structure = EQ.STRUCTURE_OF[variant]
+        self._p = {
+            "m_b": p.m_b, "m_r": p.m_r, "l": p.l, "r": p.r, "g": p.g,
+            "I_b": tuple(float(i) for i in p.I_b), "I_r": p.I_r, "damping": self.damping,
+        }  # fmt: skip
         self.implementation = implementation
         #: whether the compiled fast path evaluates this model
         self.compiled = fast.resolve(implementation)
@@ -256,73 +227,10 @@ class SpatialModel:
 
     # -- assembly --------------------------------------------------------------------------------
 
-    def _template(self, inverse: bool) -> np.ndarray:
-        """The state-independent entries of M (forward) or M' (inverse dynamics)."""
-        p = self.params
-        n = self.n_unknowns + (self.n_inputs if inverse else 0)
-        M = np.zeros((n, n))
-        eye = np.eye(3)
-        # (3.15) Ṗ_b − F_b = m_b g_w
-        M[R_NEWTON_B, U_PDOT_B] = eye
-        M[R_NEWTON_B, U_F_B] = -eye
-        # (3.16) Ṗ_r − F_r + F_b = m_r g_w
-        M[R_NEWTON_R, U_PDOT_R] = eye
-        M[R_NEWTON_R, U_F_R] = -eye
-        M[R_NEWTON_R, U_F_B] = eye
-        # (3.17) L̇_b + d_b × F_b (... state-dependent part filled per evaluation)
-        M[R_EULER_B, U_LDOT_B] = eye
-        # (3.39) L̇_r − r_w × F_r
-        M[R_EULER_R, U_LDOT_R] = eye
-        M[R_EULER_R, U_F_R] = -self._skew_rw
-        # (3.19), (3.20): I_W ω̇ − L̇ = −ω × L
-        M[R_OMEGA_B, U_LDOT_B] = -eye
-        M[R_OMEGA_R, U_LDOT_R] = -eye
-        M[R_OMEGA_R, U_WDOT_R] = p.I_r * eye  # isotropic ball: I_r,W = I_r 1
-        # (3.31) Ṗ_b/m_b − Ṗ_r/m_r + Ω_{d_b} ω̇_b = ω_b × (ω_b × d_b)
-        M[R_JOINT, U_PDOT_B] = eye / p.m_b
-        M[R_JOINT, U_PDOT_R] = -eye / p.m_r
-        # (3.33) Ṗ_r/m_r − Ω_{r_w} ω̇_r = 0
-        M[R_ROLLING, U_PDOT_R] = eye / p.m_r
-        M[R_ROLLING, U_WDOT_R] = -self._skew_rw
-        if self.has_ball_yaw:
-            # (3.41)/E4: e_z · ω̇_r = 0, compensated by τ_rz about world z in (3.42)
-            M[self._row_ball_yaw, U_WDOT_R.start + 2] = 1.0
-            M[R_EULER_R.start + 2, self._col_tau_rz] = -1.0
-        if inverse:
-            # (4.4)/(4.5): L̇_b,i = τ*_i for the actuated axes i (rows after the model's own).
-            first_row = self.n_unknowns
-            for i in range(self.n_inputs):
-                M[first_row + i, U_LDOT_B.start + i] = 1.0
-        return M
-
     def kinematics(self, x: np.ndarray) -> Kinematics:
-        """Velocities, rotation and lever arm of a state (quaternions normalised, thesis §3.3)."""
-        p = self.params
-        q_b = quat.normalize(x[S.Q_B])
-        q_r = quat.normalize(x[S.Q_R])
-        R_b = quat.to_matrix(q_b)
-        I_bw = R_b @ self._I_b @ R_b.T
-        L_b = x[S.ANG_B]
-        L_r = x[S.ANG_R]
-        w_b = np.linalg.solve(I_bw, L_b)
-        return Kinematics(
-            q_b=q_b,
-            q_r=q_r,
-            R_b=R_b,
-            d_b=R_b[:, 2] * p.l,
-            v_b=x[S.MOM_B] / p.m_b,
-            v_r=x[S.MOM_R] / p.m_r,
-            w_b=w_b,
-            w_r=L_r / p.I_r,
-            I_bw=I_bw,
-            L_b=L_b,
-            L_r=L_r,
-        )
-
-    def _input_world(self, k: Kinematics, tau_b: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-        """Validated input torque: (τ_b as a 3-vector in B, R_b τ_b in W)."""
-        tau3 = self._input_body(tau_b)
-        return tau3, k.R_b @ tau3
+        """Velocities, rotation and lever arm of a state (quaternions normalised, thesis §3.3;
+        declared in model/equations.py)."""
+        return Kinematics(**EQ.kinematics(EQ.NUMERIC, self._p, x))
 
     def _input_body(self, tau_b: npt.ArrayLike) -> np.ndarray:
         """Validated input torque τ_b as a 3-vector in B (z = 0 for the IMD)."""
@@ -337,30 +245,6 @@ class SpatialModel:
             tau3 = S.real_vector(tau_b, "input torque", 3)
         return tau3
 
-    def _fill(self, M: np.ndarray, k: Kinematics) -> np.ndarray:
-        """State-dependent entries of M and the common right-hand side (without inputs)."""
-        skew_d = quat.skew(k.d_b)
-        M[R_EULER_B, U_F_B] = skew_d
-        M[R_OMEGA_B, U_WDOT_B] = k.I_bw
-        M[R_JOINT, U_WDOT_B] = skew_d
-        N = np.zeros(M.shape[0])
-        N[R_NEWTON_B] = self.params.m_b * self._g_w
-        N[R_NEWTON_R] = self.params.m_r * self._g_w
-        N[R_EULER_R] = -self.damping * np.array([k.w_r[0], k.w_r[1], 0.0])
-        N[R_OMEGA_B] = -_cross(k.w_b, k.L_b)
-        N[R_OMEGA_R] = -_cross(k.w_r, k.L_r)
-        N[R_JOINT] = _cross(k.w_b, _cross(k.w_b, k.d_b))
-        if self.has_imd:
-            z_b = k.R_b[:, 2]
-            r = self._row_imd
-            M[r, U_WDOT_B] = z_b
-            M[r, U_WDOT_R] = -z_b
-            N[r] = z_b @ _cross(k.w_b, k.w_b - k.w_r)
-            # τ_bz about body z: +R_b e_z on the body (3.50), −R_b e_z on the ball (3.49).
-            M[R_EULER_B, self._col_tau_bz] = -z_b
-            M[R_EULER_R, self._col_tau_bz] = z_b
-        return N
-
     def _solve_linear(self, M: np.ndarray, N: np.ndarray) -> np.ndarray:
         try:
             U = np.linalg.solve(M, N)
@@ -370,18 +254,19 @@ class SpatialModel:
             raise ModelError("non-finite solution of the constraint system")
         return U
 
-    def _solution(self, U: np.ndarray, tau3: np.ndarray) -> Solution:
+    def _solution(self, system: EQ.System, U: np.ndarray, tau3: np.ndarray) -> Solution:
+        at = system.slices()
         return Solution(
-            Pdot_b=U[U_PDOT_B],
-            Ldot_b=U[U_LDOT_B],
-            wdot_b=U[U_WDOT_B],
-            Pdot_r=U[U_PDOT_R],
-            Ldot_r=U[U_LDOT_R],
-            wdot_r=U[U_WDOT_R],
-            F_b=U[U_F_B],
-            F_r=U[U_F_R],
-            tau_rz=float(U[self._col_tau_rz]) if self.has_ball_yaw else 0.0,
-            tau_bz=float(U[self._col_tau_bz]) if self.has_imd else 0.0,
+            Pdot_b=U[at["Pdot_b"]],
+            Ldot_b=U[at["Ldot_b"]],
+            wdot_b=U[at["wdot_b"]],
+            Pdot_r=U[at["Pdot_r"]],
+            Ldot_r=U[at["Ldot_r"]],
+            wdot_r=U[at["wdot_r"]],
+            F_b=U[at["F_b"]],
+            F_r=U[at["F_r"]],
+            tau_rz=float(U[at["tau_rz"]][0]) if "tau_rz" in at else 0.0,
+            tau_bz=float(U[at["tau_bz"]][0]) if "tau_bz" in at else 0.0,
             tau_b=tau3,
         )
 
@@ -391,12 +276,9 @@ class SpatialModel:
         """Solve M U = N at state ``x`` with input torque ``tau_b`` (in B; shape (2,) for IMD)."""
         x = S.check_state(x)
         k = self.kinematics(x) if k is None else k
-        tau3, tau_w = self._input_world(k, tau_b)
-        M = self._template_forward.copy()
-        N = self._fill(M, k)
-        N[R_EULER_B] += tau_w
-        N[R_EULER_R] -= tau_w
-        return self._solution(self._solve_linear(M, N), tau3)
+        tau3 = self._input_body(tau_b)
+        system = EQ.system(self._p, vars(k), self.structure, False, tau3)
+        return self._solution(system, self._solve_linear(system.M, system.N), tau3)
 
     def derivative(
         self, x: np.ndarray, tau_b: npt.ArrayLike, k: Kinematics | None = None
@@ -445,18 +327,11 @@ class SpatialModel:
         x = S.check_state(x)
         target = S.real_vector(Ldot_b_desired, f"{self.variant}: desired L̇_b", self.n_inputs)
         k = self.kinematics(x)
-        M = self._template_inverse.copy()
-        N = self._fill(M, k)
-        cols = slice(self.n_unknowns, self.n_unknowns + self.n_inputs)
-        actuated = k.R_b[:, : self.n_inputs]
-        # τ_b unknown: +R_b τ_b on the body (moved to the left: −R_b), −R_b τ_b on the ball.
-        M[R_EULER_B, cols] = -actuated
-        M[R_EULER_R, cols] = actuated
-        N[self.n_unknowns :] = target
-        U = self._solve_linear(M, N)
+        system = EQ.system(self._p, vars(k), self.structure, True, target)
+        U = self._solve_linear(system.M, system.N)
         tau3 = np.zeros(3)
-        tau3[: self.n_inputs] = U[cols]
-        return self._solution(U, tau3)
+        tau3[: self.n_inputs] = U[system.slices()["tau_b"]]
+        return self._solution(system, U, tau3)
 
     # -- constraints, energy, consistent states ------------------------------------------------
 

@@ -1,0 +1,307 @@
+"""The thesis's 3D model declared once: its kinematics and the rows of M U = N (thesis §3.2,
+§4.1.3; the table of :mod:`.spatial`'s docstring). docs/design.md §8.1.
+
+Each function here is written against an *algebra* ``a``, so that one text serves both paths:
+
+- the readable path evaluates it with numbers (:data:`NUMERIC`): the unknowns are affine forms
+  (:class:`Affine`), so evaluating the rows yields M and N themselves, which
+  :class:`~ballbot.model.spatial.SpatialModel` solves whole;
+- ``tools/codegen.py`` evaluates it with sympy symbols, eliminates the unknowns whose
+  coefficients do not depend on the state, and writes the compiled path's reduced solves and
+  kinematics (``model/_generated.h``), which ``model/_core.c`` includes. A test regenerates
+  that file and compares it with the one committed, so the two paths cannot drift.
+
+A new model term is a line here (and, where it has a new parameter, an entry of the model
+spec). The algebra offers: ``+ − * /`` and ``@`` on vectors and matrices, ``v[i]``,
+``a.vec(...)``, ``a.part(x, start, stop)``, ``a.column(A, j)``, ``a.diag(...)``,
+``a.transpose``, ``a.cross``, ``a.dot``, ``a.normalize``, ``a.rotation``.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import quaternion as quat
+
+#: the structures of M U = N: the variants unconstrained and damped share one (their damping
+#: coefficient differs), ball_yaw adds constraint 3, imd constraints 3 and 4
+STRUCTURES = ("free", "ball_yaw", "imd")
+STRUCTURE_OF = {"unconstrained": "free", "damped": "free", "ball_yaw": "ball_yaw", "imd": "imd"}
+
+#: the unknowns of U in order, with their sizes (thesis (3.34), (3.43), (3.51), (4.2), (4.3))
+BASE_UNKNOWNS = (
+    ("Pdot_b", 3), ("Ldot_b", 3), ("wdot_b", 3),
+    ("Pdot_r", 3), ("Ldot_r", 3), ("wdot_r", 3),
+    ("F_b", 3), ("F_r", 3),
+)  # fmt: skip
+
+
+#: how the compiled path reduces M U = N (tools/codegen.py): each row, in order, solved for the
+#: unknown it determines (its coefficients of it are constants) and substituted into the rest.
+#: Left are the Euler rows (3.17), (3.39) and the constraint (and imposed) rows, in ω̇_b, ω̇_r
+#: and the constraint (and input) torques. The order follows the accelerations' chain (rolling,
+#: then the joint), so no large quantities cancel: Ṗ_b is m_b times an acceleration, not
+#: F_b + m_b g.
+ELIMINATION = (
+    ("rolling", "Pdot_r"),  # Ṗ_r = m_r r_w × ω̇_r
+    ("joint", "Pdot_b"),  # Ṗ_b = m_b (Ṗ_r/m_r − d_b × ω̇_b + ω_b × (ω_b × d_b))
+    ("newton_b", "F_b"),
+    ("newton_r", "F_r"),
+    ("omega_b", "Ldot_b"),  # L̇_b = I_b,W ω̇_b + ω_b × L_b
+    ("omega_r", "Ldot_r"),
+)
+
+
+def n_inputs(structure: str) -> int:
+    """The actuated torque components (thesis §3.2.3: the IMD has two)."""
+    return 2 if structure == "imd" else 3
+
+
+def unknowns(structure: str, inverse: bool) -> tuple[tuple[str, int], ...]:
+    """The layout of U: (name, size) in order. Inverse dynamics adds the input torque."""
+    extra: list[tuple[str, int]] = []
+    if structure in ("ball_yaw", "imd"):
+        extra.append(("tau_rz", 1))  # (3.42): about world z, on the ball
+    if structure == "imd":
+        extra.append(("tau_bz", 1))  # (3.49), (3.50): about body z, between body and ball
+    if inverse:
+        extra.append(("tau_b", n_inputs(structure)))  # (4.2), (4.3)
+    return (*BASE_UNKNOWNS, *extra)
+
+
+def kinematics(a: Any, p: Any, x: Any) -> dict[str, Any]:
+    """What the rows need of a state x (3.13), all in W; quaternions normalised (thesis §3.3).
+
+    ``p``: the parameters by name (m_b, m_r, l, I_b as three principal moments, I_r)."""
+    q_b = a.normalize(a.part(x, 6, 10))
+    q_r = a.normalize(a.part(x, 19, 23))
+    R_b = a.rotation(q_b)
+    L_b = a.part(x, 10, 13)
+    L_r = a.part(x, 23, 26)
+    return {
+        "q_b": q_b,
+        "q_r": q_r,
+        "R_b": R_b,
+        "d_b": a.column(R_b, 2) * p["l"],  # ball centre -> body COM
+        "v_b": a.part(x, 3, 6) / p["m_b"],
+        "v_r": a.part(x, 16, 19) / p["m_r"],
+        # ω_b = I_b,W⁻¹ L_b with I_b,W = R_b I_b R_bᵀ
+        "w_b": R_b @ (a.diag(*(1 / i for i in p["I_b"])) @ (a.transpose(R_b) @ L_b)),
+        "w_r": L_r / p["I_r"],  # isotropic ball
+        "I_bw": R_b @ a.diag(*p["I_b"]) @ a.transpose(R_b),
+        "L_b": L_b,
+        "L_r": L_r,
+    }
+
+
+def rows(
+    a: Any, p: Any, k: Any, u: dict[str, Any], structure: str, inverse: bool, given: Any
+) -> dict[str, Any]:
+    """The rows of M U = N, each an expression that is zero (thesis (3.15)–(3.52), (4.2)–(4.5)).
+
+    ``k``: :func:`kinematics`' quantities by name (attribute or key); ``u``: the unknowns by
+    name; ``given``: the input torque τ_b in B (forward; its z is dropped for the IMD) or the
+    imposed L̇_b components (inverse dynamics, one per actuated axis)."""
+    n_in = n_inputs(structure)
+    m_b, m_r, g, I_r, D = p["m_b"], p["m_r"], p["g"], p["I_r"], p["damping"]
+    g_w = a.vec(0, 0, -g)
+    r_w = a.vec(0, 0, -p["r"])
+    e_z = a.vec(0, 0, 1)
+    R_b, d_b, w_b, w_r, L_b, L_r = k["R_b"], k["d_b"], k["w_b"], k["w_r"], k["L_b"], k["L_r"]
+    z_b = a.column(R_b, 2)
+    if inverse:  # the actuated axes' torques are unknown
+        tau = u["tau_b"]
+        tau_b = a.vec(*(tau[i] if i < n_in else 0 for i in range(3)))
+    else:
+        tau_b = a.vec(given[0], given[1], given[2] if n_in == 3 else 0)
+    tau_w = R_b @ tau_b  # +R_b τ_b on the body, −R_b τ_b on the ball (docs/design.md §2)
+    tau_rz = u["tau_rz"] if "tau_rz" in u else 0
+    tau_bz = u["tau_bz"] if "tau_bz" in u else 0
+    Pd_b, Ld_b, wd_b = u["Pdot_b"], u["Ldot_b"], u["wdot_b"]
+    Pd_r, Ld_r, wd_r = u["Pdot_r"], u["Ldot_r"], u["wdot_r"]
+    F_b, F_r = u["F_b"], u["F_r"]
+    eq = {
+        "newton_b": Pd_b - F_b - m_b * g_w,  # (3.15)
+        "newton_r": Pd_r - F_r + F_b - m_r * g_w,  # (3.16)
+        "euler_b": Ld_b + a.cross(d_b, F_b) - z_b * tau_bz - tau_w,  # (3.17), (3.50)
+        # (3.39), (3.42), (3.49); D acts on the ball's horizontal rate (erratum E3)
+        "euler_r": Ld_r - a.cross(r_w, F_r) - e_z * tau_rz + z_b * tau_bz + tau_w
+        + D * a.vec(w_r[0], w_r[1], 0),
+        "omega_b": k["I_bw"] @ wd_b - Ld_b + a.cross(w_b, L_b),  # (3.19)
+        "omega_r": I_r * wd_r - Ld_r + a.cross(w_r, L_r),  # (3.20), isotropic ball
+        "joint": Pd_b / m_b - Pd_r / m_r + a.cross(d_b, wd_b)
+        - a.cross(w_b, a.cross(w_b, d_b)),  # (3.31)
+        "rolling": Pd_r / m_r - a.cross(r_w, wd_r),  # (3.33)
+    }  # fmt: skip
+    if structure in ("ball_yaw", "imd"):
+        eq["ball_yaw"] = wd_r[2]  # (3.41), erratum E4
+    if structure == "imd":
+        eq["imd"] = a.dot(z_b, wd_b - wd_r) - a.dot(z_b, a.cross(w_b, w_b - w_r))  # (3.48)
+    if inverse:  # (4.4), (4.5): L̇_b,i = τ*_i on the actuated axes
+        for i in range(n_in):
+            eq[f"imposed_{i}"] = Ld_b[i] - given[i]
+    return eq
+
+
+# -- the numeric algebra ------------------------------------------------------------------------
+
+
+class Affine:
+    """A vector (or scalar) that is affine in the unknowns U: ``coef @ U + const``.
+
+    Evaluating :func:`rows` with the unknowns as :meth:`unknown` forms gives each row's
+    coefficients (a block of M) and constant (−N). numpy defers its operators to this class
+    (``__array_ufunc__ = None``), so ``R @ f`` and ``2.0 * f`` land here."""
+
+    __array_ufunc__ = None
+    __slots__ = ("coef", "const")
+
+    def __init__(self, coef: np.ndarray, const: np.ndarray) -> None:
+        self.coef = coef  # (m, n)
+        self.const = const  # (m,)
+
+    @classmethod
+    def unknown(cls, n: int, start: int, size: int) -> Affine:
+        coef = np.zeros((size, n))
+        coef[np.arange(size), start + np.arange(size)] = 1.0
+        return cls(coef, np.zeros(size))
+
+    def __add__(self, other: Any) -> Affine:
+        if isinstance(other, Affine):
+            return Affine(self.coef + other.coef, self.const + other.const)
+        return Affine(self.coef, self.const + other)
+
+    __radd__ = __add__
+
+    def __neg__(self) -> Affine:
+        return Affine(-self.coef, -self.const)
+
+    def __sub__(self, other: Any) -> Affine:
+        if isinstance(other, Affine):
+            return Affine(self.coef - other.coef, self.const - other.const)
+        return Affine(self.coef, self.const - other)
+
+    def __rsub__(self, other: Any) -> Affine:
+        return Affine(-self.coef, other - self.const)
+
+    def __mul__(self, other: Any) -> Affine:
+        v = np.asarray(other, dtype=float)
+        if v.ndim == 0:
+            return Affine(self.coef * v, self.const * v)
+        if self.const.shape == (1,):  # a vector times this scalar form
+            return Affine(np.outer(v, self.coef[0]), v * self.const[0])
+        raise TypeError("an affine vector times a vector")
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, other: float) -> Affine:
+        return self * (1.0 / other)
+
+    def __rmatmul__(self, A: np.ndarray) -> Affine:
+        return Affine(A @ self.coef, A @ self.const)
+
+    def __getitem__(self, i: int) -> Affine:
+        return Affine(self.coef[i : i + 1], self.const[i : i + 1])
+
+
+class _Numeric:
+    """The algebra of numbers: numpy arrays for known quantities, :class:`Affine` for unknown."""
+
+    @staticmethod
+    def vec(*items: Any) -> Any:
+        if any(isinstance(v, Affine) for v in items):
+            parts = [v if isinstance(v, Affine) else None for v in items]
+            n = next(v.coef.shape[1] for v in parts if v is not None)
+            coef = np.zeros((len(items), n))
+            const = np.zeros(len(items))
+            for i, v in enumerate(items):
+                if isinstance(v, Affine):
+                    coef[i], const[i] = v.coef[0], v.const[0]
+                else:
+                    const[i] = v
+            return Affine(coef, const)
+        return np.array(items, dtype=float)
+
+    @staticmethod
+    def part(x: np.ndarray, start: int, stop: int) -> np.ndarray:
+        return x[start:stop]
+
+    @staticmethod
+    def column(A: np.ndarray, j: int) -> np.ndarray:
+        return A[:, j]
+
+    @staticmethod
+    def diag(*items: float) -> np.ndarray:
+        return np.diag(np.array(items, dtype=float))
+
+    @staticmethod
+    def transpose(A: np.ndarray) -> np.ndarray:
+        return A.T
+
+    @staticmethod
+    def cross(u: Any, v: Any) -> Any:
+        if isinstance(v, Affine):
+            return quat.skew(u) @ v
+        if isinstance(u, Affine):
+            return -(quat.skew(v) @ u)
+        return np.array(
+            [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+        )
+
+    @staticmethod
+    def dot(u: np.ndarray, v: Any) -> Any:
+        if isinstance(v, Affine):
+            return Affine((u @ v.coef)[None, :], np.array([u @ v.const]))
+        return float(u @ v)
+
+    normalize = staticmethod(quat.normalize)
+    rotation = staticmethod(quat.to_matrix)
+
+
+NUMERIC = _Numeric()
+
+
+@dataclass(frozen=True)
+class System:
+    """M U = N at one state, and the layout of U."""
+
+    M: np.ndarray
+    N: np.ndarray
+    layout: tuple[tuple[str, int], ...]
+
+    def slices(self) -> dict[str, slice]:
+        out, start = {}, 0
+        for name, size in self.layout:
+            out[name] = slice(start, start + size)
+            start += size
+        return out
+
+
+@functools.cache
+def _unknown_forms(
+    structure: str, inverse: bool
+) -> tuple[tuple[tuple[str, int], ...], dict[str, Affine]]:
+    """The layout of U and each unknown as an :class:`Affine` form (made once: forms are never
+    changed in place)."""
+    layout = unknowns(structure, inverse)
+    n = sum(size for _, size in layout)
+    forms: dict[str, Affine] = {}
+    start = 0
+    for name, size in layout:
+        form = Affine.unknown(n, start, size)
+        forms[name] = form[0] if size == 1 else form
+        start += size
+    return layout, forms
+
+
+def system(p: Any, k: Any, structure: str, inverse: bool, given: Any) -> System:
+    """:func:`rows` evaluated numerically: M and N (the readable path's M U = N)."""
+    layout, u = _unknown_forms(structure, inverse)
+    parts = list(rows(NUMERIC, p, k, u, structure, inverse, given).values())
+    M = np.vstack([r.coef for r in parts])
+    N = -np.concatenate([r.const for r in parts])
+    return System(M, N, layout)

@@ -1,0 +1,86 @@
+"""One source for the model's equations (docs/design.md §8.1): model/equations.py is evaluated
+with numbers by the readable path and with sympy symbols by tools/codegen.py, whose output
+(model/_generated.h) the compiled path includes.
+
+The paths cannot drift: the committed C is regenerated here and compared byte for byte, so an
+edit of the declaration that is not regenerated (or an edit of the generated file) fails. The
+two algebras are checked against each other, and tests/test_fast.py still holds the compiled
+path to round-off of the Python one."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
+
+import codegen
+
+from ballbot.model import BallbotParams, SpatialModel
+from ballbot.model import equations as EQ
+
+
+def test_the_committed_c_is_what_the_declaration_gives():
+    """If this fails: run `.venv/bin/python tools/codegen.py` and reinstall (pip install -e .)."""
+    assert codegen.TARGET.read_text() == codegen.generate()
+
+
+def test_a_new_term_in_the_declaration_reaches_the_generated_c(monkeypatch):
+    """The check above has teeth: one extra term in one row changes the generated solve."""
+    before = codegen.solve_function("free", False)
+    rows = EQ.rows
+
+    def with_a_term(a, p, k, u, structure, inverse, given):
+        eq = rows(a, p, k, u, structure, inverse, given)
+        eq["euler_b"] = eq["euler_b"] + 0.01 * u["wdot_b"]  # a small rotor inertia, say
+        return eq
+
+    monkeypatch.setattr(EQ, "rows", with_a_term)
+    assert codegen.solve_function("free", False) != before
+
+
+@pytest.mark.parametrize("structure", EQ.STRUCTURES)
+@pytest.mark.parametrize("inverse", [False, True], ids=["forward", "inverse"])
+def test_the_numeric_algebra_assembles_what_the_symbolic_one_does(structure, inverse):
+    """M and N from the affine forms (the readable path) equal the Jacobian and the constant of
+    the same rows evaluated by sympy at the same state: two independent readings of one text."""
+    variant = {"free": "damped", "ball_yaw": "ball_yaw", "imd": "imd"}[structure]
+    model = SpatialModel(BallbotParams.thesis(), variant, "python")
+    rng = np.random.default_rng(7)
+    q = rng.normal(size=4)
+    x = model.consistent_state(q / np.linalg.norm(q), rng.normal(size=3), rng.normal(size=3))
+    kin = vars(model.kinematics(x))
+    given = rng.normal(size=3) * 10
+    numeric = EQ.system(model._p, kin, structure, inverse, given)
+
+    layout = EQ.unknowns(structure, inverse)
+    u, order = {}, []
+    for name, size in layout:
+        syms = sp.symbols(f"{name}_0:{size}")
+        u[name] = syms[0] if size == 1 else sp.Matrix(syms)
+        order += syms
+    k = {name: sp.Matrix(value) for name, value in kin.items()}
+    rows = EQ.rows(codegen.Symbolic(), model._p, k, u, structure, inverse, list(given))
+    flat = sp.Matrix([e for v in rows.values() for e in codegen._flat(v)])
+    M = np.array(flat.jacobian(order), dtype=float)
+    N = -np.array(flat.subs({s: 0 for s in order}), dtype=float).ravel()
+    assert numeric.M.shape == M.shape
+    np.testing.assert_allclose(numeric.M, M, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(numeric.N, N, rtol=1e-12, atol=1e-12)
+
+
+def test_the_symbolic_kinematics_are_the_numeric_ones():
+    model = SpatialModel(BallbotParams.thesis(), "ball_yaw", "python")
+    rng = np.random.default_rng(3)
+    x = model.consistent_state(w_b=rng.normal(size=3), w_r=rng.normal(size=3))
+    x[6:10] *= 1.3  # the kinematics normalise the quaternions
+    numeric = EQ.kinematics(EQ.NUMERIC, model._p, x)
+    symbolic = EQ.kinematics(codegen.Symbolic(), model._p, [sp.Float(v, 30) for v in x])
+    for name, value in numeric.items():
+        np.testing.assert_allclose(
+            value, np.array(symbolic[name], dtype=float).reshape(np.shape(value)), atol=1e-13
+        )

@@ -1,0 +1,295 @@
+"""Generate the compiled path's model functions from the one declaration, model/equations.py
+(docs/design.md §8.1).
+
+    .venv/bin/python tools/codegen.py            # write model/_generated.h
+    .venv/bin/python tools/codegen.py --check    # exit 1 if the committed file is not what
+                                                 # the declaration gives (tests/test_codegen.py)
+
+The declaration is evaluated with sympy symbols (:class:`Symbolic`, the algebra of
+model/equations.py). For each structure (free, ball_yaw, imd), forward and inverse:
+
+1. the unknowns whose coefficients do not depend on the state (momenta, forces, L̇) are
+   eliminated as the declaration's ``ELIMINATION`` says: each row solved for its unknown, in
+   order, and substituted into the rest;
+2. what is left is A(x) z = b(x) in the angular accelerations and the constraint (and, in
+   inverse dynamics, the input) torques: 6–10 unknowns instead of M U = N's 24–29;
+3. C is written for the entries of A and b (common subexpressions shared, sympy's ``cse``), a
+   Gaussian elimination with partial pivoting, and the back-substitution of every unknown of
+   U, in model/equations.py's layout.
+
+The kinematics (:func:`ballbot.model.equations.kinematics`) are generated the same way, into
+``_core.c``'s ``Kin``. The output depends only on the declaration, this file and sympy's
+version (pinned in pyproject.toml's dev extra): it is committed, and regenerated to check.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import sympy as sp
+
+from ballbot.model import equations as EQ
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGET = ROOT / "model" / "_generated.h"
+
+# The C names of what the generated functions read: the model (_core.c's Model), the
+# kinematics (its Kin, row-major 3 × 3 matrices) and the given torques or targets.
+PARAMS = {
+    "m_b": sp.Symbol("m->m_b"),
+    "m_r": sp.Symbol("m->m_r"),
+    "l": sp.Symbol("m->l"),
+    "r": sp.Symbol("m->r"),
+    "g": sp.Symbol("m->g"),
+    "I_b": tuple(sp.Symbol(f"m->I[{i}]") for i in range(3)),
+    "I_r": sp.Symbol("m->I_r"),
+    "damping": sp.Symbol("m->D"),
+}
+KIN_FIELDS = {  # model/equations.py's name -> (the field of Kin, its size)
+    "q_b": ("q_b", 4),
+    "q_r": ("q_r", 4),
+    "R_b": ("R", 9),
+    "d_b": ("d", 3),
+    "v_b": ("v_b", 3),
+    "v_r": ("v_r", 3),
+    "w_b": ("w_b", 3),
+    "w_r": ("w_r", 3),
+    "I_bw": ("Iw", 9),
+    "L_b": ("L_b", 3),
+    "L_r": ("L_r", 3),
+}
+#: the unknowns kept in the reduced system; the others are eliminated
+KEPT = ("wdot_b", "wdot_r", "tau_rz", "tau_bz", "tau_b")
+
+
+class Symbolic:
+    """model/equations.py's algebra over sympy: 3-vectors are 3 × 1 matrices."""
+
+    @staticmethod
+    def vec(*items):
+        return sp.Matrix(items)
+
+    @staticmethod
+    def part(x, start, stop):
+        return sp.Matrix(x[start:stop])
+
+    @staticmethod
+    def column(A, j):
+        return A[:, j]
+
+    @staticmethod
+    def diag(*items):
+        return sp.diag(*items)
+
+    @staticmethod
+    def transpose(A):
+        return A.T
+
+    @staticmethod
+    def cross(u, v):
+        return u.cross(v)
+
+    @staticmethod
+    def dot(u, v):
+        return u.dot(v)
+
+    @staticmethod
+    def normalize(q):
+        return q / sp.sqrt(sum(v**2 for v in q))
+
+    @staticmethod
+    def rotation(q):  # model/quaternion.py's to_matrix, scalar first
+        w, x, y, z = q
+        return sp.Matrix(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+
+
+A = Symbolic()
+
+
+def _kin_symbols() -> dict[str, sp.Matrix]:
+    """The kinematics as the C fields that hold them."""
+    out = {}
+    for name, (field, size) in KIN_FIELDS.items():
+        cells = [sp.Symbol(f"k->{field}[{i}]") for i in range(size)]
+        out[name] = sp.Matrix(3, 3, cells) if size == 9 else sp.Matrix(cells)
+    return out
+
+
+def _flat(value) -> list:
+    return list(value) if isinstance(value, sp.MatrixBase) else [value]
+
+
+def derive(structure: str, inverse: bool):
+    """(A, b, kept symbols, U's expressions in them) of one structure's reduced system."""
+    layout = EQ.unknowns(structure, inverse)
+    u, order = {}, []
+    for name, size in layout:
+        syms = [sp.Symbol(f"u_{name}_{i}") for i in range(size)]
+        u[name] = syms[0] if size == 1 else sp.Matrix(syms)
+        order += syms
+    given = [sp.Symbol(f"in[{i}]") for i in range(3)]
+    k = _kin_symbols()
+    named = EQ.rows(A, PARAMS, k, u, structure, inverse, given)
+    state = {s for m in k.values() for s in m} | set(given)
+    back: dict[sp.Symbol, sp.Expr] = {}
+    for row_name, unknown in EQ.ELIMINATION:  # each row solved for its unknown, in order
+        row = sp.Matrix(_flat(named.pop(row_name))).subs(back)
+        target = sp.Matrix(_flat(u[unknown]))
+        C = row.jacobian(target)
+        assert not (C.free_symbols & state), f"{row_name}: its {unknown} depends on the state"
+        rest = row - C * target
+        assert not (rest.free_symbols & set(target)), f"{row_name} is not linear in {unknown}"
+        solved = C.LUsolve(-rest)
+        back.update({t: v for t, v in zip(target, solved, strict=True)})
+        back = {t: v.subs(back) for t, v in back.items()}
+    kept = [s for name, _ in layout if name in KEPT for s in _flat(u[name])]
+    assert set(kept) | set(back) == set(order), (structure, inverse)
+    # not expanded: the rows keep their structure (expanding them into sums of monomials costs
+    # accuracy where the terms cancel)
+    reduced = sp.Matrix([e for v in named.values() for e in _flat(v)]).subs(back)
+    assert reduced.rows == len(kept), (structure, inverse, reduced.rows, len(kept))
+    Am = reduced.jacobian(kept)  # the rows are linear in the kept unknowns
+    bm = -reduced.subs({s: 0 for s in kept})
+    U = [back.get(s, s) for s in order]
+    return Am, bm, kept, U
+
+
+def _c(expr) -> str:
+    return sp.ccode(expr)
+
+
+def _assignments(exprs, prefix):
+    """cse of ``exprs``: C declarations of the shared subexpressions, and the reduced ones."""
+    repl, reduced = sp.cse(list(exprs), symbols=sp.numbered_symbols(prefix), optimizations="basic")
+    return [f"    const double {s} = {_c(e)};" for s, e in repl], reduced
+
+
+def solve_function(structure: str, inverse: bool) -> str:
+    Am, bm, kept, U = derive(structure, inverse)
+    n = len(kept)
+    name = f"gen_solve_{structure}{'_inverse' if inverse else ''}"
+    what = "inverse dynamics: the targets of L̇_b" if inverse else "forward: τ_b in B"
+    lines = [
+        f"/* {structure}, {what}; U in model/equations.py's layout ({len(U)} entries) */",
+        f"static int {name}(const Model *m, const Kin *k, const double *in, double *U) {{",
+    ]
+    decl, reduced = _assignments([*Am, *bm], "a")
+    lines += decl
+    lines.append(f"    double A[{n * n}], z[{n}];")
+    lines += [f"    A[{i}] = {_c(e)};" for i, e in enumerate(reduced[: n * n])]
+    lines += [f"    z[{i}] = {_c(e)};" for i, e in enumerate(reduced[n * n :])]
+    lines.append(f"    if (gen_gauss(A, z, {n}) != 0) return -1;")
+    subs = {s: sp.Symbol(f"z[{i}]") for i, s in enumerate(kept)}
+    decl, reduced = _assignments([e.subs(subs) for e in U], "s")
+    lines += decl
+    lines += [f"    U[{i}] = {_c(e)};" for i, e in enumerate(reduced)]
+    lines.append("    return 0;\n}")
+    return "\n".join(lines)
+
+
+def kinematics_function() -> str:
+    x = [sp.Symbol(f"x[{i}]") for i in range(26)]
+    kin = EQ.kinematics(A, PARAMS, x)
+    exprs, targets = [], []
+    for name, (field, size) in KIN_FIELDS.items():
+        value = kin[name]
+        cells = [value[i, j] for i in range(3) for j in range(3)] if size == 9 else list(value)
+        exprs += cells
+        targets += [f"k->{field}[{i}]" for i in range(size)]
+    decl, reduced = _assignments(exprs, "t")
+    lines = [
+        "/* model/equations.py's kinematics of a state x (26) */",
+        "static void gen_kinematics(const Model *m, const double *x, Kin *k) {",
+        *decl,
+        *[f"    {t} = {_c(e)};" for t, e in zip(targets, reduced, strict=True)],
+        "}",
+    ]
+    return "\n".join(lines)
+
+
+HEAD = f"""\
+/* GENERATED by tools/codegen.py from model/equations.py (sympy {sp.__version__}): do not edit.
+ * Regenerate with `.venv/bin/python tools/codegen.py`; tests/test_codegen.py checks that this
+ * file is what the declaration gives. Included by model/_core.c after Model and Kin. */
+
+/* Solve A z = b (n × n, row-major) in place by Gaussian elimination with partial pivoting;
+ * z holds the solution. -1 when singular or non-finite. */
+static int gen_gauss(double *A, double *z, int n) {{
+    for (int c = 0; c < n; c++) {{
+        int p = c;
+        double best = fabs(A[c * n + c]);
+        for (int i = c + 1; i < n; i++)
+            if (fabs(A[i * n + c]) > best) {{
+                best = fabs(A[i * n + c]);
+                p = i;
+            }}
+        if (!(best > 0.0) || !isfinite(best)) return -1;
+        if (p != c) {{
+            for (int j = 0; j < n; j++) {{
+                double t = A[c * n + j];
+                A[c * n + j] = A[p * n + j];
+                A[p * n + j] = t;
+            }}
+            double t = z[c];
+            z[c] = z[p];
+            z[p] = t;
+        }}
+        for (int i = c + 1; i < n; i++) {{
+            double f = A[i * n + c] / A[c * n + c];
+            if (f == 0.0) continue;
+            for (int j = c + 1; j < n; j++) A[i * n + j] -= f * A[c * n + j];
+            z[i] -= f * z[c];
+        }}
+    }}
+    for (int i = n - 1; i >= 0; i--) {{
+        double s = z[i];
+        for (int j = i + 1; j < n; j++) s -= A[i * n + j] * z[j];
+        z[i] = s / A[i * n + i];
+        if (!isfinite(z[i])) return -1;
+    }}
+    return 0;
+}}
+"""
+
+
+def generate() -> str:
+    parts = [HEAD, kinematics_function()]
+    for structure in EQ.STRUCTURES:
+        for inverse in (False, True):
+            parts.append(solve_function(structure, inverse))
+    return "\n\n".join(parts) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--check", action="store_true", help="compare with the committed file")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    source = generate()
+    took = time.perf_counter() - t0
+    if args.check:
+        current = TARGET.read_text() if TARGET.exists() else ""
+        if current != source:
+            print(f"{TARGET.relative_to(ROOT)} is not what model/equations.py gives; run "
+                  "tools/codegen.py and rebuild (pip install -e .)", file=sys.stderr)
+            return 1
+        print(f"{TARGET.relative_to(ROOT)} is up to date ({took:.1f} s)")
+        return 0
+    tmp = TARGET.with_suffix(".h.tmp")
+    tmp.write_text(source)
+    tmp.replace(TARGET)
+    print(f"wrote {TARGET.relative_to(ROOT)}: {len(source.splitlines())} lines in {took:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
