@@ -412,39 +412,19 @@ static int consistent_state(const Model *m, const double *q_b_in, const double *
     return model_project(m, x, x);
 }
 
+/* SpatialModel.energy (model/equations.py) */
 static double model_energy(const Model *m, const double *x, const Kin *k) {
-    double kinetic = 0.5 * (m->m_b * dot3(k->v_b, k->v_b) + dot3(k->w_b, k->L_b) +
-                            m->m_r * dot3(k->v_r, k->v_r) + dot3(k->w_r, k->L_r));
-    return kinetic + m->g * (m->m_b * x[2] + m->m_r * x[15]);
+    return gen_energy(m, x, k);
 }
 
-/* SpatialModel.residuals, in RESIDUAL_NAMES order */
+/* SpatialModel.residuals, in RESIDUAL_NAMES order (model/equations.py) */
 static void model_residuals(const Model *m, const double *x, const Kin *k, double *out) {
-    double jp = 0.0, jv = 0.0, ro = 0.0, t[3], wr[3];
-    const double r_w[3] = {0.0, 0.0, -m->r};
-    cross(k->w_b, k->d, t);
-    cross(r_w, k->w_r, wr);
-    for (int i = 0; i < 3; i++) {
-        jp = fmax(jp, fabs(x[i] - x[13 + i] - k->d[i]));
-        jv = fmax(jv, fabs(k->v_b[i] - k->v_r[i] - t[i]));
-        ro = fmax(ro, fabs(k->v_r[i] - wr[i]));
-    }
-    out[0] = jp;
-    out[1] = fabs(x[15] - m->r);
-    out[2] = jv;
-    out[3] = ro;
-    out[4] = m->ball_yaw ? fabs(k->w_r[2]) : 0.0;
-    if (m->imd) {
-        double dw[3] = {k->w_b[0] - k->w_r[0], k->w_b[1] - k->w_r[1], k->w_b[2] - k->w_r[2]};
-        double zb[3] = {k->R[2], k->R[5], k->R[8]};
-        out[5] = fabs(dot3(zb, dw));
-    } else {
-        out[5] = 0.0;
-    }
-    const double *qb = x + 6, *qr = x + 19;
-    double nb = sqrt(qb[0] * qb[0] + qb[1] * qb[1] + qb[2] * qb[2] + qb[3] * qb[3]);
-    double nr = sqrt(qr[0] * qr[0] + qr[1] * qr[1] + qr[2] * qr[2] + qr[3] * qr[3]);
-    out[6] = fmax(fabs(nb - 1.0), fabs(nr - 1.0));
+    if (m->imd)
+        gen_residuals_imd(m, x, k, out);
+    else if (m->ball_yaw)
+        gen_residuals_ball_yaw(m, x, k, out);
+    else
+        gen_residuals_free(m, x, k, out);
 }
 
 /* ---------------------------------------------------------------------------------------- */

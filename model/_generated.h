@@ -140,6 +140,22 @@ static void gen_kinematics(const Model *m, const double *x, Kin *k) {
     k->L_r[2] = x[25];
 }
 
+/* model/equations.py's energy of a state x at its kinematics k (J) */
+static double gen_energy(const Model *m, const double *x, const Kin *k) {
+    return (1.0/2.0)*k->L_b[0]*k->w_b[0] + (1.0/2.0)*k->L_b[1]*k->w_b[1] + (1.0/2.0)*k->L_b[2]*k->w_b[2] + (1.0/2.0)*k->L_r[0]*k->w_r[0] + (1.0/2.0)*k->L_r[1]*k->w_r[1] + (1.0/2.0)*k->L_r[2]*k->w_r[2] + m->g*(m->m_b*x[2] + m->m_r*x[15]) + (1.0/2.0)*m->m_b*(pow(k->v_b[0], 2) + pow(k->v_b[1], 2) + pow(k->v_b[2], 2)) + (1.0/2.0)*m->m_r*(pow(k->v_r[0], 2) + pow(k->v_r[1], 2) + pow(k->v_r[2], 2));
+}
+
+/* free: model/equations.py's residuals, the largest |component| of each, in RESIDUALS order */
+static void gen_residuals_free(const Model *m, const double *x, const Kin *k, double *out) {
+    out[0] = fmax(fmax(fabs(-k->d[0] + x[0] - x[13]), fabs(-k->d[1] - x[14] + x[1])), fabs(-k->d[2] - x[15] + x[2]));
+    out[1] = fabs(-m->r + x[15]);
+    out[2] = fmax(fmax(fabs(k->d[1]*k->w_b[2] - k->d[2]*k->w_b[1] + k->v_b[0] - k->v_r[0]), fabs(-k->d[0]*k->w_b[2] + k->d[2]*k->w_b[0] + k->v_b[1] - k->v_r[1])), fabs(k->d[0]*k->w_b[1] - k->d[1]*k->w_b[0] + k->v_b[2] - k->v_r[2]));
+    out[3] = fmax(fmax(fabs(k->v_r[0] - k->w_r[1]*m->r), fabs(k->v_r[1] + k->w_r[0]*m->r)), fabs(k->v_r[2]));
+    out[4] = fabs(0);
+    out[5] = fabs(0);
+    out[6] = fmax(fabs(sqrt(pow(x[6], 2) + pow(x[7], 2) + pow(x[8], 2) + pow(x[9], 2)) - 1), fabs(sqrt(pow(x[19], 2) + pow(x[20], 2) + pow(x[21], 2) + pow(x[22], 2)) - 1));
+}
+
 /* free, forward: τ_b in B; U in model/equations.py's layout (24 entries) */
 static int gen_solve_free(const Model *m, const Kin *k, const double *in, double *U) {
     const double a0 = pow(k->d[1], 2)*m->m_b;
@@ -403,6 +419,17 @@ static int gen_solve_free_inverse(const Model *m, const Kin *k, const double *in
     U[25] = z[7];
     U[26] = z[8];
     return 0;
+}
+
+/* ball_yaw: model/equations.py's residuals, the largest |component| of each, in RESIDUALS order */
+static void gen_residuals_ball_yaw(const Model *m, const double *x, const Kin *k, double *out) {
+    out[0] = fmax(fmax(fabs(-k->d[0] + x[0] - x[13]), fabs(-k->d[1] - x[14] + x[1])), fabs(-k->d[2] - x[15] + x[2]));
+    out[1] = fabs(-m->r + x[15]);
+    out[2] = fmax(fmax(fabs(k->d[1]*k->w_b[2] - k->d[2]*k->w_b[1] + k->v_b[0] - k->v_r[0]), fabs(-k->d[0]*k->w_b[2] + k->d[2]*k->w_b[0] + k->v_b[1] - k->v_r[1])), fabs(k->d[0]*k->w_b[1] - k->d[1]*k->w_b[0] + k->v_b[2] - k->v_r[2]));
+    out[3] = fmax(fmax(fabs(k->v_r[0] - k->w_r[1]*m->r), fabs(k->v_r[1] + k->w_r[0]*m->r)), fabs(k->v_r[2]));
+    out[4] = fabs(k->w_r[2]);
+    out[5] = fabs(0);
+    out[6] = fmax(fabs(sqrt(pow(x[6], 2) + pow(x[7], 2) + pow(x[8], 2) + pow(x[9], 2)) - 1), fabs(sqrt(pow(x[19], 2) + pow(x[20], 2) + pow(x[21], 2) + pow(x[22], 2)) - 1));
 }
 
 /* ball_yaw, forward: τ_b in B; U in model/equations.py's layout (25 entries) */
@@ -704,6 +731,17 @@ static int gen_solve_ball_yaw_inverse(const Model *m, const Kin *k, const double
     U[26] = z[8];
     U[27] = z[9];
     return 0;
+}
+
+/* imd: model/equations.py's residuals, the largest |component| of each, in RESIDUALS order */
+static void gen_residuals_imd(const Model *m, const double *x, const Kin *k, double *out) {
+    out[0] = fmax(fmax(fabs(-k->d[0] + x[0] - x[13]), fabs(-k->d[1] - x[14] + x[1])), fabs(-k->d[2] - x[15] + x[2]));
+    out[1] = fabs(-m->r + x[15]);
+    out[2] = fmax(fmax(fabs(k->d[1]*k->w_b[2] - k->d[2]*k->w_b[1] + k->v_b[0] - k->v_r[0]), fabs(-k->d[0]*k->w_b[2] + k->d[2]*k->w_b[0] + k->v_b[1] - k->v_r[1])), fabs(k->d[0]*k->w_b[1] - k->d[1]*k->w_b[0] + k->v_b[2] - k->v_r[2]));
+    out[3] = fmax(fmax(fabs(k->v_r[0] - k->w_r[1]*m->r), fabs(k->v_r[1] + k->w_r[0]*m->r)), fabs(k->v_r[2]));
+    out[4] = fabs(k->w_r[2]);
+    out[5] = fabs(k->R[2]*(k->w_b[0] - k->w_r[0]) + k->R[5]*(k->w_b[1] - k->w_r[1]) + k->R[8]*(k->w_b[2] - k->w_r[2]));
+    out[6] = fmax(fabs(sqrt(pow(x[6], 2) + pow(x[7], 2) + pow(x[8], 2) + pow(x[9], 2)) - 1), fabs(sqrt(pow(x[19], 2) + pow(x[20], 2) + pow(x[21], 2) + pow(x[22], 2)) - 1));
 }
 
 /* imd, forward: τ_b in B; U in model/equations.py's layout (26 entries) */

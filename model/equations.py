@@ -14,7 +14,7 @@ Each function here is written against an *algebra* ``a``, so that one text serve
 A new model term is a line here (and, where it has a new parameter, an entry of the model
 spec). The algebra offers: ``+ − * /`` and ``@`` on vectors and matrices, ``v[i]``,
 ``a.vec(...)``, ``a.part(x, start, stop)``, ``a.column(A, j)``, ``a.diag(...)``,
-``a.transpose``, ``a.cross``, ``a.dot``, ``a.normalize``, ``a.rotation``.
+``a.transpose``, ``a.cross``, ``a.dot``, ``a.norm``, ``a.normalize``, ``a.rotation``.
 """
 
 from __future__ import annotations
@@ -147,6 +147,49 @@ def rows(
     return eq
 
 
+def kinetic_energy(a: Any, p: Any, k: Any) -> Any:
+    """½ (m_b |v_b|² + ω_b · L_b + m_r |v_r|² + ω_r · L_r) (J)."""
+    return (
+        p["m_b"] * a.dot(k["v_b"], k["v_b"])
+        + a.dot(k["w_b"], k["L_b"])
+        + p["m_r"] * a.dot(k["v_r"], k["v_r"])
+        + a.dot(k["w_r"], k["L_r"])
+    ) / 2
+
+
+def potential_energy(a: Any, p: Any, x: Any) -> Any:
+    """Gravitational energy (J), zero with both centres of mass at the ground's height."""
+    return p["g"] * (p["m_b"] * x[2] + p["m_r"] * x[15])
+
+
+def energy(a: Any, p: Any, k: Any, x: Any) -> Any:
+    """Total mechanical energy (J)."""
+    return kinetic_energy(a, p, k) + potential_energy(a, p, x)
+
+
+#: the constraint residuals, in the order of spatial.RESIDUAL_NAMES; each is reported as the
+#: largest absolute value of its components
+RESIDUALS = ("joint_position", "ground_height", "joint_velocity", "rolling", "ball_yaw_rate",
+             "imd_rate", "quaternion_norm")  # fmt: skip
+
+
+def residuals(a: Any, p: Any, k: Any, x: Any, structure: str) -> dict[str, Any]:
+    """What each constraint leaves of a state (zero on the constraint manifold): the joint
+    (3.21) and its rate, the ground contact and rolling (3.32), the ball's yaw rate (3.41), the
+    IMD's relative yaw rate (3.45), and the quaternions' norms."""
+    r_w = a.vec(0, 0, -p["r"])
+    z_b = a.column(k["R_b"], 2)
+    return {
+        "joint_position": a.part(x, 0, 3) - a.part(x, 13, 16) - k["d_b"],
+        "ground_height": x[15] - p["r"],
+        "joint_velocity": k["v_b"] - k["v_r"] - a.cross(k["w_b"], k["d_b"]),
+        "rolling": k["v_r"] - a.cross(r_w, k["w_r"]),
+        "ball_yaw_rate": k["w_r"][2] if structure in ("ball_yaw", "imd") else 0,
+        "imd_rate": a.dot(z_b, k["w_b"] - k["w_r"]) if structure == "imd" else 0,
+        "quaternion_norm": a.vec(a.norm(a.part(x, 6, 10)) - 1, a.norm(a.part(x, 19, 23)) - 1),
+    }
+
+
 # -- the numeric algebra ------------------------------------------------------------------------
 
 
@@ -257,6 +300,10 @@ class _Numeric:
         if isinstance(v, Affine):
             return Affine((u @ v.coef)[None, :], np.array([u @ v.const]))
         return float(u @ v)
+
+    @staticmethod
+    def norm(v: np.ndarray) -> float:
+        return float(np.sqrt(v @ v))
 
     normalize = staticmethod(quat.normalize)
     rotation = staticmethod(quat.to_matrix)

@@ -351,43 +351,23 @@ class SpatialModel:
         return np.vstack(rows)
 
     def residuals(self, x: np.ndarray, k: Kinematics | None = None) -> Residuals:
-        """Constraint residuals of a state; see :class:`Residuals`."""
+        """Constraint residuals of a state (model/equations.py); see :class:`Residuals`."""
         x = S.check_state(x)
         k = self.kinematics(x) if k is None else k
-        joint_pos = x[S.P_B] - x[S.P_R] - k.d_b
-        joint_vel = k.v_b - k.v_r - _cross(k.w_b, k.d_b)
-        rolling = k.v_r - _cross(self._r_w, k.w_r)
-        z_b = k.R_b[:, 2]
-        return Residuals(
-            joint_position=float(np.max(np.abs(joint_pos))),
-            ground_height=abs(float(x[S.P_R][2] - self.params.r)),
-            joint_velocity=float(np.max(np.abs(joint_vel))),
-            rolling=float(np.max(np.abs(rolling))),
-            ball_yaw_rate=abs(float(k.w_r[2])) if self.has_ball_yaw else 0.0,
-            imd_rate=abs(float(z_b @ (k.w_b - k.w_r))) if self.has_imd else 0.0,
-            quaternion_norm=max(
-                abs(float(np.linalg.norm(x[S.Q_B])) - 1.0),
-                abs(float(np.linalg.norm(x[S.Q_R])) - 1.0),
-            ),
-        )
+        left = EQ.residuals(EQ.NUMERIC, self._p, vars(k), x, self.structure)
+        return Residuals(**{name: float(np.max(np.abs(v))) for name, v in left.items()})
 
     def energy(self, x: np.ndarray, k: Kinematics | None = None) -> float:
-        """Total mechanical energy (J): kinetic + gravitational, potential zero at the ground."""
+        """Total mechanical energy (J): kinetic + gravitational, potential zero at the ground
+        (model/equations.py)."""
         x = S.check_state(x)
         k = self.kinematics(x) if k is None else k
-        p = self.params
-        kinetic = 0.5 * (
-            p.m_b * (k.v_b @ k.v_b) + k.w_b @ k.L_b + p.m_r * (k.v_r @ k.v_r) + k.w_r @ k.L_r
-        )
-        potential = p.g * (p.m_b * x[S.P_B][2] + p.m_r * x[S.P_R][2])
-        return float(kinetic + potential)
+        return float(EQ.energy(EQ.NUMERIC, self._p, vars(k), x))
 
     def kinetic_energy(self, x: np.ndarray) -> float:
-        """Kinetic energy (J) of a state."""
+        """Kinetic energy (J) of a state (model/equations.py)."""
         x = S.check_state(x)
-        p = self.params
-        kinetic: float = self.energy(x) - p.g * (p.m_b * x[S.P_B][2] + p.m_r * x[S.P_R][2])
-        return kinetic
+        return float(EQ.kinetic_energy(EQ.NUMERIC, self._p, vars(self.kinematics(x))))
 
     def project(self, x: np.ndarray) -> np.ndarray:
         """The closest constraint-satisfying state (thesis §3.3 reset), in the kinetic-energy metric.

@@ -84,3 +84,9 @@ def test_the_symbolic_kinematics_are_the_numeric_ones():
         np.testing.assert_allclose(
             value, np.array(symbolic[name], dtype=float).reshape(np.shape(value)), atol=1e-13
         )
+
+
+def test_the_residuals_are_declared_in_the_order_the_records_use():
+    from ballbot.model.spatial import RESIDUAL_NAMES
+
+    assert EQ.RESIDUALS == RESIDUAL_NAMES
