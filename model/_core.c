@@ -311,51 +311,28 @@ static int model_project(const Model *m, const double *x_in, double *x) {
         x[13 + i] = p_r[i];
         x[i] = p_r[i] + k.d[i];
     }
-    /* v = [v_b, ω_b, v_r, ω_r]; J rows: joint (3), rolling (3), [ball yaw], [IMD] */
+    /* v = [v_b, ω_b, v_r, ω_r]; J: the velocity constraints (model/equations.py) */
     double v[12];
     memcpy(v, k.v_b, 3 * sizeof(double));
     memcpy(v + 3, k.w_b, 3 * sizeof(double));
     memcpy(v + 6, k.v_r, 3 * sizeof(double));
     memcpy(v + 9, k.w_r, 3 * sizeof(double));
-    double J[8 * 12];
+    double J[8 * 12], Minv[12 * 12];
     int nr = 6 + m->ball_yaw + m->imd;
-    memset(J, 0, sizeof J);
-    double Sd[9], Sr[9];
-    const double r_w[3] = {0.0, 0.0, -m->r};
-    skew(k.d, Sd);
-    skew(r_w, Sr);
-    for (int i = 0; i < 3; i++) {
-        J[i * 12 + i] = 1.0;
-        J[i * 12 + 6 + i] = -1.0;
-        J[(3 + i) * 12 + 6 + i] = 1.0;
-        for (int j = 0; j < 3; j++) {
-            J[i * 12 + 3 + j] = Sd[3 * i + j];
-            J[(3 + i) * 12 + 9 + j] = -Sr[3 * i + j];
-        }
-    }
-    int row = 6;
-    if (m->ball_yaw) J[(row++) * 12 + 11] = 1.0;
-    if (m->imd) {
-        for (int i = 0; i < 3; i++) {
-            J[row * 12 + 3 + i] = k.R[3 * i + 2];
-            J[row * 12 + 9 + i] = -k.R[3 * i + 2];
-        }
-        row++;
-    }
-    /* Minv: diag(1/m_b, I_bW⁻¹, 1/m_r, 1/I_r) */
-    double Iinv[9], invI[3] = {1.0 / m->I[0], 1.0 / m->I[1], 1.0 / m->I[2]};
-    rotate_diag(k.R, invI, Iinv);
+    if (m->imd)
+        gen_velocity_jacobian_imd(m, &k, J);
+    else if (m->ball_yaw)
+        gen_velocity_jacobian_ball_yaw(m, &k, J);
+    else
+        gen_velocity_jacobian_free(m, &k, J);
+    gen_inverse_mass(m, &k, Minv);
     double MJt[12 * 8]; /* Minv Jᵀ, 12 × nr */
-    for (int c = 0; c < nr; c++) {
-        const double *Jr = J + c * 12;
-        for (int i = 0; i < 3; i++) {
-            MJt[i * 8 + c] = Jr[i] / m->m_b;
-            MJt[(3 + i) * 8 + c] =
-                Iinv[3 * i] * Jr[3] + Iinv[3 * i + 1] * Jr[4] + Iinv[3 * i + 2] * Jr[5];
-            MJt[(6 + i) * 8 + c] = Jr[6 + i] / m->m_r;
-            MJt[(9 + i) * 8 + c] = Jr[9 + i] / m->I_r;
+    for (int j = 0; j < 12; j++)
+        for (int c = 0; c < nr; c++) {
+            double t = 0.0;
+            for (int i = 0; i < 12; i++) t += Minv[j * 12 + i] * J[c * 12 + i];
+            MJt[j * 8 + c] = t;
         }
-    }
     double A[8 * 8], lam[8];
     for (int a = 0; a < nr; a++) {
         double s = 0.0;
@@ -373,38 +350,40 @@ static int model_project(const Model *m, const double *x_in, double *x) {
         for (int c = 0; c < nr; c++) s += MJt[j * 8 + c] * lam[c];
         v[j] -= s;
     }
-    double Lb[3];
-    matvec3(k.Iw, v + 3, Lb);
-    for (int i = 0; i < 3; i++) {
-        x[3 + i] = m->m_b * v[i];
-        x[10 + i] = Lb[i];
-        x[16 + i] = m->m_r * v[6 + i];
-        x[23 + i] = m->I_r * v[9 + i];
-    }
+    double P[12];
+    gen_momenta(m, &k, v, P);
+    memcpy(x + 3, P, 3 * sizeof(double));
+    memcpy(x + 10, P + 3, 3 * sizeof(double));
+    memcpy(x + 16, P + 6, 3 * sizeof(double));
+    memcpy(x + 23, P + 9, 3 * sizeof(double));
     return 0;
 }
 
 /* SpatialModel.consistent_state(q_b, w_b, w_r, ball_xy, q_r = identity) */
 static int consistent_state(const Model *m, const double *q_b_in, const double *w_b,
                             const double *w_r, double bx, double by, double *x) {
-    double q_b[4], R[9], d[3], v_r[3], v_b[3], t[3], Iw[9], Lb[3];
+    double q_b[4], d[3], v[12], t[3], P[12];
+    Kin k; /* gen_momenta reads its rotation only */
     const double r_w[3] = {0.0, 0.0, -m->r};
     normalize4(q_b_in, q_b);
-    to_matrix(q_b, R);
-    for (int i = 0; i < 3; i++) d[i] = R[3 * i + 2] * m->l;
+    to_matrix(q_b, k.R);
+    for (int i = 0; i < 3; i++) d[i] = k.R[3 * i + 2] * m->l;
     const double p_r[3] = {bx, by, m->r};
-    cross(r_w, w_r, v_r);
+    cross(r_w, w_r, v + 6); /* v_r, rolling (3.32) */
     cross(w_b, d, t);
-    for (int i = 0; i < 3; i++) v_b[i] = v_r[i] + t[i];
-    rotate_diag(R, m->I, Iw);
-    matvec3(Iw, w_b, Lb);
+    for (int i = 0; i < 3; i++) {
+        v[i] = v[6 + i] + t[i]; /* v_b, the joint (3.21) */
+        v[3 + i] = w_b[i];
+        v[9 + i] = w_r[i];
+    }
+    gen_momenta(m, &k, v, P);
     for (int i = 0; i < 3; i++) {
         x[i] = p_r[i] + d[i];
-        x[3 + i] = m->m_b * v_b[i];
-        x[10 + i] = Lb[i];
+        x[3 + i] = P[i];
+        x[10 + i] = P[3 + i];
         x[13 + i] = p_r[i];
-        x[16 + i] = m->m_r * v_r[i];
-        x[23 + i] = m->I_r * w_r[i];
+        x[16 + i] = P[6 + i];
+        x[23 + i] = P[9 + i];
     }
     memcpy(x + 6, q_b, 4 * sizeof(double));
     x[19] = 1.0;

@@ -73,6 +73,32 @@ def unknowns(structure: str, inverse: bool) -> tuple[tuple[str, int], ...]:
     return (*BASE_UNKNOWNS, *extra)
 
 
+def inertia_world(a: Any, p: Any, R_b: Any) -> Any:
+    """The body's inertia about its centre of mass in W: I_b,W = R_b I_b R_bᵀ."""
+    return R_b @ a.diag(*p["I_b"]) @ a.transpose(R_b)
+
+
+def velocities(a: Any, p: Any, R_b: Any, P_b: Any, L_b: Any, P_r: Any, L_r: Any) -> dict[str, Any]:
+    """The velocities of the momenta (linear in them): the inverse of the mass metric."""
+    return {
+        "v_b": P_b / p["m_b"],
+        # ω_b = I_b,W⁻¹ L_b = R_b I_b⁻¹ R_bᵀ L_b
+        "w_b": R_b @ (a.diag(*(1 / i for i in p["I_b"])) @ (a.transpose(R_b) @ L_b)),
+        "v_r": P_r / p["m_r"],
+        "w_r": L_r / p["I_r"],  # isotropic ball
+    }
+
+
+def momenta(a: Any, p: Any, R_b: Any, v_b: Any, w_b: Any, v_r: Any, w_r: Any) -> dict[str, Any]:
+    """The momenta of the velocities (the state's P_b, L_b, P_r, L_r): the mass metric."""
+    return {
+        "P_b": p["m_b"] * v_b,
+        "L_b": inertia_world(a, p, R_b) @ w_b,
+        "P_r": p["m_r"] * v_r,
+        "L_r": p["I_r"] * w_r,
+    }
+
+
 def kinematics(a: Any, p: Any, x: Any) -> dict[str, Any]:
     """What the rows need of a state x (3.13), all in W; quaternions normalised (thesis §3.3).
 
@@ -82,20 +108,37 @@ def kinematics(a: Any, p: Any, x: Any) -> dict[str, Any]:
     R_b = a.rotation(q_b)
     L_b = a.part(x, 10, 13)
     L_r = a.part(x, 23, 26)
+    vel = velocities(a, p, R_b, a.part(x, 3, 6), L_b, a.part(x, 16, 19), L_r)
     return {
         "q_b": q_b,
         "q_r": q_r,
         "R_b": R_b,
         "d_b": a.column(R_b, 2) * p["l"],  # ball centre -> body COM
-        "v_b": a.part(x, 3, 6) / p["m_b"],
-        "v_r": a.part(x, 16, 19) / p["m_r"],
-        # ω_b = I_b,W⁻¹ L_b with I_b,W = R_b I_b R_bᵀ
-        "w_b": R_b @ (a.diag(*(1 / i for i in p["I_b"])) @ (a.transpose(R_b) @ L_b)),
-        "w_r": L_r / p["I_r"],  # isotropic ball
-        "I_bw": R_b @ a.diag(*p["I_b"]) @ a.transpose(R_b),
+        "v_b": vel["v_b"],
+        "v_r": vel["v_r"],
+        "w_b": vel["w_b"],
+        "w_r": vel["w_r"],
+        "I_bw": inertia_world(a, p, R_b),
         "L_b": L_b,
         "L_r": L_r,
     }
+
+
+def velocity_constraints(
+    a: Any, p: Any, d_b: Any, z_b: Any, v: dict[str, Any], structure: str
+) -> dict[str, Any]:
+    """The velocity-level constraints, each zero when it holds and linear in the velocities
+    ``v`` (v_b, w_b, v_r, w_r): the reset projection's J v = 0 and three of the residuals."""
+    r_w = a.vec(0, 0, -p["r"])
+    out = {
+        "joint_velocity": v["v_b"] - v["v_r"] - a.cross(v["w_b"], d_b),  # (3.21), differentiated
+        "rolling": v["v_r"] - a.cross(r_w, v["w_r"]),  # (3.32)
+    }
+    if structure in ("ball_yaw", "imd"):
+        out["ball_yaw_rate"] = v["w_r"][2]  # (3.41), erratum E4
+    if structure == "imd":
+        out["imd_rate"] = a.dot(z_b, v["w_b"] - v["w_r"])  # (3.45)
+    return out
 
 
 def rows(
@@ -175,17 +218,17 @@ RESIDUALS = ("joint_position", "ground_height", "joint_velocity", "rolling", "ba
 
 def residuals(a: Any, p: Any, k: Any, x: Any, structure: str) -> dict[str, Any]:
     """What each constraint leaves of a state (zero on the constraint manifold): the joint
-    (3.21) and its rate, the ground contact and rolling (3.32), the ball's yaw rate (3.41), the
-    IMD's relative yaw rate (3.45), and the quaternions' norms."""
-    r_w = a.vec(0, 0, -p["r"])
+    (3.21), the ground contact, the velocity constraints, and the quaternions' norms."""
     z_b = a.column(k["R_b"], 2)
+    v = {name: k[name] for name in ("v_b", "w_b", "v_r", "w_r")}
+    rates = velocity_constraints(a, p, k["d_b"], z_b, v, structure)
     return {
         "joint_position": a.part(x, 0, 3) - a.part(x, 13, 16) - k["d_b"],
         "ground_height": x[15] - p["r"],
-        "joint_velocity": k["v_b"] - k["v_r"] - a.cross(k["w_b"], k["d_b"]),
-        "rolling": k["v_r"] - a.cross(r_w, k["w_r"]),
-        "ball_yaw_rate": k["w_r"][2] if structure in ("ball_yaw", "imd") else 0,
-        "imd_rate": a.dot(z_b, k["w_b"] - k["w_r"]) if structure == "imd" else 0,
+        "joint_velocity": rates["joint_velocity"],
+        "rolling": rates["rolling"],
+        "ball_yaw_rate": rates.get("ball_yaw_rate", 0),
+        "imd_rate": rates.get("imd_rate", 0),
         "quaternion_norm": a.vec(a.norm(a.part(x, 6, 10)) - 1, a.norm(a.part(x, 19, 23)) - 1),
     }
 
@@ -352,3 +395,27 @@ def system(p: Any, k: Any, structure: str, inverse: bool, given: Any) -> System:
     M = np.vstack([r.coef for r in parts])
     N = -np.concatenate([r.const for r in parts])
     return System(M, N, layout)
+
+
+#: the velocities v = [v_b, ω_b, v_r, ω_r] and the momenta [P_b, L_b, P_r, L_r] in order (12)
+VELOCITIES = ("v_b", "w_b", "v_r", "w_r")
+MOMENTA = ("P_b", "L_b", "P_r", "L_r")
+
+
+def _forms(names: tuple[str, ...]) -> dict[str, Affine]:
+    return {name: Affine.unknown(12, 3 * i, 3) for i, name in enumerate(names)}
+
+
+def velocity_jacobian(p: Any, d_b: np.ndarray, z_b: np.ndarray, structure: str) -> np.ndarray:
+    """J with J v = 0 the velocity constraints (:func:`velocity_constraints`), rows × 12."""
+    rows = velocity_constraints(NUMERIC, p, d_b, z_b, _forms(VELOCITIES), structure)
+    return np.vstack([r.coef for r in rows.values()])
+
+
+def inverse_mass(p: Any, R_b: np.ndarray) -> np.ndarray:
+    """The 12 × 12 map of :func:`velocities`: momenta -> velocities (the inverse of the
+    kinetic-energy metric)."""
+    f = _forms(MOMENTA)
+    v = velocities(NUMERIC, p, R_b, f["P_b"], f["L_b"], f["P_r"], f["L_r"])
+    return np.vstack([v[name].coef for name in VELOCITIES])
+

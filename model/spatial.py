@@ -56,8 +56,6 @@ if TYPE_CHECKING:
 
 VARIANTS = ("unconstrained", "damped", "ball_yaw", "imd")
 
-E_Z = np.array([0.0, 0.0, 1.0])
-
 class ModelError(RuntimeError):
     """The model cannot be evaluated at this state (singular system, non-finite values)."""
 
@@ -207,10 +205,7 @@ class SpatialModel:
         #: number of actuated torque components in B (thesis §3.2.3: the IMD has two)
         self.n_inputs = 2 if self.has_imd else 3
         p = params
-        self._I_b = p.inertia_body
         self._r_w = np.array([0.0, 0.0, -p.r])
-        self._skew_rw = quat.skew(self._r_w)
-        self._g_w = np.array([0.0, 0.0, -p.g])
         #: the structure of M U = N (model/equations.py) and the parameters its rows read
         self.structure = EQ.STRUCTURE_OF[variant]
         self._p = {
@@ -336,19 +331,9 @@ class SpatialModel:
     # -- constraints, energy, consistent states ------------------------------------------------
 
     def velocity_jacobian(self, k: Kinematics) -> np.ndarray:
-        """J with J v = 0 for v = [v_b, ω_b, v_r, ω_r] (12), the velocity-level constraints."""
-        rows = [
-            # joint (3.21) differentiated: v_b − v_r − ω_b × d_b = 0
-            np.hstack([np.eye(3), quat.skew(k.d_b), -np.eye(3), np.zeros((3, 3))]),
-            # rolling (3.32): v_r − r_w × ω_r = 0
-            np.hstack([np.zeros((3, 3)), np.zeros((3, 3)), np.eye(3), -self._skew_rw]),
-        ]
-        if self.has_ball_yaw:  # (3.41)/E4
-            rows.append(np.concatenate([np.zeros(9), E_Z])[None, :])
-        if self.has_imd:  # (3.45)
-            z_b = k.R_b[:, 2]
-            rows.append(np.concatenate([np.zeros(3), z_b, np.zeros(3), -z_b])[None, :])
-        return np.vstack(rows)
+        """J with J v = 0 for v = [v_b, ω_b, v_r, ω_r] (12), the velocity-level constraints
+        (model/equations.py)."""
+        return EQ.velocity_jacobian(self._p, k.d_b, k.R_b[:, 2], self.structure)
 
     def residuals(self, x: np.ndarray, k: Kinematics | None = None) -> Residuals:
         """Constraint residuals of a state (model/equations.py); see :class:`Residuals`."""
@@ -401,17 +386,11 @@ class SpatialModel:
         x[S.P_B] = p_r + k.d_b
         v = np.concatenate([k.v_b, k.w_b, k.v_r, k.w_r])
         J = self.velocity_jacobian(k)
-        mass_diag_inv = np.zeros((12, 12))
-        mass_diag_inv[0:3, 0:3] = np.eye(3) / p.m_b
-        mass_diag_inv[3:6, 3:6] = np.linalg.inv(k.I_bw)
-        mass_diag_inv[6:9, 6:9] = np.eye(3) / p.m_r
-        mass_diag_inv[9:12, 9:12] = np.eye(3) / p.I_r
-        A = J @ mass_diag_inv @ J.T
-        v = v - mass_diag_inv @ J.T @ np.linalg.solve(A, J @ v)
-        x[S.MOM_B] = p.m_b * v[0:3]
-        x[S.ANG_B] = k.I_bw @ v[3:6]
-        x[S.MOM_R] = p.m_r * v[6:9]
-        x[S.ANG_R] = p.I_r * v[9:12]
+        mass_inv = EQ.inverse_mass(self._p, k.R_b)  # the kinetic-energy metric's inverse
+        A = J @ mass_inv @ J.T
+        v = v - mass_inv @ J.T @ np.linalg.solve(A, J @ v)
+        mom = EQ.momenta(EQ.NUMERIC, self._p, k.R_b, v[0:3], v[3:6], v[6:9], v[9:12])
+        x[S.MOM_B], x[S.ANG_B], x[S.MOM_R], x[S.ANG_R] = (mom[n] for n in EQ.MOMENTA)
         return x
 
     def consistent_state(
@@ -446,8 +425,8 @@ class SpatialModel:
         p_r = np.array([ball_xy[0], ball_xy[1], p.r], dtype=float)
         v_r = _cross(self._r_w, w_r)
         v_b = v_r + _cross(w_b, d_b)
-        I_bw = R_b @ self._I_b @ R_b.T
-        x = S.join(p_r + d_b, p.m_b * v_b, q_b, I_bw @ w_b, p_r, p.m_r * v_r, q_r, p.I_r * w_r)
+        mom = EQ.momenta(EQ.NUMERIC, self._p, R_b, v_b, w_b, v_r, w_r)
+        x = S.join(p_r + d_b, mom["P_b"], q_b, mom["L_b"], p_r, mom["P_r"], q_r, mom["L_r"])
         return self.project(x)
 
     def linearize(

@@ -18,9 +18,10 @@ model/equations.py). For each structure (free, ball_yaw, imd), forward and inver
    U, in model/equations.py's layout.
 
 The kinematics (:func:`ballbot.model.equations.kinematics`, into ``_core.c``'s ``Kin``), the
-energy and the constraint residuals are generated the same way. The output depends only on the
-declaration, this file and sympy's version (pinned in pyproject.toml's dev extra): it is
-committed, and regenerated to check.
+energy, the constraint residuals and what the reset projection needs (the velocity
+constraints' Jacobian, the mass metric and its inverse) are generated the same way. The output
+depends only on the declaration, this file and sympy's version (pinned in pyproject.toml's dev
+extra): it is committed, and regenerated to check.
 """
 
 from __future__ import annotations
@@ -254,10 +255,65 @@ def residuals_function(structure: str) -> str:
     ]
     at = 0
     for i, g in enumerate(groups):
-        lines.append(f"    out[{i}] = {_max_abs([_c(e) for e in reduced[at : at + len(g)]])};")
+        cells = reduced[at : at + len(g)]
+        value = "0.0" if all(e == 0 for e in cells) else _max_abs([_c(e) for e in cells])
+        lines.append(f"    out[{i}] = {value};")
         at += len(g)
     lines.append("}")
     return "\n".join(lines)
+
+
+def _vector_symbols(name: str) -> tuple[list[sp.Symbol], list[sp.Matrix]]:
+    """12 symbols ``name[0..11]`` and their four 3-vectors."""
+    syms = [sp.Symbol(f"{name}[{i}]") for i in range(12)]
+    return syms, [sp.Matrix(syms[3 * i : 3 * i + 3]) for i in range(4)]
+
+
+def _matrix_function(signature: str, comment: str, entries: list, out: str) -> str:
+    decl, reduced = _assignments(entries, "j")
+    return "\n".join([
+        f"/* {comment} */",
+        f"static void {signature} {{",
+        *decl,
+        *[f"    {out}[{i}] = {_c(e)};" for i, e in enumerate(reduced)],
+        "}",
+    ])  # fmt: skip
+
+
+def velocity_jacobian_function(structure: str) -> str:
+    k = _kin_symbols()
+    syms, (v_b, w_b, v_r, w_r) = _vector_symbols("v")
+    v = {"v_b": v_b, "w_b": w_b, "v_r": v_r, "w_r": w_r}
+    rows = EQ.velocity_constraints(A, PARAMS, k["d_b"], k["R_b"][:, 2], v, structure)
+    J = sp.Matrix([e for r in rows.values() for e in _flat(r)]).jacobian(syms)
+    return _matrix_function(
+        f"gen_velocity_jacobian_{structure}(const Model *m, const Kin *k, double *J)",
+        f"{structure}: J ({J.rows} × 12, row-major) of the velocity constraints, J v = 0",
+        list(J), "J",
+    )  # fmt: skip
+
+
+def inverse_mass_function() -> str:
+    k = _kin_symbols()
+    syms, (P_b, L_b, P_r, L_r) = _vector_symbols("p")
+    vel = EQ.velocities(A, PARAMS, k["R_b"], P_b, L_b, P_r, L_r)
+    Minv = sp.Matrix([e for name in EQ.VELOCITIES for e in vel[name]]).jacobian(syms)
+    return _matrix_function(
+        "gen_inverse_mass(const Model *m, const Kin *k, double *Minv)",
+        "the velocities of the momenta: Minv (12 × 12, row-major), the metric's inverse",
+        list(Minv), "Minv",
+    )  # fmt: skip
+
+
+def momenta_function() -> str:
+    k = _kin_symbols()
+    _, (v_b, w_b, v_r, w_r) = _vector_symbols("v")
+    mom = EQ.momenta(A, PARAMS, k["R_b"], v_b, w_b, v_r, w_r)
+    return _matrix_function(
+        "gen_momenta(const Model *m, const Kin *k, const double *v, double *P)",
+        "the momenta [P_b, L_b, P_r, L_r] of the velocities v (reads k->R only)",
+        [e for name in EQ.MOMENTA for e in mom[name]], "P",
+    )  # fmt: skip
 
 
 HEAD = f"""\
@@ -306,9 +362,11 @@ static int gen_gauss(double *A, double *z, int n) {{
 
 
 def generate() -> str:
-    parts = [HEAD, kinematics_function(), energy_function()]
+    parts = [HEAD, kinematics_function(), energy_function(), inverse_mass_function(),
+             momenta_function()]  # fmt: skip
     for structure in EQ.STRUCTURES:
         parts.append(residuals_function(structure))
+        parts.append(velocity_jacobian_function(structure))
         for inverse in (False, True):
             parts.append(solve_function(structure, inverse))
     return "\n\n".join(parts) + "\n"
