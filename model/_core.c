@@ -194,41 +194,14 @@ static int lu_solve(double *A, double *b, int n) {
 /* ---------------------------------------------------------------------------------------- */
 /* the model (spatial.py)                                                                    */
 
-/* model spec: m_b m_r l r g Ibx Iby Ibz I_r damping ball_yaw imd */
-#define MODEL_SIZE 12
-
-typedef struct {
-    double m_b, m_r, l, r, g, I[3], I_r, D;
-    int ball_yaw, imd, n_in;
-} Model;
-
-static void model_parse(const double *p, Model *m) {
-    m->m_b = p[0];
-    m->m_r = p[1];
-    m->l = p[2];
-    m->r = p[3];
-    m->g = p[4];
-    m->I[0] = p[5];
-    m->I[1] = p[6];
-    m->I[2] = p[7];
-    m->I_r = p[8];
-    m->D = p[9];
-    m->ball_yaw = p[10] != 0.0;
-    m->imd = p[11] != 0.0;
-    m->n_in = m->imd ? 2 : 3;
-}
-
-typedef struct {
-    double q_b[4], q_r[4], R[9], d[3], v_b[3], v_r[3], w_b[3], w_r[3], Iw[9], L_b[3], L_r[3];
-} Kin;
+/* The model spec's Model, the kinematics' Kin, and the generated kinematics, solves, energy,
+ * residuals and projection pieces (tools/codegen.py, from model/equations.py). */
+#include "_generated.h"
 
 typedef struct {
     double Pdot_b[3], Ldot_b[3], wdot_b[3], Pdot_r[3], Ldot_r[3], wdot_r[3], F_b[3], F_r[3];
     double tau_rz, tau_bz, tau_b[3];
 } Sol;
-
-/* The generated kinematics and reduced solves (tools/codegen.py, from model/equations.py). */
-#include "_generated.h"
 
 /* SpatialModel.kinematics (model/equations.py) */
 static void kinematics(const Model *m, const double *x, Kin *k) { gen_kinematics(m, x, k); }
@@ -659,7 +632,7 @@ static int control_law(const Ctrl *c, const Meas *me, const RefSample *ref, doub
         double a = p->I_r + (p->m_r + p->m_b) * (p->r * p->r);
         double cc = p->m_b * p->r * p->l;
         for (int i = 0; i < 2; i++) {
-            double b = p->I[i] + p->m_b * (p->l * p->l);
+            double b = p->I_b[i] + p->m_b * (p->l * p->l);
             double phi = theta[i], phi_dot = me->w_b[i], th_dot = w_r[i] - me->w_b[i];
             double cs = cos(phi), sn = sin(phi);
             double damping = c->damping_thesis ? c->D_v * th_dot : c->D_v * (th_dot + phi_dot);

@@ -56,6 +56,36 @@ ELIMINATION = (
 )
 
 
+#: the model spec, the flat array a compiled model is told (model/fast.py packs it; the C
+#: ``Model`` that unpacks it and MODEL_SIZE are generated from this list): name and size; the
+#: flags (``ball_yaw``, ``imd``) select the structure, the rest are the parameters the rows read
+MODEL_SPEC = (("m_b", 1), ("m_r", 1), ("l", 1), ("r", 1), ("g", 1), ("I_b", 3), ("I_r", 1),
+              ("damping", 1), ("ball_yaw", 1), ("imd", 1))  # fmt: skip
+FLAGS = ("ball_yaw", "imd")
+
+
+def parameters(params: Any, damping: float) -> dict[str, Any]:
+    """The parameters the rows read, by name, of a BallbotParams and the damping coefficient
+    in effect (0 for the unconstrained variant)."""
+    return {
+        "m_b": params.m_b, "m_r": params.m_r, "l": params.l, "r": params.r, "g": params.g,
+        "I_b": tuple(float(i) for i in params.I_b), "I_r": params.I_r, "damping": float(damping),
+    }  # fmt: skip
+
+
+def model_spec(params: Any, damping: float, structure: str) -> list[float]:
+    """The model spec of :data:`MODEL_SPEC`, flat."""
+    values = {
+        **parameters(params, damping),
+        "ball_yaw": float(structure in ("ball_yaw", "imd")),
+        "imd": float(structure == "imd"),
+    }
+    flat: list[float] = []
+    for name, size in MODEL_SPEC:
+        flat += [float(v) for v in values[name]] if size > 1 else [float(values[name])]
+    return flat
+
+
 def n_inputs(structure: str) -> int:
     """The actuated torque components (thesis §3.2.3: the IMD has two)."""
     return 2 if structure == "imd" else 3

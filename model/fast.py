@@ -29,6 +29,8 @@ from typing import TYPE_CHECKING, Protocol, cast
 
 import numpy as np
 
+from . import equations
+
 if TYPE_CHECKING:
     import numpy.typing as npt
 
@@ -45,8 +47,7 @@ class PackedModel(Protocol):
 
     params: BallbotParams
     damping: float
-    has_ball_yaw: bool
-    has_imd: bool
+    structure: str
 
 
 class PackedOptions(Protocol):
@@ -122,8 +123,11 @@ ENV_VAR = "BALLBOT_IMPLEMENTATION"
 
 # Layout constants (must match _core.c; checked on import)
 CORE_ABI = 4
-MODEL_SIZE, CTRL_SIZE, REF_SIZE = 12, 73, 5
-CTRL_HEAD, LIN_OFFSET = 11, 23  # the head, then the internal model, then K, N, station
+MODEL_SIZE = sum(size for _, size in equations.MODEL_SPEC)  # 12: model/equations.py's list
+CTRL_HEAD = 11  # the controller's head, then its internal model, then K, N and the station
+LIN_OFFSET = CTRL_HEAD + MODEL_SIZE
+CTRL_SIZE = LIN_OFFSET + 3 * 10 + 3 * 6 + 2
+REF_SIZE = 5
 SIM_SIZE = MODEL_SIZE + CTRL_SIZE + REF_SIZE + 4
 MAP_SIZE = 52
 MJ_SPEC_SIZE = MAP_SIZE + CTRL_SIZE + REF_SIZE + 2
@@ -193,26 +197,14 @@ def forced(implementation: str) -> Iterator[None]:
 # -- specs --------------------------------------------------------------------------------------
 
 
-def _model_block(params: BallbotParams, damping: float, ball_yaw: bool, imd: bool) -> list[float]:
-    p = params
-    return [
-        p.m_b,
-        p.m_r,
-        p.l,
-        p.r,
-        p.g,
-        *map(float, p.I_b),
-        p.I_r,
-        float(damping),
-        float(ball_yaw),
-        float(imd),
-    ]
+def _model_block(params: BallbotParams, damping: float, structure: str) -> list[float]:
+    return equations.model_spec(params, damping, structure)
 
 
 def model_spec(model: PackedModel) -> np.ndarray:
     """Spec of a :class:`~ballbot.model.spatial.SpatialModel`."""
     return np.array(
-        _model_block(model.params, model.damping, model.has_ball_yaw, model.has_imd), dtype=float
+        _model_block(model.params, model.damping, model.structure), dtype=float
     )
 
 
@@ -261,7 +253,7 @@ def controller_spec(controller: object) -> np.ndarray | None:
         planar = cast("_Planar", gain_controller.model)
         spec[8] = float(planar.damping == "thesis")
         spec[9] = planar.params.D_v
-        spec[CTRL_HEAD:LIN_OFFSET] = _model_block(planar.params, 0.0, False, False)
+        spec[CTRL_HEAD:LIN_OFFSET] = _model_block(planar.params, 0.0, "free")
     elif kind == 2:
         spec[CTRL_HEAD:LIN_OFFSET] = model_spec(cast("PackedModel", gain_controller.model))
     return spec

@@ -208,10 +208,7 @@ class SpatialModel:
         self._r_w = np.array([0.0, 0.0, -p.r])
         #: the structure of M U = N (model/equations.py) and the parameters its rows read
         self.structure = EQ.STRUCTURE_OF[variant]
-        self._p = {
-            "m_b": p.m_b, "m_r": p.m_r, "l": p.l, "r": p.r, "g": p.g,
-            "I_b": tuple(float(i) for i in p.I_b), "I_r": p.I_r, "damping": self.damping,
-        }  # fmt: skip
+        self._p = EQ.parameters(p, self.damping)
         self.implementation = implementation
         #: whether the compiled fast path evaluates this model
         self.compiled = fast.resolve(implementation)
