@@ -17,6 +17,7 @@ import signal
 import sys
 import threading
 from pathlib import Path
+from typing import NoReturn
 
 from ballbot.mjcf.plant import no_mujoco_log_file
 from ballbot.model.lifeline import STOP_SIGNALS, interrupt
@@ -55,8 +56,16 @@ def _discard_stdout() -> None:
     os.close(devnull)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser, its usage errors one line (argparse prints the whole usage, twenty
+    lines for ``simulate``, above the one that says what was wrong), with where to look."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="ballbot",
         description="Ballbot workbench: the 3D ballbot model of İnal (Bilkent 2012) as software.",
     )

@@ -30,8 +30,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--grid",
         choices=("sample", "default", "full"),
         default="sample",
-        help="sweep throughput over 4 runs per engine of the default grid (sample, default), the "
-        "whole default grid, or the full thesis grids at 1° × 1 s on both engines (full)",
+        help="sweep throughput over: 4 runs per engine of the default grid (sample, the default), "
+        "the whole default grid (default), or the full thesis grids at 1° × 1 s on both engines "
+        "(full)",
     )
     bench.add_argument(
         "--jobs", type=int, default=None, help="sweep processes (default: all cores)"

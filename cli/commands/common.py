@@ -259,7 +259,8 @@ def add_param_flags(
             type=flag_type("--damping"),
             default=None,
             metavar="D_v",
-            help="ball-ground viscous damping D_v, N m s/rad",
+            help="ball-ground viscous damping D_v, N m s/rad (default: the parameter set's, 0.5 in "
+            "every shipped set, erratum E6)",
         )
 
 

@@ -39,7 +39,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="the model variant to linearize about upright rest (default: ball_yaw)",
     )
     add_param_flags(p)
-    p.add_argument("--json", type=output_path, default=None, metavar="FILE", help="write it here")
+    p.add_argument(
+        "--json",
+        type=output_path,
+        default=None,
+        metavar="FILE",
+        help="also write the record here as JSON (without it: printed only)",
+    )
     p.set_defaults(func=run)
     return p
 

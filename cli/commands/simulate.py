@@ -246,7 +246,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         type=flag_type("--damping"),
         default=None,
         metavar="D_v",
-        help="ball-ground viscous damping D_v, N m s/rad (default 0.5, erratum E6)",
+        help="ball-ground viscous damping D_v, N m s/rad (default: the parameter set's, 0.5 in "
+        "every shipped set, erratum E6)",
     )
     sim.add_argument("--params", default=None, metavar=PARAMS_METAVAR, help=params_help())
     sim.add_argument(

@@ -26,10 +26,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="cross-check standalone vs MuJoCo, reproduce the thesis's experiments, write reports",
         description="Staged checks (state mapping, instantaneous dynamics, open-loop horizons, "
         "closed-loop scenarios, convergence) and the thesis's experiments; writes DIR/report.html, "
-        "report.md, metrics.json, figures/ and fig4_3.rrd. Exit status 1 when a check fails.",
+        "report.md, metrics.json, figures/ and fig4_3.rrd. Exit status 1 when a check fails. Without "
+        "--quick or --full: the default level (make report), the thesis's experiments at the "
+        "report's resolution, about 2.5 min on 2 cores.",
     )
     level = val.add_mutually_exclusive_group()
-    level.add_argument("--quick", action="store_true", help="short runs, a 2x2 grid (under 3 min)")
+    level.add_argument(
+        "--quick", action="store_true", help="short runs, a 2x2 grid (about 2 min on 2 cores)"
+    )
     level.add_argument(
         "--full",
         action="store_true",
