@@ -3,7 +3,8 @@
 bench, linearize, view, rrd).
 
 This module assembles the parser and runs the chosen command: bad input ends with
-``ballbot: error: …`` and exit status 2 (argparse's own errors too), Ctrl-C with status 130.
+``ballbot: error: …`` (``ballbot COMMAND: error: …`` for a usage error) and exit status 2, Ctrl-C
+with status 130.
 ``ballbot simulate …`` runs one closed-loop scenario and writes ``trajectory.npz``,
 ``summary.json`` and PNG plots into ``--out``; ``ballbot COMMAND --help`` describes each command.
 """
