@@ -290,37 +290,23 @@ static int model_project(const Model *m, const double *x_in, double *x) {
     memcpy(v + 3, k.w_b, 3 * sizeof(double));
     memcpy(v + 6, k.v_r, 3 * sizeof(double));
     memcpy(v + 9, k.w_r, 3 * sizeof(double));
-    double J[8 * 12], Minv[12 * 12];
+    double J[8 * 12], MJt[12 * 8], A[8 * 8], lam[8]; /* J, M⁻¹ Jᵀ, J M⁻¹ Jᵀ (generated) */
     int nr = 6 + m->ball_yaw + m->imd;
     if (m->imd)
-        gen_velocity_jacobian_imd(m, &k, J);
+        gen_projection_imd(m, &k, J, MJt, A);
     else if (m->ball_yaw)
-        gen_velocity_jacobian_ball_yaw(m, &k, J);
+        gen_projection_ball_yaw(m, &k, J, MJt, A);
     else
-        gen_velocity_jacobian_free(m, &k, J);
-    gen_inverse_mass(m, &k, Minv);
-    double MJt[12 * 8]; /* Minv Jᵀ, 12 × nr */
-    for (int j = 0; j < 12; j++)
-        for (int c = 0; c < nr; c++) {
-            double t = 0.0;
-            for (int i = 0; i < 12; i++) t += Minv[j * 12 + i] * J[c * 12 + i];
-            MJt[j * 8 + c] = t;
-        }
-    double A[8 * 8], lam[8];
+        gen_projection_free(m, &k, J, MJt, A);
     for (int a = 0; a < nr; a++) {
         double s = 0.0;
         for (int j = 0; j < 12; j++) s += J[a * 12 + j] * v[j];
         lam[a] = s;
-        for (int b = 0; b < nr; b++) {
-            double t = 0.0;
-            for (int j = 0; j < 12; j++) t += J[a * 12 + j] * MJt[j * 8 + b];
-            A[a * nr + b] = t;
-        }
     }
     if (lu_solve(A, lam, nr) != 0) return -1;
     for (int j = 0; j < 12; j++) {
         double s = 0.0;
-        for (int c = 0; c < nr; c++) s += MJt[j * 8 + c] * lam[c];
+        for (int c = 0; c < nr; c++) s += MJt[j * nr + c] * lam[c];
         v[j] -= s;
     }
     double P[12];

@@ -276,29 +276,33 @@ def _matrix_function(signature: str, comment: str, entries: list, out: str) -> s
     ])  # fmt: skip
 
 
-def velocity_jacobian_function(structure: str) -> str:
+def projection_function(structure: str) -> str:
+    """The pieces of the reset projection's v − M⁻¹Jᵀ (J M⁻¹Jᵀ)⁻¹ J v, formed symbolically
+    (the metric is block-diagonal and J sparse: most of a numeric product would be zeros): J,
+    M⁻¹ Jᵀ and J M⁻¹ Jᵀ."""
     k = _kin_symbols()
-    syms, (v_b, w_b, v_r, w_r) = _vector_symbols("v")
+    vs, (v_b, w_b, v_r, w_r) = _vector_symbols("v")
     v = {"v_b": v_b, "w_b": w_b, "v_r": v_r, "w_r": w_r}
     rows = EQ.velocity_constraints(A, PARAMS, k["d_b"], k["R_b"][:, 2], v, structure)
-    J = sp.Matrix([e for r in rows.values() for e in _flat(r)]).jacobian(syms)
-    return _matrix_function(
-        f"gen_velocity_jacobian_{structure}(const Model *m, const Kin *k, double *J)",
-        f"{structure}: J ({J.rows} × 12, row-major) of the velocity constraints, J v = 0",
-        list(J), "J",
-    )  # fmt: skip
-
-
-def inverse_mass_function() -> str:
-    k = _kin_symbols()
-    syms, (P_b, L_b, P_r, L_r) = _vector_symbols("p")
+    J = sp.Matrix([e for r in rows.values() for e in _flat(r)]).jacobian(vs)
+    ps, (P_b, L_b, P_r, L_r) = _vector_symbols("p")
     vel = EQ.velocities(A, PARAMS, k["R_b"], P_b, L_b, P_r, L_r)
-    Minv = sp.Matrix([e for name in EQ.VELOCITIES for e in vel[name]]).jacobian(syms)
-    return _matrix_function(
-        "gen_inverse_mass(const Model *m, const Kin *k, double *Minv)",
-        "the velocities of the momenta: Minv (12 × 12, row-major), the metric's inverse",
-        list(Minv), "Minv",
-    )  # fmt: skip
+    Minv = sp.Matrix([e for name in EQ.VELOCITIES for e in vel[name]]).jacobian(ps)
+    MJt = Minv * J.T
+    JMJt = J * MJt
+    n = J.rows
+    decl, reduced = _assignments([*J, *MJt, *JMJt], "j")
+    out = [f"J[{i}]" for i in range(12 * n)] + [f"MJt[{i}]" for i in range(12 * n)]
+    out += [f"A[{i}]" for i in range(n * n)]
+    return "\n".join([
+        f"/* {structure}: the reset projection's J ({n} × 12: the velocity constraints, J v = 0), "
+        f"M⁻¹ Jᵀ (12 × {n}) and J M⁻¹ Jᵀ ({n} × {n}), row-major */",
+        f"static void gen_projection_{structure}(const Model *m, const Kin *k, double *J, "
+        "double *MJt, double *A) {",
+        *decl,
+        *[f"    {o} = {_c(e)};" for o, e in zip(out, reduced, strict=True)],
+        "}",
+    ])  # fmt: skip
 
 
 def momenta_function() -> str:
@@ -396,11 +400,11 @@ KIN = "\n".join([
 
 
 def generate() -> str:
-    parts = [HEAD, model_struct(), KIN, kinematics_function(), energy_function(), inverse_mass_function(),
+    parts = [HEAD, model_struct(), KIN, kinematics_function(), energy_function(),
              momenta_function()]  # fmt: skip
     for structure in EQ.STRUCTURES:
         parts.append(residuals_function(structure))
-        parts.append(velocity_jacobian_function(structure))
+        parts.append(projection_function(structure))
         for inverse in (False, True):
             parts.append(solve_function(structure, inverse))
     return "\n\n".join(parts) + "\n"
