@@ -89,14 +89,6 @@ static inline void matTvec3(const double *A, const double *v, double *o) {
     o[2] = t2;
 }
 
-/* R diag(I) Rᵀ */
-static void rotate_diag(const double *R, const double *I, double *out) {
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            out[3 * i + j] = R[3 * i] * I[0] * R[3 * j] + R[3 * i + 1] * I[1] * R[3 * j + 1] +
-                             R[3 * i + 2] * I[2] * R[3 * j + 2];
-}
-
 /* R A Rᵀ for a full 3×3 A */
 static void rotate_full(const double *R, const double *A, double *out) {
     double T[9];
@@ -107,24 +99,6 @@ static void rotate_full(const double *R, const double *A, double *out) {
         for (int j = 0; j < 3; j++)
             out[3 * i + j] =
                 T[3 * i] * R[3 * j] + T[3 * i + 1] * R[3 * j + 1] + T[3 * i + 2] * R[3 * j + 2];
-}
-
-static void skew(const double *a, double *S) {
-    S[0] = 0.0;
-    S[1] = -a[2];
-    S[2] = a[1];
-    S[3] = a[2];
-    S[4] = 0.0;
-    S[5] = -a[0];
-    S[6] = -a[1];
-    S[7] = a[0];
-    S[8] = 0.0;
-}
-
-static void matmul3(const double *A, const double *B, double *C) {
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
 }
 
 /* q̇ = ½ [0, w] ∘ q (quaternion.rate) */
@@ -151,7 +125,6 @@ static inline double py_mod(double a, double b) {
 
 /* Gaussian elimination with partial pivoting; A (n×n, row-major) and b are overwritten, the
  * solution is left in b. Returns -1 for a singular or non-finite system. */
-#define NMAX 12
 static int lu_solve(double *A, double *b, int n) {
     for (int k = 0; k < n; k++) {
         int p = k;
@@ -215,7 +188,7 @@ static void kinematics(const Model *m, const double *x, Kin *k) { gen_kinematics
  * each), then τ_rz (ball yaw, IMD), τ_bz (IMD), τ_b (inverse, n_in). */
 static int model_solve(const Model *m, const Kin *k, const double *tau_b, const double *target,
                        Sol *s) {
-    double U[24 + 2 + 3];
+    double U[GEN_U_MAX];
     double tau3[3] = {0.0, 0.0, 0.0};
     int inverse = target != NULL, rc;
     if (!inverse) {
@@ -232,16 +205,16 @@ static int model_solve(const Model *m, const Kin *k, const double *tau_b, const 
         rc = inverse ? gen_solve_free_inverse(m, k, target, U) : gen_solve_free(m, k, tau3, U);
     if (rc != 0) return -1;
     for (int i = 0; i < 3; i++) {
-        s->Pdot_b[i] = U[i];
-        s->Ldot_b[i] = U[3 + i];
-        s->wdot_b[i] = U[6 + i];
-        s->Pdot_r[i] = U[9 + i];
-        s->Ldot_r[i] = U[12 + i];
-        s->wdot_r[i] = U[15 + i];
-        s->F_b[i] = U[18 + i];
-        s->F_r[i] = U[21 + i];
+        s->Pdot_b[i] = U[GEN_U_Pdot_b + i];
+        s->Ldot_b[i] = U[GEN_U_Ldot_b + i];
+        s->wdot_b[i] = U[GEN_U_wdot_b + i];
+        s->Pdot_r[i] = U[GEN_U_Pdot_r + i];
+        s->Ldot_r[i] = U[GEN_U_Ldot_r + i];
+        s->wdot_r[i] = U[GEN_U_wdot_r + i];
+        s->F_b[i] = U[GEN_U_F_b + i];
+        s->F_r[i] = U[GEN_U_F_r + i];
     }
-    int c = 24;
+    int c = GEN_U_BASE; /* then tau_rz, tau_bz, tau_b as the structure has them */
     s->tau_rz = m->ball_yaw ? U[c++] : 0.0;
     s->tau_bz = m->imd ? U[c++] : 0.0;
     if (inverse) {
@@ -290,8 +263,12 @@ static int model_project(const Model *m, const double *x_in, double *x) {
     memcpy(v + 3, k.w_b, 3 * sizeof(double));
     memcpy(v + 6, k.v_r, 3 * sizeof(double));
     memcpy(v + 9, k.w_r, 3 * sizeof(double));
-    double J[8 * 12], MJt[12 * 8], A[8 * 8], lam[8]; /* J, M⁻¹ Jᵀ, J M⁻¹ Jᵀ (generated) */
-    int nr = 6 + m->ball_yaw + m->imd;
+    /* J, M⁻¹ Jᵀ, J M⁻¹ Jᵀ (generated) */
+    double J[GEN_N_CONSTRAINTS_MAX * 12], MJt[12 * GEN_N_CONSTRAINTS_MAX];
+    double A[GEN_N_CONSTRAINTS_MAX * GEN_N_CONSTRAINTS_MAX], lam[GEN_N_CONSTRAINTS_MAX];
+    int nr = m->imd        ? GEN_N_CONSTRAINTS_imd
+             : m->ball_yaw ? GEN_N_CONSTRAINTS_ball_yaw
+                           : GEN_N_CONSTRAINTS_free;
     if (m->imd)
         gen_projection_imd(m, &k, J, MJt, A);
     else if (m->ball_yaw)

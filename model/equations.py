@@ -11,10 +11,13 @@ Each function here is written against an *algebra* ``a``, so that one text serve
   kinematics (``model/_generated.h``), which ``model/_core.c`` includes. A test regenerates
   that file and compares it with the one committed, so the two paths cannot drift.
 
-A new model term is a line here (and, where it has a new parameter, an entry of the model
-spec). The algebra offers: ``+ − * /`` and ``@`` on vectors and matrices, ``v[i]``,
-``a.vec(...)``, ``a.part(x, start, stop)``, ``a.column(A, j)``, ``a.diag(...)``,
-``a.transpose``, ``a.cross``, ``a.dot``, ``a.norm``, ``a.normalize``, ``a.rotation``.
+A new model term is a line here; a new parameter is an entry of :data:`MODEL_SPEC` and of
+:func:`parameters`; a new unknown an entry of :func:`unknowns` (and of ``Solution``, ``_core.c``'s
+``Sol`` and its unpacking of U, and ``KEPT`` in tools/codegen.py where it stays in the reduced
+system). The algebra offers: ``+ − * /`` and ``@`` on vectors and matrices, ``v[i]``,
+``a.vec(...)``, ``a.part(x, slice)`` (model/state.py's slices of the state), ``a.column(A, j)``,
+``a.diag(...)``, ``a.transpose``, ``a.cross``, ``a.dot``, ``a.norm``, ``a.normalize``,
+``a.rotation``.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from . import quaternion as quat
+from . import state as S
 
 #: the structures of M U = N: the variants unconstrained and damped share one (their damping
 #: coefficient differs), ball_yaw adds constraint 3, imd constraints 3 and 4
@@ -133,12 +137,12 @@ def kinematics(a: Any, p: Any, x: Any) -> dict[str, Any]:
     """What the rows need of a state x (3.13), all in W; quaternions normalised (thesis §3.3).
 
     ``p``: the parameters by name (m_b, m_r, l, I_b as three principal moments, I_r)."""
-    q_b = a.normalize(a.part(x, 6, 10))
-    q_r = a.normalize(a.part(x, 19, 23))
+    q_b = a.normalize(a.part(x, S.Q_B))
+    q_r = a.normalize(a.part(x, S.Q_R))
     R_b = a.rotation(q_b)
-    L_b = a.part(x, 10, 13)
-    L_r = a.part(x, 23, 26)
-    vel = velocities(a, p, R_b, a.part(x, 3, 6), L_b, a.part(x, 16, 19), L_r)
+    L_b = a.part(x, S.ANG_B)
+    L_r = a.part(x, S.ANG_R)
+    vel = velocities(a, p, R_b, a.part(x, S.MOM_B), L_b, a.part(x, S.MOM_R), L_r)
     return {
         "q_b": q_b,
         "q_r": q_r,
@@ -176,7 +180,7 @@ def rows(
 ) -> dict[str, Any]:
     """The rows of M U = N, each an expression that is zero (thesis (3.15)–(3.52), (4.2)–(4.5)).
 
-    ``k``: :func:`kinematics`' quantities by name (attribute or key); ``u``: the unknowns by
+    ``k``: :func:`kinematics`' quantities by key (a dict); ``u``: the unknowns by
     name; ``given``: the input torque τ_b in B (forward; its z is dropped for the IMD) or the
     imposed L̇_b components (inverse dynamics, one per actuated axis)."""
     n_in = n_inputs(structure)
@@ -232,7 +236,7 @@ def kinetic_energy(a: Any, p: Any, k: Any) -> Any:
 
 def potential_energy(a: Any, p: Any, x: Any) -> Any:
     """Gravitational energy (J), zero with both centres of mass at the ground's height."""
-    return p["g"] * (p["m_b"] * x[2] + p["m_r"] * x[15])
+    return p["g"] * (p["m_b"] * a.part(x, S.P_B)[2] + p["m_r"] * a.part(x, S.P_R)[2])
 
 
 def energy(a: Any, p: Any, k: Any, x: Any) -> Any:
@@ -253,13 +257,13 @@ def residuals(a: Any, p: Any, k: Any, x: Any, structure: str) -> dict[str, Any]:
     v = {name: k[name] for name in ("v_b", "w_b", "v_r", "w_r")}
     rates = velocity_constraints(a, p, k["d_b"], z_b, v, structure)
     return {
-        "joint_position": a.part(x, 0, 3) - a.part(x, 13, 16) - k["d_b"],
-        "ground_height": x[15] - p["r"],
+        "joint_position": a.part(x, S.P_B) - a.part(x, S.P_R) - k["d_b"],
+        "ground_height": a.part(x, S.P_R)[2] - p["r"],
         "joint_velocity": rates["joint_velocity"],
         "rolling": rates["rolling"],
         "ball_yaw_rate": rates.get("ball_yaw_rate", 0),
         "imd_rate": rates.get("imd_rate", 0),
-        "quaternion_norm": a.vec(a.norm(a.part(x, 6, 10)) - 1, a.norm(a.part(x, 19, 23)) - 1),
+        "quaternion_norm": a.vec(a.norm(a.part(x, S.Q_B)) - 1, a.norm(a.part(x, S.Q_R)) - 1),
     }
 
 
@@ -277,6 +281,8 @@ class Affine:
     __slots__ = ("coef", "const")
 
     def __init__(self, coef: np.ndarray, const: np.ndarray) -> None:
+        if coef.ndim != 2 or const.shape != (coef.shape[0],):
+            raise ValueError(f"an affine form's shapes disagree: {coef.shape} and {const.shape}")
         self.coef = coef  # (m, n)
         self.const = const  # (m,)
 
@@ -286,10 +292,21 @@ class Affine:
         coef[np.arange(size), start + np.arange(size)] = 1.0
         return cls(coef, np.zeros(size))
 
+    def _same(self, other: Affine) -> None:
+        if other.coef.shape != self.coef.shape:
+            raise ValueError(f"affine forms of {self.coef.shape} and {other.coef.shape} combined")
+
+    def _known(self, other: Any) -> np.ndarray:
+        c = np.asarray(other, dtype=float)
+        if c.ndim != 0 and c.shape != self.const.shape:
+            raise ValueError(f"an affine form of {self.const.shape} and a value of {c.shape}")
+        return c
+
     def __add__(self, other: Any) -> Affine:
         if isinstance(other, Affine):
+            self._same(other)
             return Affine(self.coef + other.coef, self.const + other.const)
-        return Affine(self.coef, self.const + other)
+        return Affine(self.coef, self.const + self._known(other))
 
     __radd__ = __add__
 
@@ -298,19 +315,20 @@ class Affine:
 
     def __sub__(self, other: Any) -> Affine:
         if isinstance(other, Affine):
+            self._same(other)
             return Affine(self.coef - other.coef, self.const - other.const)
-        return Affine(self.coef, self.const - other)
+        return Affine(self.coef, self.const - self._known(other))
 
     def __rsub__(self, other: Any) -> Affine:
-        return Affine(-self.coef, other - self.const)
+        return Affine(-self.coef, self._known(other) - self.const)
 
     def __mul__(self, other: Any) -> Affine:
         v = np.asarray(other, dtype=float)
         if v.ndim == 0:
             return Affine(self.coef * v, self.const * v)
-        if self.const.shape == (1,):  # a vector times this scalar form
+        if self.const.shape == (1,) and v.ndim == 1:  # a vector times this scalar form
             return Affine(np.outer(v, self.coef[0]), v * self.const[0])
-        raise TypeError("an affine vector times a vector")
+        raise ValueError(f"an affine form of {self.const.shape} times a value of {v.shape}")
 
     __rmul__ = __mul__
 
@@ -318,9 +336,12 @@ class Affine:
         return self * (1.0 / other)
 
     def __rmatmul__(self, A: np.ndarray) -> Affine:
+        if np.ndim(A) != 2:
+            raise ValueError("a matrix times an affine form: use a.dot for a row vector")
         return Affine(A @ self.coef, A @ self.const)
 
     def __getitem__(self, i: int) -> Affine:
+        i = range(self.const.shape[0])[i]  # a negative index as a sequence takes it
         return Affine(self.coef[i : i + 1], self.const[i : i + 1])
 
 
@@ -336,6 +357,8 @@ class _Numeric:
             const = np.zeros(len(items))
             for i, v in enumerate(items):
                 if isinstance(v, Affine):
+                    if v.const.shape != (1,):
+                        raise ValueError("a.vec takes scalars: one-row affine forms or numbers")
                     coef[i], const[i] = v.coef[0], v.const[0]
                 else:
                     const[i] = v
@@ -343,8 +366,8 @@ class _Numeric:
         return np.array(items, dtype=float)
 
     @staticmethod
-    def part(x: np.ndarray, start: int, stop: int) -> np.ndarray:
-        return x[start:stop]
+    def part(x: np.ndarray, where: slice) -> np.ndarray:
+        return x[where]
 
     @staticmethod
     def column(A: np.ndarray, j: int) -> np.ndarray:
@@ -448,4 +471,3 @@ def inverse_mass(p: Any, R_b: np.ndarray) -> np.ndarray:
     f = _forms(MOMENTA)
     v = velocities(NUMERIC, p, R_b, f["P_b"], f["L_b"], f["P_r"], f["L_r"])
     return np.vstack([v[name].coef for name in VELOCITIES])
-

@@ -56,6 +56,7 @@ if TYPE_CHECKING:
 
 VARIANTS = ("unconstrained", "damped", "ball_yaw", "imd")
 
+
 class ModelError(RuntimeError):
     """The model cannot be evaluated at this state (singular system, non-finite values)."""
 

@@ -90,3 +90,58 @@ def test_the_residuals_are_declared_in_the_order_the_records_use():
     from ballbot.model.spatial import RESIDUAL_NAMES
 
     assert EQ.RESIDUALS == RESIDUAL_NAMES
+
+
+@pytest.mark.parametrize("structure", EQ.STRUCTURES)
+def test_the_other_declared_functions_read_alike_in_both_algebras(structure):
+    """energy, residuals, velocity constraints, velocities and momenta: the numbers of the
+    numeric algebra (with affine forms where the readable path uses them) are sympy's."""
+    variant = {"free": "damped", "ball_yaw": "ball_yaw", "imd": "imd"}[structure]
+    model = SpatialModel(BallbotParams.thesis(), variant, "python")
+    rng = np.random.default_rng(11)
+    x = model.consistent_state(w_b=rng.normal(size=3), w_r=rng.normal(size=3))
+    x = x + rng.normal(size=26) * 1e-2  # off the constraints: every residual is non-zero
+    kin = vars(model.kinematics(x))
+    sym = codegen.Symbolic()
+    k_sym = {name: sp.Matrix(value) for name, value in kin.items()}
+    x_sym = [sp.Float(v, 30) for v in x]
+    p = model._p
+
+    def close(numeric, symbolic):
+        np.testing.assert_allclose(
+            np.asarray(numeric, dtype=float).ravel(),
+            np.array(sp.Matrix(codegen._flat(symbolic)), dtype=float).ravel(),
+            rtol=1e-12, atol=1e-12,
+        )  # fmt: skip
+
+    close(EQ.energy(EQ.NUMERIC, p, kin, x), EQ.energy(sym, p, k_sym, x_sym))
+    num = EQ.residuals(EQ.NUMERIC, p, kin, x, structure)
+    for name, value in EQ.residuals(sym, p, k_sym, x_sym, structure).items():
+        close(num[name], value)
+    v = rng.normal(size=12)
+    z_b = kin["R_b"][:, 2]
+    J = EQ.velocity_jacobian(p, kin["d_b"], z_b, structure)
+    vs = dict(zip(EQ.VELOCITIES, (sp.Matrix(v[i : i + 3]) for i in range(0, 12, 3)), strict=True))
+    rows = EQ.velocity_constraints(sym, p, k_sym["d_b"], sp.Matrix(z_b), vs, structure)
+    close(J @ v, sp.Matrix([e for r in rows.values() for e in codegen._flat(r)]))
+    Minv = EQ.inverse_mass(p, kin["R_b"])
+    vel = EQ.velocities(sym, p, k_sym["R_b"], *(sp.Matrix(v[i : i + 3]) for i in range(0, 12, 3)))
+    close(Minv @ v, sp.Matrix([e for n in EQ.VELOCITIES for e in vel[n]]))
+    mom = EQ.momenta(EQ.NUMERIC, p, kin["R_b"], v[0:3], v[3:6], v[6:9], v[9:12])
+    back = Minv @ np.concatenate([mom[n] for n in EQ.MOMENTA])
+    np.testing.assert_allclose(back, v, rtol=1e-12, atol=1e-12)  # momenta and velocities invert
+
+
+def test_an_affine_form_refuses_operands_of_the_wrong_shape():
+    f = EQ.Affine.unknown(6, 0, 3)
+    s = f[-1]  # the last component, as a sequence takes it
+    assert s.coef.shape == (1, 6) and s.coef[0, 2] == 1.0
+    with pytest.raises(ValueError):
+        s + np.ones(3)  # a scalar form plus a vector
+    with pytest.raises(ValueError):
+        np.eye(3) * s  # elementwise by a matrix
+    with pytest.raises(ValueError):
+        EQ.NUMERIC.vec(f, 0.0, 0.0)  # a vector form as a component
+    with pytest.raises(ValueError):
+        np.ones(3) @ f  # a row vector: a.dot says what is meant
+    assert np.array_equal((np.ones(3) * s).coef[:, 2], np.ones(3))

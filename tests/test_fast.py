@@ -1,7 +1,7 @@
 """The compiled fast path (model/_core.c) against the straightforward Python implementation.
 
 Every entry point is compared on seeded random inputs. Tolerances are round-off: the compiled
-model solves the reduced 6–10 unknown form of M U = N where Python solves the 25/26-unknown
+model solves the reduced 6–10 unknown form of M U = N where Python solves the 24–28-unknown
 system, so single evaluations agree to ~1e-13 relative (the bound 1e-10 leaves room for the
 condition number of the systems, ~1e3). Closed loops take the very same RK45 steps (asserted by
 equal function-evaluation counts), so whole trajectories agree to ~1e-12; 1e-9 is asserted.
@@ -439,3 +439,34 @@ def test_the_core_bounds_checks_the_state_map(params, form):
         with pytest.raises(ValueError, match="map spec"):
             core.to_thesis(bad, qpos, qvel, out)
     assert isinstance(sim.model, mujoco.MjModel)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_recorded_residuals_and_energy_agree_off_the_constraints(params, rng, variant):
+    """The generated residuals and energy against the Python ones where every residual is far
+    from zero (along a run they stay near 1e-15, where a residual written as 0 would pass)."""
+    runs = {}
+    states = []
+    for _ in range(20):
+        x = random_state(SpatialModel(params, variant, "python"), rng)
+        x = x + rng.normal(size=26) * 1e-2  # off every constraint, quaternions off unit norm
+        states.append(x)
+    states = np.array(states)
+    times = np.linspace(0.0, 1.0, len(states))
+    for impl in ("compiled", "python"):
+        m = SpatialModel(params, variant, impl)
+        sim = StandaloneSimulator(m, PDController(Gains(100, 20), m.n_inputs == 3),
+                                  UprightReference())  # fmt: skip
+        assert sim.implementation == impl
+        runs[impl] = sim.record(times, states, {})
+    c, p = runs["compiled"], runs["python"]
+    names = list(c.residual_names)
+    for name in names:
+        if name in ("ball_yaw_rate",) and variant in ("unconstrained", "damped"):
+            continue
+        if name == "imd_rate" and variant != "imd":
+            continue
+        col = names.index(name)
+        assert np.min(p.residuals[:, col]) > 1e-5, name  # far from zero at these states
+    assert _close(c.residuals, p.residuals, 1e-10)
+    assert _close(c.energy, p.energy, 1e-12)

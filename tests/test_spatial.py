@@ -384,3 +384,38 @@ def test_the_damper_dissipates_the_balls_world_horizontal_rate_at_any_attitude(
         turned = p.D_v * k.w_r @ k.R_b @ D @ k.w_r
         assert abs(in_body - dissipated) > 0.02 * dissipated
         assert abs(turned - dissipated) > 0.02 * dissipated
+
+
+def test_the_imd_compensator_acts_as_a_body_z_input_torque(params, rng, implementation):
+    """Constraint 4's torque τ_bz acts +R_b e_z on the body and −R_b e_z on the ball (thesis
+    (3.49), (3.50)), as a τ_z input would: the IMD's motion under (τ_x, τ_y) is the ball-yaw
+    model's under (τ_x, τ_y, τ_bz). A sign slip of τ_bz in either Euler row, or in both (which
+    only negates the solved τ_bz), breaks the equality."""
+    imd, ball_yaw = SpatialModel(params, "imd"), SpatialModel(params, "ball_yaw")
+    for _ in range(5):
+        q_b = quat.from_rotation_vector(rng.normal(size=3) * 0.3)
+        x = imd.consistent_state(q_b, rng.normal(size=3), rng.normal(size=3))
+        tau = rng.normal(size=2) * 20.0
+        tau_bz = imd.solve(x, tau).tau_bz
+        dx_imd = imd.derivative(x, tau)
+        dx_by = ball_yaw.derivative(x, [tau[0], tau[1], tau_bz])
+        assert abs(tau_bz) > 1e-3  # the constraint does work here
+        np.testing.assert_allclose(dx_imd, dx_by, rtol=1e-11, atol=1e-11)
+
+
+def test_the_ball_yaw_compensator_answers_a_motor_yaw_torque(params):
+    """Upright at rest, a motor torque τ_z turns the body (ω̇_b,z = τ_z / I_b,zz) and pushes the
+    ball the other way; the ground's yaw torque τ_rz (thesis (3.42)) holds the ball still, so
+    τ_rz = +τ_z. On both paths' solves (the compiled one through _core.solve)."""
+    from ballbot.model import fast
+
+    m = SpatialModel(params, "ball_yaw")
+    x = m.consistent_state()
+    sol = m.solve(x, [0.0, 0.0, 5.0])
+    assert sol.tau_rz == pytest.approx(5.0, rel=1e-12)
+    assert sol.wdot_b[2] == pytest.approx(5.0 / params.I_b[2], rel=1e-12)
+    assert sol.wdot_r == pytest.approx([0.0, 0.0, 0.0], abs=1e-12)
+    if fast.available():
+        out = np.empty(29)
+        assert fast.compiled.solve(m.spec, x, np.array([0.0, 0.0, 5.0]), False, out) == 0
+        assert out[24] == pytest.approx(5.0, rel=1e-12)  # tau_rz, after the 24 of U's base

@@ -11,8 +11,10 @@ working tree is never touched), and runs only its named killers against that cop
 (``PYTHONPATH`` puts the copy first). It is *killed* when at least one killer fails.
 
 - Model, controller and reference mutants of the Python code run with
-  ``BALLBOT_IMPLEMENTATION=python``: they stand for the same slip made in ``model/spatial.py``
-  and ``model/_core.c`` alike, so their killers are physics tests (energy, the power balance,
+  ``BALLBOT_IMPLEMENTATION=python``: a model mutant edits the declaration
+  (``model/equations.py``), which both paths take once the C is regenerated, and a controller
+  or reference mutant stands for the same slip made in Python and in ``model/_core.c`` alike, so
+  their killers are physics tests (energy, the power balance,
   the constraint derivatives, the reduction to the planar model, symmetry, inverse dynamics,
   closed-loop behaviour), never the compiled-vs-Python comparison of ``tests/test_fast.py``.
   Most physics tests take the ``implementation`` fixture (tests/conftest.py) and run on both
@@ -174,12 +176,12 @@ CATALOGUE: list[Mutant] = [
        "the momenta of consistent_state (and the projection) build L_b with Rᵀ I R, not R I Rᵀ",
        [f"{T_SPATIAL}::test_consistent_state_holds_the_body_angular_momentum_by_its_definition"]),
     _m("kinematics-quaternion-unnormalised", "model", "model/equations.py",
-       "q_b = a.normalize(a.part(x, 6, 10))", "q_b = a.part(x, 6, 10)",
+       "q_b = a.normalize(a.part(x, S.Q_B))", "q_b = a.part(x, S.Q_B)",
        "the body quaternion's normalisation dropped in the kinematics",
        [f"{T_SPATIAL}::test_the_derivative_does_not_depend_on_the_quaternions_norms"]),
     _m("ball-potential-sign", "model", "model/equations.py",
-       'return p["g"] * (p["m_b"] * x[2] + p["m_r"] * x[15])',
-       'return p["g"] * (p["m_b"] * x[2] - p["m_r"] * x[15])',
+       'p["m_b"] * a.part(x, S.P_B)[2] + p["m_r"] * a.part(x, S.P_R)[2]',
+       'p["m_b"] * a.part(x, S.P_B)[2] - p["m_r"] * a.part(x, S.P_R)[2]',
        "the ball's potential energy with the wrong sign (a grounded run never sees it change)",
        [f"{T_SPATIAL}::test_energy_rises_by_the_weight_times_the_height", T_SIMREC]),
     _m("imd-row-sign", "model", "model/equations.py",
@@ -206,7 +208,7 @@ CATALOGUE: list[Mutant] = [
     # (its model terms are generated from model/equations.py, whose mutants above stand for
     # them: these are slips in what _core.c still writes by hand around them)
     _m("c-unpacks-ldot-r-from-wdot-r", "model-c", "model/_core.c",
-       "s->Ldot_r[i] = U[12 + i];", "s->Ldot_r[i] = U[15 + i];",
+       "s->Ldot_r[i] = U[GEN_U_Ldot_r + i];", "s->Ldot_r[i] = U[GEN_U_wdot_r + i];",
        "the C model reads L̇_r from the wrong entries of U", [ENERGY, POWER]),
     _m("c-ball-yaw-solved-as-free", "model-c", "model/_core.c",
        "    else if (m->ball_yaw)\n        rc = inverse", "    else if (0)\n        rc = inverse",
