@@ -30,6 +30,7 @@ Stdlib only: no numpy, no MuJoCo, no Rerun (every subpackage may use it).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import errno
 import multiprocessing
@@ -40,6 +41,7 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
 
 PR_SET_PDEATHSIG = 1
 PR_SET_NAME = 15
@@ -85,6 +87,25 @@ def interrupt(signum: int, frame: object) -> None:
     (workers, servers and staged files are cleaned up as for a KeyboardInterrupt)."""
     _received.append(signum)
     raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def deaf_to_ctrl_c() -> Iterator[None]:
+    """Within the block, this thread blocks SIGINT, so the processes it starts (``fork`` and
+    ``exec`` keep the mask) begin with SIGINT blocked: multiprocessing's forkserver and resource
+    tracker (and the workers the forkserver forks) ignore SIGINT only once their imports are
+    done, and a Ctrl-C in the terminal, sent to the whole process group, found one importing:
+    a KeyboardInterrupt traceback from a helper. The command stops them itself (SIGTERM and
+    the lifeline). This process still receives the signal, through another thread or as soon
+    as the block ends."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not POSIX
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def stop_received() -> bool:

@@ -419,3 +419,43 @@ def test_sigkill_of_a_served_run_takes_its_rerun_server_along(tmp_path):
             child.kill()
         for pid in _still_running(seen):
             os.kill(pid, signal.SIGKILL)
+
+
+#: a sitecustomize that, in the process named by $BALLBOT_TEST_HELPER (a fragment of its
+#: command line), sends SIGINT to the whole process group while that process starts: a Ctrl-C
+#: in the terminal at the moment multiprocessing's helper is still importing, not after a sleep
+_CTRL_C_IN_HELPER = """\
+import os, signal, sys
+if os.environ.get("BALLBOT_TEST_HELPER", "\\0") in " ".join(getattr(sys, "orig_argv", [])):
+    os.killpg(0, signal.SIGINT)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="process groups, /proc")
+@pytest.mark.parametrize("helper", ["resource_tracker import main", "forkserver import main"])
+def test_ctrl_c_while_a_pool_helper_starts_leaves_no_helper_traceback(tmp_path, helper):
+    """The third campaign's signal-014 (seed 0, at 9160f91): Ctrl-C reached the group while the
+    resource tracker or the forkserver still imported multiprocessing, and it printed a
+    KeyboardInterrupt traceback under the sweep's own 'interrupted' line. They now start with
+    SIGINT blocked (model/lifeline.py's deaf_to_ctrl_c); the sweep stops them itself."""
+    site = tmp_path / "site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text(_CTRL_C_IN_HELPER)
+    env = {**os.environ, "BALLBOT_TEST_HELPER": helper}
+    env["PYTHONPATH"] = os.pathsep.join([str(site), *filter(None, [env.get("PYTHONPATH")])])
+    out = tmp_path / "sweep"
+    args = ["sweep", "--grid", "quick", "--engine", "standalone", "--variant", "ball_yaw"]
+    child = subprocess.Popen(
+        [*BALLBOT, *args, "--jobs", "2", "--quiet", "--out", str(out)],
+        start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=env,
+    )  # fmt: skip
+    try:
+        status = child.wait(timeout=120)
+        err = child.stderr.read()
+        assert status == 130, (status, err)  # the sweep heard it
+        assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+        assert _group_gone(child.pid, within=10), "a helper outlived the sweep"
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)

@@ -46,7 +46,12 @@ from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model.analysis import steady_metrics_for
 from ballbot.model.controllers import Gains, make_controller
 from ballbot.model.fileio import DamagedFile, NotAFileError, atomic_target, read_regular
-from ballbot.model.lifeline import STOP_SIGNALS, exit_with_parent, start_quiet_resource_tracker
+from ballbot.model.lifeline import (
+    STOP_SIGNALS,
+    deaf_to_ctrl_c,
+    exit_with_parent,
+    start_quiet_resource_tracker,
+)
 from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator, starting_state
 from ballbot.model.trajectory import Trajectory
@@ -473,13 +478,16 @@ def _submit(pool: ProcessPoolExecutor, s: Scenario):
 
     Held at Python's level (the handlers), not with ``pthread_sigmask``: the kernel hands a
     process's signal to any thread that does not block it, and Python runs the handler in the
-    main thread whichever thread received it."""
+    main thread whichever thread received it. SIGINT is also blocked in this thread meanwhile,
+    but for the children's sake (:func:`~ballbot.model.lifeline.deaf_to_ctrl_c`)."""
     if threading.current_thread() is not threading.main_thread():
-        return pool.submit(_compute, s)  # only the main thread has handlers to hold
+        with deaf_to_ctrl_c():  # only the main thread has handlers to hold
+            return pool.submit(_compute, s)
     held: list[int] = []
     previous = {sig: signal.signal(sig, lambda n, f: held.append(n)) for sig in HELD_SIGNALS}
     try:
-        return pool.submit(_compute, s)
+        with deaf_to_ctrl_c():  # the forkserver it may start begins with SIGINT blocked
+            return pool.submit(_compute, s)
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
@@ -539,7 +547,8 @@ class LocalPool(_Pool):
         # forkserver, not fork: the caller may have started threads (JAX, for the MJX engine, or
         # a BLAS), and a forked copy of a multithreaded process can deadlock
         context = multiprocessing.get_context("forkserver")
-        start_quiet_resource_tracker()  # before the forkserver would start it
+        with deaf_to_ctrl_c():  # the tracker starts with SIGINT blocked (model/lifeline.py)
+            start_quiet_resource_tracker()  # before the forkserver would start it
         workers = min(self.jobs, len(todo))
         pool = ProcessPoolExecutor(
             max_workers=workers, mp_context=context, initializer=_worker_init
