@@ -350,9 +350,9 @@ class _Numeric:
 
     @staticmethod
     def vec(*items: Any) -> Any:
-        if any(isinstance(v, Affine) for v in items):
-            parts = [v if isinstance(v, Affine) else None for v in items]
-            n = next(v.coef.shape[1] for v in parts if v is not None)
+        forms = [v for v in items if isinstance(v, Affine)]
+        if forms:
+            n = forms[0].coef.shape[1]
             coef = np.zeros((len(items), n))
             const = np.zeros(len(items))
             for i, v in enumerate(items):
@@ -410,44 +410,37 @@ NUMERIC = _Numeric()
 
 @dataclass(frozen=True)
 class System:
-    """M U = N at one state, and the layout of U."""
+    """M U = N at one state, and where each unknown stands in U."""
 
     M: np.ndarray
     N: np.ndarray
-    layout: tuple[tuple[str, int], ...]
-
-    def slices(self) -> dict[str, slice]:
-        out, start = {}, 0
-        for name, size in self.layout:
-            out[name] = slice(start, start + size)
-            start += size
-        return out
+    at: dict[str, slice]
 
 
 @functools.cache
-def _unknown_forms(
-    structure: str, inverse: bool
-) -> tuple[tuple[tuple[str, int], ...], dict[str, Affine]]:
-    """The layout of U and each unknown as an :class:`Affine` form (made once: forms are never
-    changed in place)."""
+def _unknown_forms(structure: str, inverse: bool) -> tuple[dict[str, slice], dict[str, Affine]]:
+    """Where each unknown stands in U, and each as an :class:`Affine` form (made once: forms
+    are never changed in place)."""
     layout = unknowns(structure, inverse)
     n = sum(size for _, size in layout)
+    at: dict[str, slice] = {}
     forms: dict[str, Affine] = {}
     start = 0
     for name, size in layout:
+        at[name] = slice(start, start + size)
         form = Affine.unknown(n, start, size)
         forms[name] = form[0] if size == 1 else form
         start += size
-    return layout, forms
+    return at, forms
 
 
 def system(p: Any, k: Any, structure: str, inverse: bool, given: Any) -> System:
     """:func:`rows` evaluated numerically: M and N (the readable path's M U = N)."""
-    layout, u = _unknown_forms(structure, inverse)
+    at, u = _unknown_forms(structure, inverse)
     parts = list(rows(NUMERIC, p, k, u, structure, inverse, given).values())
     M = np.vstack([r.coef for r in parts])
     N = -np.concatenate([r.const for r in parts])
-    return System(M, N, layout)
+    return System(M, N, at)
 
 
 #: the velocities v = [v_b, ω_b, v_r, ω_r] and the momenta [P_b, L_b, P_r, L_r] in order (12)

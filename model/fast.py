@@ -197,14 +197,10 @@ def forced(implementation: str) -> Iterator[None]:
 # -- specs --------------------------------------------------------------------------------------
 
 
-def _model_block(params: BallbotParams, damping: float, structure: str) -> list[float]:
-    return equations.model_spec(params, damping, structure)
-
-
 def model_spec(model: PackedModel) -> np.ndarray:
     """Spec of a :class:`~ballbot.model.spatial.SpatialModel`."""
     return np.array(
-        _model_block(model.params, model.damping, model.structure), dtype=float
+        equations.model_spec(model.params, model.damping, model.structure), dtype=float
     )
 
 
@@ -253,7 +249,7 @@ def controller_spec(controller: object) -> np.ndarray | None:
         planar = cast("_Planar", gain_controller.model)
         spec[8] = float(planar.damping == "thesis")
         spec[9] = planar.params.D_v
-        spec[CTRL_HEAD:LIN_OFFSET] = _model_block(planar.params, 0.0, "free")
+        spec[CTRL_HEAD:LIN_OFFSET] = equations.model_spec(planar.params, 0.0, "free")
     elif kind == 2:
         spec[CTRL_HEAD:LIN_OFFSET] = model_spec(cast("PackedModel", gain_controller.model))
     return spec

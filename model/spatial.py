@@ -86,14 +86,6 @@ def _projectable(x: np.ndarray) -> np.ndarray:
     return x
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    # np.cross costs ~10 µs on 3-vectors; this is the hot path.
-    c: np.ndarray = np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-    return c
-
-
 @dataclass(frozen=True)
 class Solution:
     """The solved unknowns of M U = N, by name (all in W unless noted).
@@ -204,7 +196,7 @@ class SpatialModel:
         self.has_imd = variant == "imd"
         self.damping = params.D_v if self.has_damping else 0.0
         #: number of actuated torque components in B (thesis §3.2.3: the IMD has two)
-        self.n_inputs = 2 if self.has_imd else 3
+        self.n_inputs = EQ.n_inputs(EQ.STRUCTURE_OF[variant])
         p = params
         self._r_w = np.array([0.0, 0.0, -p.r])
         #: the structure of M U = N (model/equations.py) and the parameters its rows read
@@ -248,7 +240,7 @@ class SpatialModel:
         return U
 
     def _solution(self, system: EQ.System, U: np.ndarray, tau3: np.ndarray) -> Solution:
-        at = system.slices()
+        at = system.at
         return Solution(
             Pdot_b=U[at["Pdot_b"]],
             Ldot_b=U[at["Ldot_b"]],
@@ -323,7 +315,7 @@ class SpatialModel:
         system = EQ.system(self._p, vars(k), self.structure, True, target)
         U = self._solve_linear(system.M, system.N)
         tau3 = np.zeros(3)
-        tau3[: self.n_inputs] = U[system.slices()["tau_b"]]
+        tau3[: self.n_inputs] = U[system.at["tau_b"]]
         return self._solution(system, U, tau3)
 
     # -- constraints, energy, consistent states ------------------------------------------------
@@ -421,8 +413,8 @@ class SpatialModel:
         R_b = quat.to_matrix(q_b)
         d_b = R_b[:, 2] * p.l
         p_r = np.array([ball_xy[0], ball_xy[1], p.r], dtype=float)
-        v_r = _cross(self._r_w, w_r)
-        v_b = v_r + _cross(w_b, d_b)
+        v_r = EQ.NUMERIC.cross(self._r_w, w_r)
+        v_b = v_r + EQ.NUMERIC.cross(w_b, d_b)
         mom = EQ.momenta(EQ.NUMERIC, self._p, R_b, v_b, w_b, v_r, w_r)
         x = S.join(p_r + d_b, mom["P_b"], q_b, mom["L_b"], p_r, mom["P_r"], q_r, mom["L_r"])
         return self.project(x)

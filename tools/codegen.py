@@ -34,6 +34,7 @@ from pathlib import Path
 import sympy as sp
 
 from ballbot.model import equations as EQ
+from ballbot.model import state as S
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET = ROOT / "model" / "_generated.h"
@@ -101,7 +102,7 @@ class Symbolic:
 
     @staticmethod
     def normalize(q):
-        return q / sp.sqrt(sum(v**2 for v in q))
+        return q / Symbolic.norm(q)
 
     @staticmethod
     def rotation(q):  # model/quaternion.py's to_matrix, scalar first
@@ -125,6 +126,20 @@ def _kin_symbols() -> dict[str, sp.Matrix]:
         cells = [sp.Symbol(f"k->{field}[{i}]") for i in range(size)]
         out[name] = sp.Matrix(3, 3, cells) if size == 9 else sp.Matrix(cells)
     return out
+
+
+def _state_symbols() -> list[sp.Symbol]:
+    """The state x (3.13) as the C array that holds it."""
+    return [sp.Symbol(f"x[{i}]") for i in range(S.STATE_SIZE)]
+
+
+def _velocity_jacobian(structure: str) -> tuple[list[sp.Symbol], sp.Matrix]:
+    """The velocities' symbols v[0..11] and J with J v = 0 the velocity constraints."""
+    k = _kin_symbols()
+    vs, vectors = _vector_symbols("v")
+    v = dict(zip(EQ.VELOCITIES, vectors, strict=True))
+    rows = EQ.velocity_constraints(A, PARAMS, k["d_b"], k["R_b"][:, 2], v, structure)
+    return vs, sp.Matrix([e for r in rows.values() for e in _flat(r)]).jacobian(vs)
 
 
 def _flat(value) -> list:
@@ -200,7 +215,7 @@ def solve_function(structure: str, inverse: bool) -> str:
 
 
 def kinematics_function() -> str:
-    x = [sp.Symbol(f"x[{i}]") for i in range(26)]
+    x = _state_symbols()
     kin = EQ.kinematics(A, PARAMS, x)
     exprs, targets = [], []
     for name, (field, size) in KIN_FIELDS.items():
@@ -220,7 +235,7 @@ def kinematics_function() -> str:
 
 
 def energy_function() -> str:
-    x = [sp.Symbol(f"x[{i}]") for i in range(26)]
+    x = _state_symbols()
     decl, (value,) = _assignments([EQ.energy(A, PARAMS, _kin_symbols(), x)], "e")
     return "\n".join([
         "/* model/equations.py's energy of a state x at its kinematics k (J) */",
@@ -239,7 +254,7 @@ def _max_abs(items: list[str]) -> str:
 
 
 def residuals_function(structure: str) -> str:
-    x = [sp.Symbol(f"x[{i}]") for i in range(26)]
+    x = _state_symbols()
     left = EQ.residuals(A, PARAMS, _kin_symbols(), x, structure)
     groups = [_flat(left[name]) for name in EQ.RESIDUALS]
     decl, reduced = _assignments([e for g in groups for e in g], "r")
@@ -282,10 +297,7 @@ def projection_function(structure: str) -> str:
     (the metric is block-diagonal and J sparse: most of a numeric product would be zeros): J,
     M⁻¹ Jᵀ and J M⁻¹ Jᵀ."""
     k = _kin_symbols()
-    vs, (v_b, w_b, v_r, w_r) = _vector_symbols("v")
-    v = {"v_b": v_b, "w_b": w_b, "v_r": v_r, "w_r": w_r}
-    rows = EQ.velocity_constraints(A, PARAMS, k["d_b"], k["R_b"][:, 2], v, structure)
-    J = sp.Matrix([e for r in rows.values() for e in _flat(r)]).jacobian(vs)
+    _, J = _velocity_jacobian(structure)
     ps, (P_b, L_b, P_r, L_r) = _vector_symbols("p")
     vel = EQ.velocities(A, PARAMS, k["R_b"], P_b, L_b, P_r, L_r)
     Minv = sp.Matrix([e for name in EQ.VELOCITIES for e in vel[name]]).jacobian(ps)
@@ -339,10 +351,7 @@ def layout_defines() -> str:
     lines.append(f"#define GEN_U_MAX {max(sizes)}")
     counts = {}
     for structure in EQ.STRUCTURES:
-        v = dict(zip(EQ.VELOCITIES, _vector_symbols("v")[1], strict=True))
-        k = _kin_symbols()
-        rows = EQ.velocity_constraints(A, PARAMS, k["d_b"], k["R_b"][:, 2], v, structure)
-        counts[structure] = sum(len(_flat(r)) for r in rows.values())
+        counts[structure] = _velocity_jacobian(structure)[1].rows
         lines.append(f"#define GEN_N_CONSTRAINTS_{structure} {counts[structure]}")
     lines.append(f"#define GEN_N_CONSTRAINTS_MAX {max(counts.values())}")
     return "\n".join(lines)
