@@ -59,7 +59,14 @@ def _discard_stdout() -> None:
 
 class _Parser(argparse.ArgumentParser):
     """argparse's parser, its usage errors one line (argparse prints the whole usage, twenty
-    lines for ``simulate``, above the one that says what was wrong), with where to look."""
+    lines for ``simulate``, above the one that says what was wrong), with where to look. The
+    subcommands' parsers are of this class too (argparse makes them of the parent's)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        # argparse reads "-1e3" as an option (its pattern knows -1 and -1.5 only): every number
+        # form the flags accept, so that "--push -1e3" means what "--push=-1e3" does
+        self._negative_number_matcher = NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -75,10 +82,6 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for command in COMMANDS:
         command.add_parser(sub)
-    for p in (parser, *sub.choices.values()):
-        # argparse reads "-1e3" as an option (its pattern knows -1 and -1.5 only): every number
-        # form the flags accept, so that "--push -1e3" means what "--push=-1e3" does
-        p._negative_number_matcher = NEGATIVE_NUMBER
     return parser
 
 

@@ -192,6 +192,7 @@ def start_quiet_resource_tracker() -> None:
 
     sys.warnoptions.append(QUIET_TRACKER)
     try:
-        resource_tracker.ensure_running()
+        with deaf_to_ctrl_c():  # it starts with SIGINT blocked (see there)
+            resource_tracker.ensure_running()
     finally:
         sys.warnoptions.remove(QUIET_TRACKER)

@@ -479,15 +479,23 @@ def _submit(pool: ProcessPoolExecutor, s: Scenario):
     Held at Python's level (the handlers), not with ``pthread_sigmask``: the kernel hands a
     process's signal to any thread that does not block it, and Python runs the handler in the
     main thread whichever thread received it. SIGINT is also blocked in this thread meanwhile,
-    but for the children's sake (:func:`~ballbot.model.lifeline.deaf_to_ctrl_c`)."""
+    but for the children's sake (:func:`~ballbot.model.lifeline.deaf_to_ctrl_c`): the
+    forkserver the submit may start begins with it blocked."""
+    with _stop_signals_held(), deaf_to_ctrl_c():
+        return pool.submit(_compute, s)
+
+
+@contextlib.contextmanager
+def _stop_signals_held() -> Generator[None, None, None]:
+    """:data:`HELD_SIGNALS` collected while the block runs and raised again after it (see
+    :func:`_submit`); only the main thread has handlers to hold."""
     if threading.current_thread() is not threading.main_thread():
-        with deaf_to_ctrl_c():  # only the main thread has handlers to hold
-            return pool.submit(_compute, s)
+        yield
+        return
     held: list[int] = []
     previous = {sig: signal.signal(sig, lambda n, f: held.append(n)) for sig in HELD_SIGNALS}
     try:
-        with deaf_to_ctrl_c():  # the forkserver it may start begins with SIGINT blocked
-            return pool.submit(_compute, s)
+        yield
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
@@ -547,8 +555,7 @@ class LocalPool(_Pool):
         # forkserver, not fork: the caller may have started threads (JAX, for the MJX engine, or
         # a BLAS), and a forked copy of a multithreaded process can deadlock
         context = multiprocessing.get_context("forkserver")
-        with deaf_to_ctrl_c():  # the tracker starts with SIGINT blocked (model/lifeline.py)
-            start_quiet_resource_tracker()  # before the forkserver would start it
+        start_quiet_resource_tracker()  # before the forkserver would start it
         workers = min(self.jobs, len(todo))
         pool = ProcessPoolExecutor(
             max_workers=workers, mp_context=context, initializer=_worker_init
