@@ -23,12 +23,14 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from ballbot.model import fast
 from ballbot.model import quaternion as quat
 from ballbot.model import state as S
 
 from . import names as N
 from .builder import form_of, static_equilibrium
+
+#: the entries of the state map's spec (:func:`map_spec`; ``mjcf/_loop.c``'s MAP_SIZE)
+MAP_SIZE = 52
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
@@ -404,11 +406,11 @@ class FreeBodyMap(_Common):
 def map_spec(state_map: StateMap | FreeBodyMap) -> np.ndarray:
     """The state map (either form) as the compiled MuJoCo loop reads it
     (:func:`ballbot.mjcf.plant.mj_spec`): its indices, the z shifts, the motors and the
-    inertials, in the float layout of ``MAP_SIZE`` entries that ``model/_core.c``'s ``Map``
+    inertials, in the float layout of :data:`MAP_SIZE` entries that ``mjcf/_loop.c``'s ``Map``
     unpacks."""
     # the tree map keeps its indices and inertials in a Layout, the free-body map on itself
     src: Layout | FreeBodyMap = state_map.layout if isinstance(state_map, StateMap) else state_map
-    spec = np.zeros(fast.MAP_SIZE)
+    spec = np.zeros(MAP_SIZE)
     spec[0] = 0 if isinstance(src, Layout) else 1
     spec[1:5] = [src.ball_qpos, src.robot_qpos, src.ball_dof, src.robot_dof]
     spec[23] = state_map.z_shift

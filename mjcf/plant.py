@@ -47,7 +47,44 @@ from ballbot.model.spatial import ModelError
 from ballbot.model.trajectory import Trajectory, attitude_series
 
 from .builder import INTEGRATORS, build_model, visual_geoms
-from .mapping import map_spec, state_map
+from .mapping import MAP_SIZE, map_spec, state_map
+
+# The compiled MuJoCo loop (mjcf/_loop.c, typed by mjcf/_loop.pyi): the same shared C as
+# ballbot.model._core (model/_core.h), so its controller and reference specs are fast.py's.
+try:
+    from . import _loop
+
+    _LOOP_BUILT = True
+except ImportError:  # pragma: no cover - a source tree without the built extension
+    _loop = None  # type: ignore[assignment]
+    _LOOP_BUILT = False
+
+LOOP_ABI = 1
+MJ_SPEC_SIZE = MAP_SIZE + fast.CTRL_SIZE + fast.REF_SIZE + 2
+#: why the built loop cannot be used (built from other sources than these), or None
+LOOP_STALE: str | None = None
+if _LOOP_BUILT and _loop.abi() != (
+    LOOP_ABI, fast.CTRL_SIZE, fast.REF_SIZE, MAP_SIZE, MJ_SPEC_SIZE
+):  # pragma: no cover - a stale build
+    LOOP_STALE = (
+        f"ballbot.mjcf._loop is stale (layout {_loop.abi()}, this source's ABI {LOOP_ABI}); "
+        "reinstall: pip install -e ."
+    )
+    _LOOP_BUILT = False
+
+
+def compiled_loop(implementation: str) -> bool:
+    """Whether the compiled MuJoCo loop runs for ``implementation`` (fast.resolve's reading):
+    a stale loop, or ``compiled`` without one, is an error; ``auto`` without one runs Python."""
+    if not fast.resolve(implementation):
+        return False
+    if LOOP_STALE is not None:
+        raise RuntimeError(LOOP_STALE)
+    if not _LOOP_BUILT:
+        if implementation == "compiled":
+            raise RuntimeError("the compiled MuJoCo loop (ballbot.mjcf._loop) is not built")
+        return False
+    return mj_step_address() is not None
 
 if TYPE_CHECKING:
     from ballbot.model.references import ReferenceSample
@@ -66,7 +103,7 @@ def mj_spec(
     fall_tilt_deg: float,
     timestep: float,
 ) -> np.ndarray | None:
-    """Spec of the compiled MuJoCo closed loop (``_core.mj_loop``): the state map, the
+    """Spec of the compiled MuJoCo closed loop (``_loop.mj_loop``): the state map, the
     controller's and the reference's specs, cos(fall tilt) and the time step; None when the
     controller or the reference is not a thesis one (the Python loop runs)."""
     c, r = fast.controller_spec(controller), fast.reference_spec(reference)
@@ -192,7 +229,7 @@ class MuJoCoSimulator:
         self.replay: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         #: the compiled loop's spec, None when the Python loop runs
         self.spec = None
-        if fast.resolve(opt.implementation) and mj_step_address() is not None:
+        if compiled_loop(opt.implementation):
             self.spec = mj_spec(
                 self.map, controller, reference, opt.fall_tilt_deg, self.model.opt.timestep
             )
@@ -389,9 +426,9 @@ class MuJoCoSimulator:
         progress: Callable[[float, float], None] | None,
         log: np.ndarray | None,
     ) -> tuple[str, str, int, float, float]:
-        """The same loop in C (:func:`ballbot.model.fast`), one call per simulated second."""
+        """The same loop in C (``mjcf/_loop.c``), one call per simulated second."""
         m, d, opt = self.model, self.data, self.options
-        core, step = fast.compiled, mj_step_address()
+        core, step = _loop, mj_step_address()
         m_addr, d_addr = m._address, d._address
         number = d.warning.number  # a strided view of mjData.warning[].number (int32)
         if number.dtype != np.int32:

@@ -47,38 +47,9 @@ def record(sim_spec: _F64, times: _F64, states: _F64, out: _F64, /) -> None:
 def thesis_kinematics(model_spec: _F64, states: _F64, out: _F64, /) -> None:
     """w_b, w_r and the energy of each state (7 columns) into ``out``."""
 
-def to_thesis(map_spec: _F64, qpos: _F64, qvel: _F64, out: _F64, /) -> None:
-    """The thesis state (26) of a MuJoCo state into ``out``."""
+def abi() -> tuple[int, int, int, int, int, int]:
+    """The layout constants (CORE_ABI, MODEL_SIZE, CTRL_SIZE, REF_SIZE, SIM_SIZE, REC_COLS)."""
 
-def mj_loop(
-    spec: _F64,
-    mj_step: int,
-    model: int,
-    data: int,
-    qpos: _F64,
-    qvel: _F64,
-    ctrl: _F64,
-    warnings: tuple[int, int, int],
-    qacc_warmstart: _F64,
-    i: int,
-    n_steps: int,
-    every: int,
-    report_every: int,
-    s_times: _F64,
-    s_states: _F64,
-    s_tau: _F64,
-    s_ref: _F64,
-    s_qpos: _F64,
-    s_qvel: _F64,
-    s_warm: _F64,
-    s_ctrl: _F64,
-    filled: int,
-    ctrl_log: _F64 | None,
-    /,
-) -> tuple[int, int, int, float, float, int]:
-    """The MuJoCo closed loop from step ``i``: (status, i, filled, t_fail, step_seconds,
-    finished); ``warnings`` is (address, count, stride in bytes) of the warning counters."""
-
-def abi() -> tuple[int, int, int, int, int, int, int, int]:
-    """The layout constants (CORE_ABI, MODEL_SIZE, CTRL_SIZE, REF_SIZE, SIM_SIZE, MAP_SIZE,
-    MJ_SPEC_SIZE, REC_COLS)."""
+def layouts() -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The spec layout of each compiled controller and reference, by kind (model/laws.py's
+    ``signature``)."""

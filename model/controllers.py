@@ -28,8 +28,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
-from . import linear
-from . import quaternion as quat
+from . import equations, laws, linear, planar
 from .params import BallbotParams
 from .planar import Decoupled25DModel
 from .references import ReferenceSample
@@ -72,13 +71,14 @@ class Controller(Protocol):
 
 
 def wrap_angle(a: float) -> float:
-    """Angle in (−π, π]."""
-    return float((a + np.pi) % (2.0 * np.pi) - np.pi)
+    """Angle in [−π, π)."""
+    return laws.NUMERIC.wrap(a)
 
 
 def ball_rate_from_velocity(v_r: np.ndarray, radius: float) -> np.ndarray:
-    """Ball angular velocity (ω_x, ω_y, 0) implied by rolling (3.32) at ball velocity ``v_r``."""
-    return np.array([-v_r[1] / radius, v_r[0] / radius, 0.0])
+    """Ball angular velocity (ω_x, ω_y, 0) implied by rolling (3.32) at ball velocity ``v_r``
+    (model/equations.py's :func:`~ballbot.model.equations.ball_rate`)."""
+    return np.asarray(equations.ball_rate(laws.NUMERIC, radius, v_r))
 
 
 @dataclass(frozen=True)
@@ -106,15 +106,53 @@ def check_torque_limit(limit: float | None) -> float | None:
     return float(limit) if math.isfinite(limit) else None
 
 
+# -- the pieces of the laws, written once against model/laws.py's algebra ``a`` -----------------
+# (``c``: the law's parameters by attribute, ``m``: the Measurement, ``ref``: the reference
+# sample; the readable path evaluates them with numbers, tools/codegen.py into C)
+
+
+def tilt_errors(a: Any, c: Any, m: Any, ref: Any) -> tuple[Any, Any, Any, Any]:
+    """(θ, e, ė, ψ): the swing attitude, the tilt error θ_ref − θ, its rate and the yaw.
+
+    ``c.swing`` false (tilt_rate "world", docs/design.md §4: the thesis's PD): the measured tilt
+    rate is ω_b,xy in W, which for a body yawing at ψ̇ about its tilted z axis contains
+    ψ̇ (z_x, z_y), not a tilt rate; true: the exact θ̇ (:func:`quaternion.swing_rate`)."""
+    theta, psi = a.swing_twist(m.q_b)
+    rate = a.select(c.swing, lambda: a.swing_rate(m.q_b, m.w_b), lambda: m.w_b[:2])
+    return theta, ref.theta - theta, ref.theta_dot - rate, psi
+
+
+def yaw_torque(a: Any, c: Any, m: Any, ref: Any, psi: Any) -> Any:
+    """Kp_z wrap(ψ_ref − ψ) − Kd_z ω_b,z where the plant actuates τ_z, else 0."""
+    return a.select(
+        c.actuated_yaw, lambda: c.kp_yaw * a.wrap(ref.psi - psi) - c.kd_yaw * m.w_b[2], 0.0
+    )
+
+
+def to_body(a: Any, c: Any, q_b: Any, tau_w: Any) -> Any:
+    """τ_b = R_bᵀ τ_W; the IMD keeps only x, y (docs/design.md §4)."""
+    tau_b = a.transpose(a.rotation(a.normalize(q_b))) @ tau_w
+    return a.vec(tau_b[0], tau_b[1], a.select(c.actuated_yaw, tau_b[2], 0.0))
+
+
+#: the parameters of every attitude controller's law (model/laws.py)
+ATTITUDE_SPEC: tuple[laws.Param | laws.ModelParam, ...] = tuple(
+    laws.Param(name) for name in ("kp", "kd", "kp_yaw", "kd_yaw", "actuated_yaw", "swing")
+)
+
+
 class _Saturating:
-    """What every controller ends with: τ_b = R_bᵀ τ_W (:meth:`to_body`) and the motors'
-    saturation, each component of τ_b (each motor axis in B) clipped to ±``torque_limit``
-    (N m; None: no limit), after the control law. The thesis gives no limit; the comparison of
-    controllers (validation/comparison.py) sets one, without which every controller here
-    recovers from a 59° initial tilt (the fall is at 60°)."""
+    """What every controller ends with: the motors' saturation, each component of τ_b (each
+    motor axis in B) clipped to ±``torque_limit`` (N m; None: no limit), after the control law.
+    The thesis gives no limit; the comparison of controllers (validation/comparison.py) sets one,
+    without which every controller here recovers from a 59° initial tilt (the fall is at 60°).
+
+    A compiled law's class (model/laws.py) gives its law and its ``parameters``; ``torque``
+    evaluates the law with numbers (the compiled core runs the same law's C)."""
 
     torque_limit: float | None = None
     actuated_yaw: bool = True
+    SPEC: ClassVar[tuple[laws.Param | laws.ModelParam, ...]] = ()
 
     def saturate(self, tau_b: np.ndarray) -> np.ndarray:
         if self.torque_limit is None:
@@ -122,18 +160,24 @@ class _Saturating:
         clipped: np.ndarray = np.clip(tau_b, -self.torque_limit, self.torque_limit)
         return clipped
 
-    def to_body(self, q_b: np.ndarray, tau_w: np.ndarray) -> np.ndarray:
-        """τ_b = R_bᵀ τ_W, saturated; the IMD keeps only x, y (docs/design.md §4)."""
-        tau_b = quat.to_matrix(quat.normalize(np.asarray(q_b, dtype=float))).T @ tau_w
-        if not self.actuated_yaw:
-            tau_b[2] = 0.0
-        return self.saturate(tau_b)
+    def parameters(self) -> dict[str, Any]:
+        """The law's parameters by name (``SPEC``'s)."""
+        raise NotImplementedError
+
+    @staticmethod
+    def law(a: Any, c: Any, m: Any, ref: Any) -> Any:
+        raise NotImplementedError
+
+    def torque(self, meas: Measurement, ref: ReferenceSample) -> np.ndarray:
+        tau_b = laws.evaluate(type(self).law, self.parameters(), meas, ref)
+        return self.saturate(np.asarray(tau_b, dtype=float))
 
 
 class _AttitudeController(_Saturating):
     """Shared parts: tilt/yaw errors and the world → body torque mapping."""
 
     name = "base"
+    SPEC = ATTITUDE_SPEC
 
     def __init__(
         self,
@@ -151,28 +195,16 @@ class _AttitudeController(_Saturating):
         #: "world": ė uses ω_b,xy (docs/design.md §4, the thesis's PD); "swing": the exact θ̇
         self.tilt_rate = tilt_rate
 
+    def parameters(self) -> dict[str, Any]:
+        return {**self.gains.__dict__, "actuated_yaw": self.actuated_yaw,
+                "swing": self.tilt_rate == "swing"}  # fmt: skip
+
     def errors(
         self, meas: Measurement, ref: ReferenceSample
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """(θ, e, ė, ψ): attitude, tilt error, its rate, yaw.
-
-        With ``tilt_rate="world"`` (default, docs/design.md §4) the measured tilt rate is ω_b,xy in W,
-        which for a body yawing at ψ̇ about its tilted z axis contains ψ̇ (z_x, z_y) that is not
-        a tilt rate; ``"swing"`` uses the exact θ̇ (:func:`quaternion.swing_rate`).
-        """
-        theta, psi = quat.swing_twist(meas.q_b)
-        e = ref.theta - theta
-        if self.tilt_rate == "world":
-            rate = np.asarray(meas.w_b)[:2]
-        else:
-            rate = quat.swing_rate(meas.q_b, np.asarray(meas.w_b))
-        return theta, e, ref.theta_dot - rate, psi
-
-    def yaw_torque(self, meas: Measurement, ref: ReferenceSample, psi: float) -> float:
-        if not self.actuated_yaw:
-            return 0.0
-        g = self.gains
-        return g.kp_yaw * wrap_angle(ref.psi - psi) - g.kd_yaw * float(meas.w_b[2])
+        """(θ, e, ė, ψ): attitude, tilt error, its rate, yaw (:func:`tilt_errors`)."""
+        theta, e, e_dot, psi = laws.evaluate(tilt_errors, self.parameters(), meas, ref)
+        return theta, e, e_dot, psi
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -184,31 +216,28 @@ class _AttitudeController(_Saturating):
         }
 
 
+@laws.controller
 class PDController(_AttitudeController):
     """Pure PD attitude control, thesis §4.1.1."""
 
     name = "pd"
-    #: this class's controller number in the compiled core (model/_core.c, model/fast.py); a
-    #: subclass does not inherit it (fast.controller_spec reads the class's own attribute), so it
-    #: runs the Python loop
-    core_kind: ClassVar[int] = 0
 
-    def torque(self, meas: Measurement, ref: ReferenceSample) -> np.ndarray:
-        _, e, e_dot, psi = self.errors(meas, ref)
-        g = self.gains
-        tau_xy = g.kp * e + g.kd * e_dot
-        tau_w = np.array([tau_xy[0], tau_xy[1], self.yaw_torque(meas, ref, psi)])
-        return self.to_body(meas.q_b, tau_w)
+    @staticmethod
+    def law(a: Any, c: Any, m: Any, ref: Any) -> Any:
+        _, e, e_dot, psi = tilt_errors(a, c, m, ref)
+        tau_xy = c.kp * e + c.kd * e_dot
+        return to_body(a, c, m.q_b, a.vec(tau_xy[0], tau_xy[1], yaw_torque(a, c, m, ref, psi)))
 
 
+@laws.controller
 class ID25Controller(_AttitudeController):
     """Inverse dynamics on the decoupled 2.5D model, thesis §4.1.2."""
 
     name = "id25"
-    #: this class's controller number in the compiled core (model/_core.c, model/fast.py); a
-    #: subclass does not inherit it (fast.controller_spec reads the class's own attribute), so it
-    #: runs the Python loop
-    core_kind: ClassVar[int] = 1
+    SPEC = (*ATTITUDE_SPEC, laws.Param("feedforward"), laws.Param("thesis_damping"),
+            laws.Param("D_v", check="nonnegative"),
+            *(laws.Param(n, check="positive") for n in ("m_b", "m_r", "l", "r", "g", "I_r")),
+            laws.Param("I_b", (3,), check="positive"))  # fmt: skip
 
     def __init__(
         self,
@@ -223,31 +252,37 @@ class ID25Controller(_AttitudeController):
         super().__init__(gains, actuated_yaw, tilt_rate, torque_limit)
         self.model = Decoupled25DModel(params, damping)
         self.feedforward = feedforward
-        self._radius = params.r
 
-    def torque(self, meas: Measurement, ref: ReferenceSample) -> np.ndarray:
-        theta, e, e_dot, psi = self.errors(meas, ref)
-        g = self.gains
-        v = g.kp * e + g.kd * e_dot
-        if self.feedforward:
-            v = v + ref.theta_ddot
-        w_r = ball_rate_from_velocity(meas.v_r, self._radius)
-        tau_xy = self.model.world_torque(theta, meas.w_b, w_r, v)
-        tau_w = np.array([tau_xy[0], tau_xy[1], self.yaw_torque(meas, ref, psi)])
-        return self.to_body(meas.q_b, tau_w)
+    def parameters(self) -> dict[str, Any]:
+        p = self.model.params
+        return {
+            **super().parameters(), "feedforward": self.feedforward,
+            "thesis_damping": self.model.damping == "thesis", "D_v": p.D_v, "m_b": p.m_b,
+            "m_r": p.m_r, "l": p.l, "r": p.r, "g": p.g, "I_r": p.I_r,
+            "I_b": tuple(float(i) for i in p.I_b),
+        }  # fmt: skip
+
+    @staticmethod
+    def law(a: Any, c: Any, m: Any, ref: Any) -> Any:
+        """In each sagittal plane i (planar.py's equations on the plane of world axis i):
+        φ = θ_i, φ̇ = ω_b,i, θ̇ = ω_r,i − ω_b,i; the world torque asked for is −τ_i."""
+        theta, e, e_dot, psi = tilt_errors(a, c, m, ref)
+        v = c.kp * e + c.kd * e_dot + a.select(c.feedforward, lambda: ref.theta_ddot, a.vec(0.0, 0.0))
+        w_r = equations.ball_rate(a, c.r, m.v_r)
+        tau = [planar.inverse(a, c, i, c.D_v, c.thesis_damping, theta[i], m.w_b[i],
+                              w_r[i] - m.w_b[i], v[i])[1] for i in (0, 1)]  # fmt: skip
+        return to_body(a, c, m.q_b, a.vec(-tau[0], -tau[1], yaw_torque(a, c, m, ref, psi)))
 
     def describe(self) -> dict[str, Any]:
         return {**super().describe(), "feedforward": self.feedforward}
 
 
+@laws.controller
 class ID3DController(_AttitudeController):
     """Inverse dynamics on the 3D model, thesis §4.1.3, (4.2)–(4.5)."""
 
     name = "id3d"
-    #: this class's controller number in the compiled core (model/_core.c, model/fast.py); a
-    #: subclass does not inherit it (fast.controller_spec reads the class's own attribute), so it
-    #: runs the Python loop
-    core_kind: ClassVar[int] = 2
+    SPEC = (*ATTITUDE_SPEC, laws.Param("feedforward"), laws.MODEL)
 
     def __init__(
         self,
@@ -262,17 +297,25 @@ class ID3DController(_AttitudeController):
         self.model = model
         self.feedforward = feedforward
 
-    def torque(self, meas: Measurement, ref: ReferenceSample) -> np.ndarray:
-        _, e, e_dot, psi = self.errors(meas, ref)
-        g = self.gains
-        target = np.empty(3)
-        target[:2] = g.kp * e + g.kd * e_dot
-        target[2] = self.yaw_torque(meas, ref, psi)
-        x = self.model.state_from_measurement(meas.q_b, meas.w_b, meas.p_r, meas.v_r)
-        if self.feedforward:
-            I_bw = self.model.kinematics(x).I_bw
-            target[:2] += (I_bw @ np.array([ref.theta_ddot[0], ref.theta_ddot[1], 0.0]))[:2]
-        return self.saturate(self.model.inverse_dynamics(x, target[: self.model.n_inputs]).tau_b)
+    def parameters(self) -> dict[str, Any]:
+        return {**super().parameters(), "feedforward": self.feedforward, "model": self.model}
+
+    @staticmethod
+    def law(a: Any, c: Any, m: Any, ref: Any) -> Any:
+        """L̇_b,x,y = τ*_x,y (and L̇_b,z = τ*_z for three torques), τ* the PD outputs (plus the
+        feed-forward I_b,W θ̈_ref), on the consistent state a robot infers from the measurement
+        (the ball's rate by rolling, its yaw rate zero: constraint 3)."""
+        _, e, e_dot, psi = tilt_errors(a, c, m, ref)
+        w_r = equations.ball_rate(a, a.param(c.model, "r"), m.v_r)
+        x = a.consistent_state(c.model, m.q_b, m.w_b, w_r, m.p_r[0], m.p_r[1])
+        tilt = c.kp * e + c.kd * e_dot
+        ff = a.select(
+            c.feedforward,
+            lambda: a.inertia_world(c.model, x) @ a.vec(ref.theta_ddot[0], ref.theta_ddot[1], 0.0),
+            lambda: a.vec(0.0, 0.0, 0.0),
+        )
+        target = a.vec(tilt[0] + ff[0], tilt[1] + ff[1], yaw_torque(a, c, m, ref, psi))
+        return a.inverse_dynamics(c.model, x, target)
 
     def describe(self) -> dict[str, Any]:
         return {**super().describe(), "feedforward": self.feedforward, "model": self.model.variant}
@@ -322,6 +365,7 @@ REFERENCE_TERMS = ("theta_x", "theta_y", "theta_x_dot", "theta_y_dot", "theta_x_
                    "theta_y_ddot")  # fmt: skip
 
 
+@laws.controller
 class LinearFeedback(_Saturating):
     """u = N r − K (z − z_ref) in the coordinates z of :mod:`.linear`, any gains K and N.
 
@@ -341,9 +385,9 @@ class LinearFeedback(_Saturating):
     """
 
     name = "linear"
-    #: this class's controller number in the compiled core (model/_core.c, model/fast.py): the
-    #: one generic path by which every K and N, the LQR's or a user's, runs compiled
-    core_kind: ClassVar[int] = 3
+    # compiled: the one generic path by which every K and N, the LQR's or a user's, runs so
+    SPEC = (laws.Param("actuated_yaw"), laws.Param("K", (3, len(linear.COORDINATES))),
+            laws.Param("N", (3, len(REFERENCE_TERMS))), laws.Param("station", (2,)))  # fmt: skip
     tilt_rate = "swing"  # the exact θ̇: z's rates are the chart's
 
     def __init__(
@@ -374,32 +418,35 @@ class LinearFeedback(_Saturating):
         #: how K and N were made (weights, closed-loop poles), for describe()
         self.design = design or {}
 
-    def error(
-        self, meas: Measurement, ref: ReferenceSample
-    ) -> tuple[np.ndarray, np.ndarray, float]:
-        """(z − z_ref, r) in the heading frame, and the yaw ψ that frame is turned by."""
-        q_b, w_b = np.asarray(meas.q_b, dtype=float), np.asarray(meas.w_b, dtype=float)
-        theta, psi = quat.swing_twist(q_b)
-        theta_dot = quat.swing_rate(q_b, w_b)
-        c, s = math.cos(psi), math.sin(psi)
-        to_heading = np.array([[c, s], [-s, c]])
-        r = np.concatenate([to_heading @ ref.theta, to_heading @ ref.theta_dot,
-                            to_heading @ ref.theta_ddot])  # fmt: skip
-        e = np.empty(len(linear.COORDINATES))
-        e[0:2] = to_heading @ theta - r[0:2]
-        e[2] = wrap_angle(psi - ref.psi)
-        e[3:5] = to_heading @ (np.asarray(meas.p_r, dtype=float)[:2] - self.station)
-        e[5:7] = to_heading @ theta_dot - r[2:4]
-        e[7] = quat.twist_rate(q_b, w_b, theta_dot)
-        e[8:10] = to_heading @ np.asarray(meas.v_r, dtype=float)[:2]
-        return e, r, psi
+    def parameters(self) -> dict[str, Any]:
+        return {"actuated_yaw": self.actuated_yaw, "K": self.K, "N": self.N,
+                "station": self.station}  # fmt: skip
 
-    def torque(self, meas: Measurement, ref: ReferenceSample) -> np.ndarray:
-        e, r, psi = self.error(meas, ref)
-        u = self.N @ r - self.K @ e
-        c, s = math.cos(psi), math.sin(psi)
-        tau_w = np.array([c * u[0] - s * u[1], s * u[0] + c * u[1], u[2]])
-        return self.to_body(meas.q_b, tau_w)
+    @staticmethod
+    def error(a: Any, c: Any, m: Any, ref: Any) -> tuple[Any, Any, Any]:
+        """(z − z_ref, r) in the heading frame, and the yaw ψ that frame is turned by."""
+        theta, psi = a.swing_twist(m.q_b)
+        theta_dot = a.swing_rate(m.q_b, m.w_b)
+        cos, sin = a.cos(psi), a.sin(psi)
+
+        def heading(v: Any) -> Any:  # turned by −ψ
+            return a.vec(cos * v[0] + sin * v[1], -sin * v[0] + cos * v[1])
+
+        r = [*heading(ref.theta), *heading(ref.theta_dot), *heading(ref.theta_ddot)]
+        th, rate = heading(theta), heading(theta_dot)
+        rel = heading(a.vec(m.p_r[0] - c.station[0], m.p_r[1] - c.station[1]))
+        v = heading(m.v_r)
+        e = a.vec(th[0] - r[0], th[1] - r[1], a.wrap(psi - ref.psi), rel[0], rel[1],
+                  rate[0] - r[2], rate[1] - r[3], a.twist_rate(m.q_b, m.w_b, theta, theta_dot),
+                  v[0], v[1])  # fmt: skip
+        return e, a.vec(*r), psi
+
+    @staticmethod
+    def law(a: Any, c: Any, m: Any, ref: Any) -> Any:
+        e, r, psi = LinearFeedback.error(a, c, m, ref)
+        u = c.N @ r - c.K @ e
+        cos, sin = a.cos(psi), a.sin(psi)  # turned back, τ_W = R_z(ψ) u
+        return to_body(a, c, m.q_b, a.vec(cos * u[0] - sin * u[1], sin * u[0] + cos * u[1], u[2]))
 
     def describe(self) -> dict[str, Any]:
         return {

@@ -158,6 +158,13 @@ def kinematics(a: Any, p: Any, x: Any) -> dict[str, Any]:
     }
 
 
+def ball_rate(a: Any, r: Any, v_r: Any) -> Any:
+    """The ball's angular velocity (ω_x, ω_y, 0) of its centre's velocity by rolling (3.32),
+    its yaw rate zero (constraint 3): v_r = r_w × ω_r = r (ω_y, −ω_x, 0) inverted. What a
+    robot infers from its odometry (model-based controllers, docs/design.md §4)."""
+    return a.vec(-v_r[1] / r, v_r[0] / r, 0.0)
+
+
 def velocity_constraints(
     a: Any, p: Any, d_b: Any, z_b: Any, v: dict[str, Any], structure: str
 ) -> dict[str, Any]:

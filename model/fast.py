@@ -8,15 +8,18 @@ The Python modules (:mod:`.spatial`, :mod:`.controllers`, :mod:`.references`,
   :mod:`.equations` into ``model/_generated.h``), forward and inverse solves, the reset
   projection;
 * the thesis controllers (pd, id25, id3d), linear state feedback (the LQR's) and the
-  references (circle, line, upright);
+  references (circle, line, upright), traced from their one text (model/laws.py) into
+  ``model/_laws.h``;
 * a whole reset interval of the standalone closed loop, stepped as scipy's RK45 steps it;
-* the MuJoCo closed loop, calling ``mj_step`` from C (its spec is packed by
-  :func:`ballbot.mjcf.plant.mj_spec`: this package imports nothing of MuJoCo).
+* not the MuJoCo closed loop: that is ``ballbot.mjcf._loop`` (``mjcf/_loop.c``), which compiles
+  the same shared C (``model/_core.h``) and whose spec ``ballbot.mjcf.plant.mj_spec`` packs; this
+  package imports nothing of MuJoCo.
 
 Which path runs is chosen per object by ``implementation``: ``"compiled"``, ``"python"`` or
 ``"auto"`` (compiled when built; the environment variable ``BALLBOT_IMPLEMENTATION`` overrides
-``auto``). A controller or reference of any other class (a user's own) always runs on the
-Python path. ``tests/test_fast.py`` holds the two paths to round-off of each other.
+``auto``). A controller or reference of a class not registered with :mod:`.laws` (a user's
+own, or a subclass) always runs on the Python path. ``tests/test_fast.py`` holds the two
+paths to round-off of each other.
 """
 
 from __future__ import annotations
@@ -25,11 +28,11 @@ import contextlib
 import math
 import os
 from collections.abc import Iterator
-from typing import TYPE_CHECKING, Protocol, cast
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from . import equations
+from . import equations, laws
 
 if TYPE_CHECKING:
     import numpy.typing as npt
@@ -65,47 +68,6 @@ class PackedOptions(Protocol):
     def fall_tilt_deg(self) -> float: ...
 
 
-class _Gains(Protocol):
-    kp: float
-    kd: float
-    kp_yaw: float
-    kd_yaw: float
-
-
-class _Controller(Protocol):  # every compiled controller (model/controllers.py)
-    actuated_yaw: bool
-    tilt_rate: str
-    torque_limit: float | None
-
-
-class _LinearFeedback(_Controller, Protocol):
-    K: np.ndarray
-    N: np.ndarray
-    station: np.ndarray
-
-
-class _Planar(Protocol):  # model/planar.py's Decoupled25DModel
-    params: BallbotParams
-    damping: str
-
-
-class _GainController(_Controller, Protocol):  # pd, id25 (a planar model), id3d (a 3D one)
-    gains: _Gains
-    model: _Planar | PackedModel
-
-
-class _Circle(Protocol):  # model/references.py
-    amplitude: float
-    period: float
-    t_setup: float
-
-
-class _Line(Protocol):
-    amplitude: float
-    period: float
-    heading: float
-
-
 # The extension module, typed by its stub (model/_core.pyi, the one statement of its
 # signatures). Without a build it is None; callers reach it only after available() or
 # resolve() said the compiled path runs, so its type leaves None out.
@@ -121,17 +83,23 @@ except ImportError:  # pragma: no cover - a source tree without the built extens
 IMPLEMENTATIONS = ("auto", "compiled", "python")
 ENV_VAR = "BALLBOT_IMPLEMENTATION"
 
-# Layout constants (must match _core.c; checked on import)
-CORE_ABI = 4
+# Layout constants (must match _core.c; checked on import). The controllers' and references'
+# spec sizes are the generated core's (model/_laws.h, from model/laws.py's registry, which this
+# module does not import: see controller_spec).
+CORE_ABI = 6
 MODEL_SIZE = sum(size for _, size in equations.MODEL_SPEC)  # 12: model/equations.py's list
-CTRL_HEAD = 11  # the controller's head, then its internal model, then K, N and the station
-LIN_OFFSET = CTRL_HEAD + MODEL_SIZE
-CTRL_SIZE = LIN_OFFSET + 3 * 10 + 3 * 6 + 2
-REF_SIZE = 5
-SIM_SIZE = MODEL_SIZE + CTRL_SIZE + REF_SIZE + 4
-MAP_SIZE = 52
-MJ_SPEC_SIZE = MAP_SIZE + CTRL_SIZE + REF_SIZE + 2
+CTRL_HEAD = laws.CONTROLLER_HEAD  # kind, torque limit (0: none), then the law's parameters
+REF_HEAD = laws.REFERENCE_HEAD  # kind, then the reference's parameters
 REC_COLS = 39
+#: why the built extension cannot be used (a build older than the sources), or None. A stale
+#: build is not an import error: tools/codegen.py, which regenerates what the build is made
+#: from, imports this package; every request for the compiled path raises with this reason.
+STALE: str | None = None
+if _BUILT:
+    CTRL_SIZE, REF_SIZE = compiled.abi()[2:4]
+else:  # pragma: no cover - without a build no spec is packed
+    CTRL_SIZE = REF_SIZE = 0
+SIM_SIZE = MODEL_SIZE + CTRL_SIZE + REF_SIZE + 4
 
 if _BUILT and compiled.abi() != (
     CORE_ABI,
@@ -139,15 +107,15 @@ if _BUILT and compiled.abi() != (
     CTRL_SIZE,
     REF_SIZE,
     SIM_SIZE,
-    MAP_SIZE,
-    MJ_SPEC_SIZE,
     REC_COLS,
 ):  # pragma: no cover - a stale build
-    raise ImportError(
-        f"ballbot.model._core is stale (layout {compiled.abi()}); reinstall: pip install -e ."
+    STALE = (
+        f"ballbot.model._core is stale (layout {compiled.abi()}, this source's ABI {CORE_ABI}); "
+        "reinstall: pip install -e ."
     )
+    _BUILT = False
 
-# status codes of _core.segment / _core.mj_loop
+# status codes of _core.segment and of ballbot.mjcf._loop.mj_loop (model/_core.h)
 ST_OK, ST_FELL, ST_STATE, ST_CTRL, ST_DERIV, ST_MODEL, ST_SMALL, ST_WARNING, ST_EFFORT = range(9)
 
 
@@ -171,6 +139,8 @@ def resolve(implementation: str = "auto") -> bool:
             )
     if implementation == "python":
         return False
+    if STALE is not None:
+        raise RuntimeError(STALE)
     if implementation == "compiled" and not _BUILT:
         raise RuntimeError(
             "the compiled fast path (ballbot.model._core) is not built; install the package "
@@ -205,69 +175,45 @@ def model_spec(model: PackedModel) -> np.ndarray:
 
 
 def _own_kind(obj: object) -> int | None:
-    """``core_kind`` as declared by the object's class itself (not inherited), or None."""
+    """``core_kind`` as given to the object's class itself (not inherited), or None."""
     kind = vars(type(obj)).get("core_kind")
     return kind if isinstance(kind, int) else None
+
+
+def _law_spec(obj: object, which: int, head: list[float], size: int) -> np.ndarray | None:
+    """The spec of a compiled law's object: ``head``, then its parameters packed in its class's
+    ``SPEC`` order (model/laws.py), zero-padded to ``size``; None for a class not compiled."""
+    kind = _own_kind(obj)
+    if kind is None:
+        return None
+    cls = type(obj)
+    built = compiled.layouts()[which]
+    if kind >= len(built) or built[kind] != laws.signature(cls):
+        raise RuntimeError(
+            f"ballbot.model._core is stale: it has no law {laws.signature(cls)} as kind {kind}; "
+            "regenerate and rebuild (tools/codegen.py; pip install -e .)"
+        )
+    flat = [float(kind), *head, *laws.pack(cls, obj.parameters())]  # type: ignore[attr-defined]
+    spec = np.zeros(size)
+    spec[: len(flat)] = flat
+    return spec
 
 
 def controller_spec(controller: object) -> np.ndarray | None:
     """Spec of a compiled controller, or None for any other controller class.
 
-    Such a class declares its number in the core as ``core_kind`` (0 pd, 1 id25, 2 id3d,
-    3 linear feedback, the one generic path of every gain matrix: the LQR's and a user's); only
-    the class's own attribute counts, so a subclass, which may override ``torque``, runs the
-    Python loop. Read this way, this module needs no import of the controllers (which import
-    the model, which imports this module).
-
-    Layout: a head of :data:`CTRL_HEAD` entries (kind, kp, kd, kp_yaw, kd_yaw, actuated_yaw,
-    swing tilt rate, feedforward, id25's damping reading and D_v, the torque limit, 0 for none),
-    the internal model's
-    :data:`MODEL_SIZE` (id25, id3d), then K (3 × 10, row-major), N (3 × 6) and the station (2)
-    of a linear feedback.
-    """
-    kind = _own_kind(controller)
-    if kind is None:
-        return None
-    # a class that declares its own core_kind is one of the compiled controllers: 0 pd, 1 id25,
-    # 2 id3d, 3 the linear feedback (the casts only tell the type checker so)
-    ctrl = cast("_Controller", controller)
-    spec = np.zeros(CTRL_SIZE)
-    spec[0] = kind
-    spec[5] = float(ctrl.actuated_yaw)
-    spec[6] = float(ctrl.tilt_rate == "swing")
-    spec[10] = ctrl.torque_limit or 0.0
-    if kind == 3:
-        feedback = cast("_LinearFeedback", controller)
-        lin = np.concatenate([feedback.K.reshape(-1), feedback.N.reshape(-1), feedback.station])
-        spec[LIN_OFFSET : LIN_OFFSET + len(lin)] = lin
-        return spec
-    gain_controller = cast("_GainController", controller)
-    g = gain_controller.gains
-    spec[1:5] = [g.kp, g.kd, g.kp_yaw, g.kd_yaw]
-    spec[7] = float(getattr(controller, "feedforward", False))
-    if kind == 1:
-        planar = cast("_Planar", gain_controller.model)
-        spec[8] = float(planar.damping == "thesis")
-        spec[9] = planar.params.D_v
-        spec[CTRL_HEAD:LIN_OFFSET] = equations.model_spec(planar.params, 0.0, "free")
-    elif kind == 2:
-        spec[CTRL_HEAD:LIN_OFFSET] = model_spec(cast("PackedModel", gain_controller.model))
-    return spec
+    A compiled controller's class is registered with :func:`laws.controller`, which gives it
+    its number in the core (``core_kind``); only the class's own attribute counts, so a
+    subclass, which may override ``torque``, runs the Python loop. Layout: the kind, the torque
+    limit (0 for none), then the law's parameters (model/laws.py's ``pack``)."""
+    limit = getattr(controller, "torque_limit", None)
+    return _law_spec(controller, 0, [float(limit or 0.0)], CTRL_SIZE)
 
 
 def reference_spec(reference: object) -> np.ndarray | None:
-    """Spec of a thesis reference (``core_kind`` 0 circle, 1 line, 2 upright, declared by the
-    class itself as for the controllers), or None for any other reference class."""
-    kind = _own_kind(reference)
-    if kind == 0:
-        circle = cast("_Circle", reference)  # the class declares it: see above
-        return np.array([0, circle.amplitude, circle.period, circle.t_setup, 0.0], float)
-    if kind == 1:
-        line = cast("_Line", reference)
-        return np.array([1, line.amplitude, line.period, 0.0, line.heading], float)
-    if kind == 2:
-        return np.array([2, 0.0, 1.0, 0.0, 0.0], float)
-    return None
+    """Spec of a compiled reference (registered with :func:`laws.reference`), or None for any
+    other reference class: the kind, then its parameters."""
+    return _law_spec(reference, 1, [], REF_SIZE)
 
 
 def sim_spec(

@@ -29,16 +29,54 @@ torque (the ball receives −τ_W, docs/design.md §2).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .laws import NUMERIC
 from .params import BallbotParams
 
 if TYPE_CHECKING:
     import numpy.typing as npt
 
 DAMPING_READINGS = ("ground", "thesis")
+
+
+# -- the planar equations, declared once (against model/laws.py's algebra: the readable path
+# and the compiled id25 controller evaluate this text; docs/design.md §8.2) ---------------------
+
+
+def equations(
+    a: Any, p: Any, axis: int, D: Any, thesis: Any, phi: Any, phi_dot: Any, theta_dot: Any
+) -> tuple[tuple[tuple[Any, Any, Any], ...], tuple[Any, Any]]:
+    """(2.19)/(2.21) as C (θ̈, φ̈, τ) = k: the rows' coefficients C (2 × 3) and constants k.
+
+    ``p``: the parameters by attribute (m_b, m_r, l, r, g, I_b, I_r); ``axis``: which body
+    inertia I_b[axis] the plane has; ``D``: the damping coefficient; ``thesis``: the damping
+    reading (true: (2.21)'s −D θ̇, false: the ground's −D (θ̇ + φ̇); see the module docstring)."""
+    A = p.I_r + (p.m_r + p.m_b) * (p.r * p.r)
+    B = p.I_b[axis] + p.m_b * (p.l * p.l)
+    c = p.m_b * p.r * p.l
+    cos, sin = a.cos(phi), a.sin(phi)
+    damping = a.select(thesis, lambda: D * theta_dot, lambda: D * (theta_dot + phi_dot))
+    C = ((A, A + c * cos, -1.0), (c * cos, B + c * cos, 1.0))
+    k = (phi_dot * phi_dot * c * sin - damping, p.m_b * p.g * p.l * sin)
+    return C, k
+
+
+def inverse(
+    a: Any, p: Any, axis: int, D: Any, thesis: Any, phi: Any, phi_dot: Any, theta_dot: Any,
+    phi_ddot: Any,
+) -> Any:
+    """(θ̈, τ) that make φ̈ equal ``phi_ddot`` (thesis (4.1) with (2.21)): :func:`equations`
+    solved with θ̈ and τ as the unknowns,
+    [a, −1; c cosφ, 1] [θ̈, τ] = [−(a + c cosφ) φ̈ + φ̇² c sinφ − damping,
+                                  −(b + c cosφ) φ̈ + m_b g l sinφ]."""
+    C, k = equations(a, p, axis, D, thesis, phi, phi_dot, theta_dot)
+    return a.solve(
+        [[C[0][0], C[0][2]], [C[1][0], C[1][2]]],
+        [k[0] - C[0][1] * phi_ddot, k[1] - C[1][1] * phi_ddot],
+    )
 
 
 @dataclass(frozen=True)
@@ -78,27 +116,18 @@ class PlanarModel:
         p = self.params
         return p.I_b[axis] + p.m_b * p.l**2
 
-    def _damping_torque(self, phi_dot: float, theta_dot: float) -> float:
-        if not self.include_damping:
-            return 0.0
-        D = self.params.D_v
-        return D * (theta_dot + phi_dot) if self.damping == "ground" else D * theta_dot
+    def _damping(self) -> float:
+        return self.params.D_v if self.include_damping else 0.0
 
     def accelerations(
         self, phi: float, phi_dot: float, theta_dot: float, tau: float, axis: int = 0
     ) -> tuple[float, float]:
         """(θ̈, φ̈) from (2.19)/(2.21). ``axis`` picks the body inertia I_b[axis] (0: x, 1: y)."""
-        a, c = self.a, self.c
-        b = self._b_for(axis)
-        cos, sin = np.cos(phi), np.sin(phi)
-        D = np.array([[a, a + c * cos], [c * cos, b + c * cos]])
-        rhs = np.array(
-            [
-                tau - self._damping_torque(phi_dot, theta_dot) + phi_dot**2 * c * sin,
-                -tau + self.params.m_b * self.params.g * self.params.l * sin,
-            ]
+        C, k = equations(NUMERIC, self.params, axis, self._damping(), self.damping == "thesis",
+                         phi, phi_dot, theta_dot)  # fmt: skip
+        theta_ddot, phi_ddot = np.linalg.solve(
+            [[C[0][0], C[0][1]], [C[1][0], C[1][1]]], [k[0] - C[0][2] * tau, k[1] - C[1][2] * tau]
         )
-        theta_ddot, phi_ddot = np.linalg.solve(D, rhs)
         return float(theta_ddot), float(phi_ddot)
 
     def derivative(self, s: np.ndarray, tau: float, axis: int = 0) -> np.ndarray:
@@ -110,26 +139,9 @@ class PlanarModel:
     def inverse_dynamics(
         self, phi: float, phi_dot: float, theta_dot: float, phi_ddot: float, axis: int = 0
     ) -> tuple[float, float]:
-        """(τ, θ̈) that make φ̈ equal ``phi_ddot`` (thesis (4.1) with (2.21)).
-
-        Solves (2.21) with τ and θ̈ as the unknowns:
-        [a, −1; c cosφ, 1] [θ̈, τ] = [−(a + c cosφ) φ̈ + φ̇² c sinφ − damping,
-                                      −(b + c cosφ) φ̈ + m_b g l sinφ].
-        """
-        a, c = self.a, self.c
-        b = self._b_for(axis)
-        p = self.params
-        cos, sin = np.cos(phi), np.sin(phi)
-        A = np.array([[a, -1.0], [c * cos, 1.0]])
-        rhs = np.array(
-            [
-                -(a + c * cos) * phi_ddot
-                + phi_dot**2 * c * sin
-                - self._damping_torque(phi_dot, theta_dot),
-                -(b + c * cos) * phi_ddot + p.m_b * p.g * p.l * sin,
-            ]
-        )
-        theta_ddot, tau = np.linalg.solve(A, rhs)
+        """(τ, θ̈) that make φ̈ equal ``phi_ddot`` (thesis (4.1) with (2.21)): :func:`inverse`."""
+        theta_ddot, tau = inverse(NUMERIC, self.params, axis, self._damping(),
+                                  self.damping == "thesis", phi, phi_dot, theta_dot, phi_ddot)  # fmt: skip
         return float(tau), float(theta_ddot)
 
     def energy(self, s: np.ndarray, axis: int = 0) -> float:

@@ -7,9 +7,11 @@ A reference maps time t (s) to a :class:`ReferenceSample`: the swing attitude θ
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
+
+from . import laws
 
 REFERENCES = ("circle", "line", "upright")
 
@@ -24,6 +26,24 @@ class ReferenceSample:
     psi: float = 0.0
 
 
+class _Traced:
+    """A reference whose law is declared once (model/laws.py): its fields are its parameters,
+    and a sample is its law evaluated with numbers."""
+
+    def parameters(self) -> dict[str, Any]:
+        return vars(self)
+
+    @staticmethod
+    def law(a: Any, c: Any, t: Any) -> tuple[Any, Any, Any, Any]:
+        raise NotImplementedError
+
+    def __call__(self, t: float) -> ReferenceSample:
+        theta, theta_dot, theta_ddot, psi = laws.evaluate(type(self).law, vars(self), t)
+        # fresh arrays: a sample's arrays are the caller's to change
+        return ReferenceSample(np.array(theta), np.array(theta_dot), np.array(theta_ddot),
+                               float(psi))  # fmt: skip
+
+
 def _check_shape(amplitude: float, period: float) -> None:
     if not np.isfinite(amplitude) or amplitude < 0:
         raise ValueError(f"amplitude must be finite and >= 0, got {amplitude}")
@@ -31,8 +51,9 @@ def _check_shape(amplitude: float, period: float) -> None:
         raise ValueError(f"period must be positive, got {period}")
 
 
+@laws.reference
 @dataclass(frozen=True)
-class CircleReference:
+class CircleReference(_Traced):
     """Circular attitude profile with spiral-out, thesis (4.6)–(4.7) and §4.3.
 
     a(t) = A·min(t / t_setup, 1); θ_x = a sin(2πt/T), θ_y = a cos(2πt/T). Starts upright.
@@ -47,31 +68,31 @@ class CircleReference:
     period: float
     t_setup: float = 10.0
     name: str = "circle"
-    #: reference number in the compiled core (read from this class only: see fast.reference_spec)
-    core_kind: ClassVar[int] = 0
+    SPEC: ClassVar[tuple[laws.Param, ...]] = (
+        laws.Param("amplitude", check="nonnegative"), laws.Param("period", check="positive"),
+        laws.Param("t_setup", check="nonnegative"))  # fmt: skip
 
     def __post_init__(self) -> None:
         _check_shape(self.amplitude, self.period)
         if not np.isfinite(self.t_setup) or self.t_setup < 0:
             raise ValueError(f"t_setup must be >= 0, got {self.t_setup}")
 
-    def __call__(self, t: float) -> ReferenceSample:
-        w = 2.0 * np.pi / self.period
-        if self.t_setup > 0.0 and t < self.t_setup:
-            a, a_dot = self.amplitude * t / self.t_setup, self.amplitude / self.t_setup
-        else:
-            a, a_dot = self.amplitude, 0.0
-        s, c = np.sin(w * t), np.cos(w * t)
-        theta = np.array([a * s, a * c])
-        theta_dot = np.array([a_dot * s + a * w * c, a_dot * c - a * w * s])
-        theta_ddot = np.array(
-            [2 * a_dot * w * c - a * w * w * s, -2 * a_dot * w * s - a * w * w * c]
-        )
-        return ReferenceSample(theta, theta_dot, theta_ddot, 0.0)
+    @staticmethod
+    def law(a: Any, c: Any, t: Any) -> tuple[Any, Any, Any, Any]:
+        w = 2.0 * a.pi / c.period
+        spiral = a.both(a.gt(c.t_setup, 0.0), a.lt(t, c.t_setup))
+        amp, amp_dot = a.select(spiral, lambda: (c.amplitude * t / c.t_setup,
+                                                 c.amplitude / c.t_setup), (c.amplitude, 0.0))  # fmt: skip
+        s, co = a.sin(w * t), a.cos(w * t)
+        theta = a.vec(amp * s, amp * co)
+        theta_dot = a.vec(amp_dot * s + amp * w * co, amp_dot * co - amp * w * s)
+        theta_ddot = a.vec(2 * amp_dot * w * co - amp * w * w * s,
+                           -2 * amp_dot * w * s - amp * w * w * co)  # fmt: skip
+        return theta, theta_dot, theta_ddot, 0.0
 
-
+@laws.reference
 @dataclass(frozen=True)
-class LineReference:
+class LineReference(_Traced):
     """Accelerate-then-stop on a straight line (as in thesis Fig 3.3).
 
     The body leans toward ``heading`` with tilt A sin²(2πt/T) for t ∈ [0, T/2] (accelerate),
@@ -87,8 +108,9 @@ class LineReference:
     period: float
     heading: float = 0.0
     name: str = "line"
-    #: reference number in the compiled core (read from this class only: see fast.reference_spec)
-    core_kind: ClassVar[int] = 1
+    SPEC: ClassVar[tuple[laws.Param, ...]] = (
+        laws.Param("amplitude", check="nonnegative"), laws.Param("period", check="positive"),
+        laws.Param("heading"))  # fmt: skip
 
     def __post_init__(self) -> None:
         _check_shape(self.amplitude, self.period)
@@ -98,32 +120,36 @@ class LineReference:
         """Horizontal tilt axis (θ direction): leaning toward h is a rotation about e_z × h."""
         return np.array([-np.sin(self.heading), np.cos(self.heading)])
 
-    def __call__(self, t: float) -> ReferenceSample:
-        T = self.period
-        if t < 0.0 or t >= T:
-            zero = np.zeros(2)
-            return ReferenceSample(zero, zero.copy(), zero.copy(), 0.0)
-        w = 2.0 * np.pi / T
-        sign = 1.0 if t < 0.5 * T else -1.0
-        s = sign * self.amplitude * np.sin(w * t) ** 2
-        s_dot = sign * self.amplitude * w * np.sin(2 * w * t)
-        s_ddot = sign * self.amplitude * 2 * w * w * np.cos(2 * w * t)
-        n = self.axis
-        return ReferenceSample(s * n, s_dot * n, s_ddot * n, 0.0)
+    @staticmethod
+    def law(a: Any, c: Any, t: Any) -> tuple[Any, Any, Any, Any]:
+        T = c.period
 
+        def moving() -> tuple[Any, ...]:
+            w = 2.0 * a.pi / T
+            sign = a.select(a.lt(t, 0.5 * T), 1.0, -1.0)
+            sn = a.sin(w * t)
+            s = sign * c.amplitude * (sn * sn)
+            s_dot = sign * c.amplitude * w * a.sin(2 * w * t)
+            s_ddot = sign * c.amplitude * 2 * w * w * a.cos(2 * w * t)
+            n0, n1 = -a.sin(c.heading), a.cos(c.heading)  # the tilt axis
+            return s * n0, s * n1, s_dot * n0, s_dot * n1, s_ddot * n0, s_ddot * n1
 
+        active = a.both(a.ge(t, 0.0), a.lt(t, T))
+        v = a.select(active, moving, (0.0,) * 6)
+        return a.vec(v[0], v[1]), a.vec(v[2], v[3]), a.vec(v[4], v[5]), 0.0
+
+@laws.reference
 @dataclass(frozen=True)
-class UprightReference:
+class UprightReference(_Traced):
     """Hold upright, heading 0."""
 
     name: str = "upright"
-    #: reference number in the compiled core (read from this class only: see fast.reference_spec)
-    core_kind: ClassVar[int] = 2
+    SPEC: ClassVar[tuple[laws.Param, ...]] = ()
 
-    def __call__(self, t: float) -> ReferenceSample:
-        zero = np.zeros(2)
-        return ReferenceSample(zero, zero.copy(), zero.copy(), 0.0)
-
+    @staticmethod
+    def law(a: Any, c: Any, t: Any) -> tuple[Any, Any, Any, Any]:
+        zero = a.vec(0.0, 0.0)
+        return zero, zero, zero, 0.0
 
 def make_reference(
     name: str, amplitude: float, period: float, t_setup: float, heading: float = 0.0

@@ -447,6 +447,5 @@ class SpatialModel:
         p = self.params
         v_r = S.real_vector(v_r, "v_r", 3)
         p_r = S.real_vector(p_r, "p_r", 3)
-        # Invert v_r = r_w × ω_r = r (ω_y, −ω_x, 0): ω_r = (−v_y / r, v_x / r, 0).
-        w_r = np.array([-v_r[1] / p.r, v_r[0] / p.r, 0.0])
+        w_r = EQ.ball_rate(EQ.NUMERIC, p.r, v_r)
         return self.consistent_state(q_b, w_b, w_r, (p_r[0], p_r[1]), q_r)

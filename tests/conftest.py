@@ -98,3 +98,26 @@ def remark(path):
     entry["marker"] = "from cache"
     entry["digest"] = _digest(entry)
     path.write_text(json.dumps(entry))
+
+
+def sample_on(path: str, reference, t: float):
+    """The reference's sample at ``t`` on ``path`` (the compiled twin of a reference runs only
+    inside the compiled loops; this asks it directly, model/_core.c's ``reference``)."""
+    from ballbot.model.references import ReferenceSample
+
+    if path == "python":
+        return reference(t)
+    out = np.empty(7)
+    fast.compiled.reference(fast.reference_spec(reference), float(t), out)
+    return ReferenceSample(out[0:2].copy(), out[2:4].copy(), out[4:6].copy(), float(out[6]))
+
+
+def torque_on(path: str, controller, reference, meas):
+    """The controller's torque at a measurement on ``path`` (model/_core.c's ``torque``)."""
+    if path == "python":
+        return controller.torque(meas, reference(meas.t))
+    out = np.empty(3)
+    m = np.concatenate([meas.q_b, meas.w_b, meas.p_r, meas.v_r]).astype(float)
+    spec, rspec = fast.controller_spec(controller), fast.reference_spec(reference)
+    assert fast.compiled.torque(spec, rspec, float(meas.t), m, out) == 0
+    return out

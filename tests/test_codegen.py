@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 
 import codegen
 
-from ballbot.model import BallbotParams, SpatialModel
+from ballbot.model import BallbotParams, SpatialModel, fast, laws
 from ballbot.model import equations as EQ
 
 
@@ -145,3 +145,107 @@ def test_an_affine_form_refuses_operands_of_the_wrong_shape():
     with pytest.raises(ValueError):
         np.ones(3) @ f  # a row vector: a.dot says what is meant
     assert np.array_equal((np.ones(3) * s).coef[:, 2], np.ones(3))
+
+
+# -- the control laws and references (model/laws.py; docs/design.md §8.2) -----------------------
+
+
+def test_the_committed_laws_are_what_the_classes_give():
+    """If this fails: run `.venv/bin/python tools/codegen.py` and reinstall (pip install -e .)."""
+    assert codegen.LAWS_TARGET.read_text() == codegen.laws_header()
+
+
+def test_an_edit_of_a_law_reaches_its_c(monkeypatch):
+    """The check above has teeth: a changed law (here the PD's derivative term halved)
+    changes its generated function, and only its own."""
+    from ballbot.model import controllers as C
+
+    before = {cls: codegen.controller_function(cls) for cls in laws.CONTROLLERS}
+
+    def halved(a, c, m, ref):
+        _, e, e_dot, psi = C.tilt_errors(a, c, m, ref)
+        tau_xy = c.kp * e + 0.5 * c.kd * e_dot
+        return C.to_body(a, c, m.q_b, a.vec(tau_xy[0], tau_xy[1], C.yaw_torque(a, c, m, ref, psi)))
+
+    monkeypatch.setattr(C.PDController, "law", staticmethod(halved))
+    after = {cls: codegen.controller_function(cls) for cls in laws.CONTROLLERS}
+    assert [cls for cls in laws.CONTROLLERS if after[cls] != before[cls]] == [C.PDController]
+
+
+def test_a_branch_on_a_traced_value_is_refused():
+    """A law must branch with a.select: Python's ``if`` on a traced value cannot be written
+    as C, and is refused when traced rather than silently taking one branch."""
+    import ctrace
+
+    tr = ctrace.Tracer()
+    with pytest.raises(TypeError, match=r"a\.select"):
+        if tr.field("p[0]"):
+            pass
+
+
+def test_a_new_controller_is_one_class(tmp_path, monkeypatch):
+    """What "one class in one file" means, done: a new controller (a P law with a yaw loop,
+    written once against the algebra) is registered, the headers are generated and the core is
+    compiled with it (into tmp_path); its compiled torque equals its Python torque at random
+    measurements, and the controllers already there still run there."""
+    import importlib.util
+    import subprocess
+    import sysconfig
+
+    from ballbot.model import controllers as C
+    from ballbot.model import quaternion as quat
+    from ballbot.model.references import CircleReference
+
+    monkeypatch.setattr(laws, "CONTROLLERS", list(laws.CONTROLLERS))
+
+    @laws.controller
+    class Proportional(C._AttitudeController):
+        name = "p"
+
+        @staticmethod
+        def law(a, c, m, ref):
+            _, e, _, psi = C.tilt_errors(a, c, m, ref)
+            tau_w = a.vec(c.kp * e[0], c.kp * e[1], C.yaw_torque(a, c, m, ref, psi))
+            return C.to_body(a, c, m.q_b, tau_w)
+
+    model_dir = tmp_path / "model"
+    model_dir.mkdir()
+    root = Path(codegen.__file__).resolve().parents[1]
+    for name in ("_core.c", "_core.h", "_numerics.h", "_model.h"):
+        (model_dir / name).write_text((root / "model" / name).read_text())
+    (model_dir / "_generated.h").write_text(codegen.TARGET.read_text())
+    (model_dir / "_laws.h").write_text(codegen.laws_header())
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    built = model_dir / f"_core{suffix}"
+    subprocess.run(
+        [sysconfig.get_config_var("CC").split()[0] or "cc", "-shared", "-fPIC", "-O1",
+         "-ffp-contract=off", f"-I{sysconfig.get_paths()['include']}",
+         str(model_dir / "_core.c"), "-o", str(built), "-lm"],
+        check=True, capture_output=True, text=True,
+    )  # fmt: skip
+    spec = importlib.util.spec_from_file_location("_core", built)
+    core = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(core)
+    layouts = core.layouts()[0]
+    assert layouts[-1] == laws.signature(Proportional)
+    assert layouts[:-1] == fast.compiled.layouts()[0]  # the others' laws unchanged
+
+    rng = np.random.default_rng(11)
+    size = core.abi()[2]
+    circle = CircleReference(np.radians(6.0), 4.0, 2.0)
+    plant = SpatialModel(BallbotParams.thesis(), "ball_yaw")
+    for ctrl in (Proportional(C.Gains(300.0, 0.0, 40.0, 9.0), True),
+                 C.make_controller("id3d", plant)):  # fmt: skip
+        kind = laws.CONTROLLERS.index(type(ctrl))
+        packed = [kind, 0.0, *laws.pack(type(ctrl), ctrl.parameters())]
+        cspec = np.zeros(size)
+        cspec[: len(packed)] = packed
+        rspec = fast.reference_spec(circle)
+        for _ in range(5):
+            q = quat.from_rotation_vector(rng.normal(size=3) * 0.2)
+            meas = C.Measurement(rng.uniform(0, 6), q, rng.normal(size=3), rng.normal(size=3),
+                                 rng.normal(size=3) * np.r_[1, 1, 0])  # fmt: skip
+            out = np.empty(3)
+            m = np.concatenate([meas.q_b, meas.w_b, meas.p_r, meas.v_r])
+            assert core.torque(cspec, rspec, meas.t, m, out) == 0
+            assert out == pytest.approx(ctrl.torque(meas, circle(meas.t)), rel=1e-12, abs=1e-12)

@@ -381,7 +381,7 @@ def _sim_parts(params):
         (2, -1.0, "must be positive"),  # the plant's l
         (fast.MODEL_SIZE, 7.0, "kind must be"),  # the controller kind
         (fast.MODEL_SIZE + fast.CTRL_SIZE, 1e9, "kind must be"),  # the reference kind
-        (fast.MODEL_SIZE + fast.CTRL_SIZE + 2, 0.0, "period must be positive"),
+        (fast.MODEL_SIZE + fast.CTRL_SIZE + 2, 0.0, "period must be finite and > 0"),
         (fast.SIM_SIZE - 2, math.nan, "max_step must be positive"),  # NaN once looped forever
         (fast.SIM_SIZE - 4, 0.0, "rtol and atol"),
     ],
@@ -418,17 +418,17 @@ def test_the_core_refuses_bad_bounds_and_budgets(params):
 
 
 @pytest.mark.parametrize("form", ["tree", "freebody"])
-def test_the_core_bounds_checks_the_state_map(params, form):
+def test_the_loop_bounds_checks_the_state_map(params, form):
     """An index past qpos/qvel once read far outside the arrays (index 1e9: a segfault)."""
     import mujoco
 
-    from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator
+    from ballbot.mjcf import MuJoCoOptions, MuJoCoSimulator, plant
     from ballbot.mjcf.mapping import map_spec
 
     pd = make_controller("pd", SpatialModel(params, "ball_yaw"), Gains(10, 1))
     sim = MuJoCoSimulator(params, "ball_yaw", pd, UprightReference(), MuJoCoOptions(form=form))
     spec = map_spec(sim.map)
-    core = fast.compiled
+    core = plant._loop  # mjcf/_loop.c
     qpos, qvel = sim.data.qpos.copy(), sim.data.qvel.copy()
     out = np.empty(26)
     core.to_thesis(spec, qpos, qvel, out)  # sound: runs

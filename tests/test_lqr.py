@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import random_state
+from conftest import random_state, torque_on
 from scipy.linalg import expm, solve_continuous_lyapunov
 
 from ballbot.model import SpatialModel
@@ -39,6 +39,30 @@ def test_twist_rate_is_the_charts_rate(params, rng, variant):
         theta_dot = quat.swing_rate(k.q_b, k.w_b)
         assert theta_dot == pytest.approx(z[5:7], abs=1e-8)
         assert quat.twist_rate(k.q_b, k.w_b, theta_dot) == pytest.approx(z[7], abs=1e-8)
+
+
+@pytest.mark.parametrize("read", ["angles", "rates"])
+def test_the_linear_feedback_reads_the_charts_coordinates(params, rng, read, implementation):
+    """With N = 0 and K = −(unit rows), the linear feedback's torque in W *is* three of the
+    chart's coordinates: τ_W = R_z(ψ) u with u the heading frame's (θ_x, θ_y, ψ) or
+    (θ̇_x, θ̇_y, ψ̇), and turning back undoes the heading, so R_b τ_b = (θ_x, θ_y, ψ) or
+    (θ̇_x, θ̇_y, ψ̇) of linear.coordinates (the chart by central differences, ~1e-10). So the
+    swing–twist angles and their rates (quaternion.swing_twist, swing_rate, twist_rate) are
+    checked on each path, far from upright (tilts ~0.6 rad)."""
+    m = SpatialModel(params, "ball_yaw")
+    cols = ("theta_x", "theta_y", "psi") if read == "angles" else (
+        "theta_x_dot", "theta_y_dot", "psi_dot")  # fmt: skip
+    K = np.zeros((3, len(L.COORDINATES)))
+    for i, name in enumerate(cols):
+        K[i, L.COORDINATES.index(name)] = -1.0
+    ctrl = C.LinearFeedback(K, actuated_yaw=True)
+    for _ in range(8):
+        x = random_state(m, rng, tilt=0.6)
+        k = m.kinematics(x)
+        z = L._full(m, L.coordinates(m, x))
+        meas = C.Measurement(0.0, k.q_b, k.w_b, x[S.P_R], k.v_r)
+        tau_w = k.R_b @ torque_on(implementation, ctrl, UprightReference(), meas)
+        assert tau_w == pytest.approx([z[L.COORDINATES.index(c)] for c in cols], abs=1e-8)
 
 
 def _design(params, variant, keep_station):

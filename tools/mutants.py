@@ -13,7 +13,7 @@ working tree is never touched), and runs only its named killers against that cop
 - Model, controller and reference mutants of the Python code run with
   ``BALLBOT_IMPLEMENTATION=python``: a model mutant edits the declaration
   (``model/equations.py``), which both paths take once the C is regenerated, and a controller
-  or reference mutant stands for the same slip made in Python and in ``model/_core.c`` alike, so
+  or reference mutant edits a law's one text (model/laws.py), which the C is traced from, so
   their killers are physics tests (energy, the power balance,
   the constraint derivatives, the reduction to the planar model, symmetry, inverse dynamics,
   closed-loop behaviour), never the compiled-vs-Python comparison of ``tests/test_fast.py``.
@@ -23,6 +23,8 @@ working tree is never touched), and runs only its named killers against that cop
   killers run only the mutant's path's cases: ``BALLBOT_TEST_PATHS``); the environment still
   decides the tests without the fixture (the long closed loops).
 - C mutants rebuild ``_core`` in the copy and run the same physics tests on the compiled path.
+- Code-generator mutants (area ``codegen``: ``tools/ctrace.py``) regenerate the headers with
+  the slipped generator in the copy, rebuild, and run physics tests on the compiled path.
 - MJCF mutants (the builder, the state map) are killed by the harness itself:
   ``run_checks(Twin(), quick=True)`` (stages 1, 2, 3, 5) must fail some check. A slip in a
   shipped file that the builder overwrites from the parameters (area ``mjcf-file``) is invisible
@@ -101,6 +103,7 @@ TILT_LAW = f"{T_CTRL}::test_3d_inverse_dynamics_makes_a_sagittal_tilt_the_pd_law
 CIRCLE_RATES = f"{T_REF}::test_the_rates_are_the_derivatives_of_the_attitude"
 CIRCLE_SHAPE = f"{T_REF}::test_the_circle_spirals_out_then_is_traced_at_constant_speed"
 LINE_LEAN = f"{T_REF}::test_the_line_leans_toward_its_heading_then_back_by_as_much"
+CHART = f"{T_LQR}::test_the_linear_feedback_reads_the_charts_coordinates"
 PHYSICS = [ENERGY, POWER, CONSTRAINTS, NEWTON, PROJECTION, INVERSE, MIRROR, PLANAR, REST]
 
 
@@ -109,7 +112,7 @@ class Mutant:
     """One slip: ``old`` → ``new`` in ``path`` (exactly one occurrence), and its killers."""
 
     name: str
-    area: str  # model | model-c | controller | reference | mjcf | checks | logging
+    area: str  # model | model-c | codegen | controller | reference | mjcf | checks | logging
     path: str
     old: str
     new: str
@@ -207,83 +210,79 @@ CATALOGUE: list[Mutant] = [
     # -- the model, C (compiled path) ---------------------------------------------------------
     # (its model terms are generated from model/equations.py, whose mutants above stand for
     # them: these are slips in what _core.c still writes by hand around them)
-    _m("c-unpacks-ldot-r-from-wdot-r", "model-c", "model/_core.c",
+    _m("c-unpacks-ldot-r-from-wdot-r", "model-c", "model/_model.h",
        "s->Ldot_r[i] = U[GEN_U_Ldot_r + i];", "s->Ldot_r[i] = U[GEN_U_wdot_r + i];",
        "the C model reads L̇_r from the wrong entries of U", [ENERGY, POWER]),
-    _m("c-ball-yaw-solved-as-free", "model-c", "model/_core.c",
+    _m("c-ball-yaw-solved-as-free", "model-c", "model/_model.h",
        "    else if (m->ball_yaw)\n        rc = inverse", "    else if (0)\n        rc = inverse",
        "the C model solves the ball-yaw variant without constraint 3", [CONSTRAINTS, ENERGY]),
-    # -- controllers and references -----------------------------------------------------------
+    # -- controllers and references (one text for both paths: model/laws.py) ---------------
     _m("pd-damping-sign", "controller", "model/controllers.py",
-       "tau_xy = g.kp * e + g.kd * e_dot", "tau_xy = g.kp * e - g.kd * e_dot",
+       "tau_xy = c.kp * e + c.kd * e_dot", "tau_xy = c.kp * e - c.kd * e_dot",
        "the PD's derivative term with the wrong sign (an unstable loop)",
        [TILT_LAW, f"{T_CTRL}::test_pd_error_shrinks_with_gain_but_does_not_vanish"], fast=True),
     _m("tilt-error-sign", "controller", "model/controllers.py",
-       "e = ref.theta - theta", "e = theta - ref.theta",
+       "return theta, ref.theta - theta, ref.theta_dot - rate, psi",
+       "return theta, theta - ref.theta, ref.theta_dot - rate, psi",
        "the tilt error measured the wrong way round",
        [TILT_LAW, f"{T_CTRL}::test_3d_inverse_dynamics_beats_pd_at_the_same_gains"]),
     _m("yaw-damping-sign", "controller", "model/controllers.py",
-       "- g.kd_yaw * float(meas.w_b[2])", "+ g.kd_yaw * float(meas.w_b[2])",
+       "- c.kd_yaw * m.w_b[2]", "+ c.kd_yaw * m.w_b[2]",
        "the yaw loop's damping with the wrong sign",
        [YAW_LAW, f"{T_SIM}::test_fig43_at_thesis_tolerance"]),
     _m("torque-frame-transposed", "controller", "model/controllers.py",
-       "tau_b = quat.to_matrix(quat.normalize(np.asarray(q_b, dtype=float))).T @ tau_w",
-       "tau_b = quat.to_matrix(quat.normalize(np.asarray(q_b, dtype=float))) @ tau_w",
+       "tau_b = a.transpose(a.rotation(a.normalize(q_b))) @ tau_w",
+       "tau_b = a.rotation(a.normalize(q_b)) @ tau_w",
        "the world → body torque mapping transposed",
        [f"{T_CTRL}::test_the_body_torque_is_the_world_command_at_any_yaw"]),
-    _m("rolling-rate-sign", "controller", "model/controllers.py",
-       "return np.array([-v_r[1] / radius, v_r[0] / radius, 0.0])",
-       "return np.array([v_r[1] / radius, -v_r[0] / radius, 0.0])",
+    _m("rolling-rate-sign", "controller", "model/equations.py",
+       "return a.vec(-v_r[1] / r, v_r[0] / r, 0.0)", "return a.vec(v_r[1] / r, -v_r[0] / r, 0.0)",
        "the ball rate inferred from odometry with the wrong handedness",
        [MEASURED, f"{T_CTRL}::test_id25_is_exact_within_a_sagittal_plane"]),
-    _m("measured-ball-rate-times-r", "controller", "model/spatial.py",
-       "w_r = np.array([-v_r[1] / p.r, v_r[0] / p.r, 0.0])",
-       "w_r = np.array([-v_r[1] * p.r, v_r[0] * p.r, 0.0])",
-       "the measured state's ball rate v r instead of v / r (id3d's internal state)",
-       [MEASURED, ROLLING_UPRIGHT]),
-    _m("id25-ball-rate-times-r", "controller", "model/controllers.py",
-       "return np.array([-v_r[1] / radius, v_r[0] / radius, 0.0])",
-       "return np.array([-v_r[1] * radius, v_r[0] * radius, 0.0])",
-       "the ball rate inferred from odometry as v r instead of v / r (id25's damping term)",
-       [ROLLING_UPRIGHT, MEASURED]),
+    _m("measured-ball-rate-times-r", "controller", "model/equations.py",
+       "return a.vec(-v_r[1] / r, v_r[0] / r, 0.0)", "return a.vec(-v_r[1] * r, v_r[0] * r, 0.0)",
+       "the ball rate inferred from odometry as v r instead of v / r (id3d's internal state, "
+       "id25's damping term)", [MEASURED, ROLLING_UPRIGHT]),
+    _m("id25-damping-reading-swapped", "controller", "model/planar.py",
+       "lambda: D * theta_dot, lambda: D * (theta_dot + phi_dot)",
+       "lambda: D * (theta_dot + phi_dot), lambda: D * theta_dot",
+       "the planar model's two damping readings swapped (id25's internal model damps θ̇ only)",
+       [ROLLING_UPRIGHT, f"{T_PLANAR}::test_3d_model_on_a_line_reduces_to_planar"]),
     _m("id3d-feedforward-one-axis", "controller", "model/controllers.py",
-       "target[:2] += (I_bw @ np.array([ref.theta_ddot[0], ref.theta_ddot[1], 0.0]))[:2]",
-       "target[:1] += (I_bw @ np.array([ref.theta_ddot[0], ref.theta_ddot[1], 0.0]))[:1]",
+       "target = a.vec(tilt[0] + ff[0], tilt[1] + ff[1],",
+       "target = a.vec(tilt[0] + ff[0], tilt[1] + 0.0 * ff[1],",
        "id3d's feed-forward I_b,W θ̈_ref added on the x axis only",
        [FF_ACCEL, FF_LOOP]),
-    # -- the controllers and references, C (their physics in the compiled closed loop) -------
-    _m("c-measured-ball-rate-times-r", "model-c", "model/_core.c",
-       "w_r[3] = {-me->v_r[1] / im->r, me->v_r[0] / im->r, 0.0};",
-       "w_r[3] = {-me->v_r[1] * im->r, me->v_r[0] * im->r, 0.0};",
-       "the C id3d's measured ball rate v r instead of v / r", [ROLLING_UPRIGHT]),
-    _m("c-id25-ball-rate-times-r", "model-c", "model/_core.c",
-       "w_r[2] = {-me->v_r[1] / p->r, me->v_r[0] / p->r};",
-       "w_r[2] = {-me->v_r[1] * p->r, me->v_r[0] * p->r};",
-       "the C id25's measured ball rate v r instead of v / r", [ROLLING_UPRIGHT]),
-    _m("c-id3d-feedforward-one-axis", "model-c", "model/_core.c",
-       "target[1] += ff[1];", "target[1] += 0.0 * ff[1];",
-       "the C id3d's feed-forward on the x axis only", [FF_LOOP]),
-    _m("c-tilt-error-sign", "model-c", "model/_core.c",
-       "e[i] = ref->theta[i] - theta[i];", "e[i] = theta[i] - ref->theta[i];",
-       "the C controllers' tilt error measured the wrong way round", [TILT_LAW]),
-    _m("c-yaw-damping-sign", "model-c", "model/_core.c",
-       ") -\n              c->kd_yaw * me->w_b[2];", ") +\n              c->kd_yaw * me->w_b[2];",
-       "the C yaw loop's damping with the wrong sign", [YAW_LAW]),
-    _m("c-circle-phase-swapped", "model-c", "model/_core.c",
-       "o->theta[0] = a * s;\n        o->theta[1] = a * c;",
-       "o->theta[0] = a * c;\n        o->theta[1] = a * s;",
-       "the C circle reference's tilt components swapped (its rates not)",
-       [f"{T_CTRL}::test_3d_inverse_dynamics_error_is_the_pd_lag_not_zero"]),
-    _m("c-line-return-sign", "model-c", "model/_core.c",
-       "double sign = t < 0.5 * T ? 1.0 : -1.0;", "double sign = 1.0;",
-       "the C line reference never brakes", [PLANAR_LOOP]),
-    # -- the LQR and the generic linear feedback (the Python path; then the C one) ------------
+    # -- what the C still writes by hand around the traced laws, and the tracer --------------
+    _m("c-no-saturation", "model-c", "model/_core.h",
+       "if (err == ERR_NONE && limit > 0.0)", "if (err == ERR_NONE && limit < 0.0)",
+       "the C controllers ignore the motors' torque limit",
+       [f"{T_LQR}::test_lqr_keeps_station_after_a_push_and_saturates"]),
+    _m("c-twist-rate-sign", "model-c", "model/_numerics.h",
+       "double d[3] = {wv[0] - w_swing[0], wv[1] - w_swing[1], wv[2] - w_swing[2]};",
+       "double d[3] = {wv[0] + w_swing[0], wv[1] + w_swing[1], wv[2] + w_swing[2]};",
+       "the C twin of quaternion.twist_rate adds the swing's share (the linear feedback's ψ̇)",
+       [CHART]),
+    _m("c-swing-rate-sign", "model-c", "model/_numerics.h",
+       "out[0] = -zd[1] * ratio - zb[1] * ratio_dot;", "out[0] = -zd[1] * ratio + zb[1] * ratio_dot;",
+       "the C twin of quaternion.swing_rate with a sign slip in θ̇_x's tilting term", [CHART]),
+    _m("trace-reversed-operands", "codegen", "tools/ctrace.py",
+       "left, right = (o, self.code) if reverse else (self.code, o)",
+       "left, right = (self.code, o)",
+       "the tracer writes a reflected operation (2π / T, 1 − x) with its operands swapped",
+       [CIRCLE_SHAPE, TILT_LAW]),
+    _m("trace-select-branches-swapped", "codegen", "tools/ctrace.py",
+       "first = self._branch(then)", "first = self._branch(otherwise)",
+       "the tracer's if/else takes the other branch's value where the condition holds",
+       [TILT_LAW, YAW_LAW]),
+    # -- the LQR and the generic linear feedback ---------------------------------------------
     _m("lqr-feedback-sign", "controller", "model/controllers.py",
-       "u = self.N @ r - self.K @ e", "u = self.N @ r + self.K @ e",
+       "u = c.N @ r - c.K @ e", "u = c.N @ r + c.K @ e",
        "the linear feedback pushing the error the wrong way",
        [f"{T_LQR}::test_the_nonlinear_closed_loop_follows_the_linear_one_to_second_order"]),
     _m("lqr-heading-turned-back", "controller", "model/controllers.py",
-       "to_heading = np.array([[c, s], [-s, c]])", "to_heading = np.array([[c, -s], [s, c]])",
+       "return a.vec(cos * v[0] + sin * v[1], -sin * v[0] + cos * v[1])",
+       "return a.vec(cos * v[0] - sin * v[1], sin * v[0] + cos * v[1])",
        "the heading frame turned by +ψ instead of −ψ",
        [f"{T_LQR}::test_the_linear_feedback_is_yaw_equivariant"]),
     _m("lqr-feedforward-sign", "controller", "model/controllers.py",
@@ -295,22 +294,14 @@ CATALOGUE: list[Mutant] = [
        "return float(zb @ (np.asarray(w_world, dtype=float) + w_swing))",
        "ψ̇ with the swing's share added instead of removed",
        [f"{T_LQR}::test_twist_rate_is_the_charts_rate"]),
-    _m("c-heading-turned-back", "model-c", "model/_core.c",
-       "(o)[1] = -sn * v0 + cs * v1;", "(o)[1] = sn * v0 + cs * v1;",
-       "the C linear feedback's heading frame a reflection, not a rotation",
-       [f"{T_LQR}::test_lqr_tracks_the_circle_and_the_imd_yaw_runs_free"]),
-    _m("c-no-saturation", "model-c", "model/_core.c",
-       "if (err == ERR_NONE && c->torque_limit > 0.0)", "if (err == ERR_NONE && c->torque_limit < 0.0)",
-       "the C controllers ignore the motors' torque limit",
-       [f"{T_LQR}::test_lqr_keeps_station_after_a_push_and_saturates"]),
     _m("circle-phase-swapped", "reference", "model/references.py",
-       "theta = np.array([a * s, a * c])", "theta = np.array([a * c, a * s])",
+       "theta = a.vec(amp * s, amp * co)", "theta = a.vec(amp * co, amp * s)",
        "the circle reference's components swapped (it turns the other way)",
        [CIRCLE_RATES, CIRCLE_SHAPE,
         f"{T_CTRL}::test_3d_inverse_dynamics_error_is_the_pd_lag_not_zero",
         f"{T_SIM}::test_fig43_at_thesis_tolerance"]),
     _m("line-return-sign", "reference", "model/references.py",
-       "sign = 1.0 if t < 0.5 * T else -1.0", "sign = 1.0",
+       "sign = a.select(a.lt(t, 0.5 * T), 1.0, -1.0)", "sign = 1.0",
        "the line reference never brakes (no sign change at half period)",
        [LINE_LEAN, PLANAR_LOOP]),
     # -- the MJCF twin and the state map (killed by the harness checks) -----------------------
@@ -428,16 +419,19 @@ def _copy_package(dest: Path) -> Path:
 
 
 def _build_core(model_dir: Path) -> None:
-    """Compile the mutated model/_core.c in place, as setuptools does (pyproject.toml)."""
+    """Compile the mutated model/_core.c and mjcf/_loop.c (both include model/_core.h) in
+    place, as setuptools does (pyproject.toml)."""
     suffix = sysconfig.get_config_var("EXT_SUFFIX")
-    for old in model_dir.glob("_core*.so"):
-        old.unlink()
-    cmd = [
-        sysconfig.get_config_var("CC").split()[0] or "cc", "-shared", "-fPIC", "-O2",
-        "-ffp-contract=off", f"-I{sysconfig.get_paths()['include']}", str(model_dir / "_core.c"),
-        "-o", str(model_dir / f"_core{suffix}"), "-lm",
-    ]  # fmt: skip
-    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    for source, module in ((model_dir / "_core.c", "_core"),
+                           (model_dir.parent / "mjcf" / "_loop.c", "_loop")):  # fmt: skip
+        for old in source.parent.glob(f"{module}*.so"):
+            old.unlink()
+        cmd = [
+            sysconfig.get_config_var("CC").split()[0] or "cc", "-shared", "-fPIC", "-O2",
+            "-ffp-contract=off", f"-I{sysconfig.get_paths()['include']}", str(source),
+            "-o", str(source.parent / f"{module}{suffix}"), "-lm",
+        ]  # fmt: skip
+        subprocess.run(cmd, check=True, capture_output=True, text=True)
 
 
 def _env(copy: Path, python_path: bool) -> dict[str, str]:
@@ -504,11 +498,22 @@ def run_mutant(m: Mutant, keep: bool = False) -> dict:
     tmp = Path(tempfile.mkdtemp(prefix=f"ballbot-mutant-{m.name}-"))
     try:
         copy = _copy_package(tmp)
-        target = copy / "ballbot" / m.path
+        model_dir = copy / "ballbot" / "model"
+        if m.path.startswith("tools/"):  # the code generator: regenerate the C with it
+            shutil.copytree(ROOT / "tools", tmp / "tools",
+                            ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+            target = tmp / m.path
+        else:
+            target = copy / "ballbot" / m.path
         text = target.read_text()
         target.write_text(text.replace(m.old, m.new, 1))
-        if m.path.endswith(".c"):
-            _build_core(target.parent)
+        if m.path.startswith("tools/"):
+            subprocess.run(
+                [PYTHON, str(tmp / "tools" / "codegen.py"), "--out-dir", str(model_dir)],
+                check=True, capture_output=True, text=True, env=_env(copy, False),
+            )  # fmt: skip
+        if m.path.endswith((".c", ".h")) or m.path.startswith("tools/"):
+            _build_core(model_dir)
         result = run_killers(copy, m.python_path, m.killers)
     finally:
         if not keep:
