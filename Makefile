@@ -7,7 +7,7 @@ REPORT_DIR ?= out/report
 
 .PHONY: test test-fast typecheck report lint venv clean
 
-$(STAMP): pyproject.toml model/_core.c mjcf/_loop.c $(wildcard model/_*.h)
+$(STAMP): pyproject.toml model/_core.c mjcf/_loop.c $(wildcard model/_*.h) mjcf/_map.h
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[dev]'

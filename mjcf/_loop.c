@@ -17,40 +17,9 @@
 /* ---------------------------------------------------------------------------------------- */
 /* MuJoCo state map (mjcf/mapping.py) and the MuJoCo closed loop (mjcf/plant.py)            */
 
-/* map spec: form (0 tree, 1 freebody) ball_qpos robot_qpos ball_dof robot_dof
- * slide_qpos[3] slide_dof[3] slide_axis[9] ball_origin[3] z_shift z_shift_robot motor[3]
- * nu m_b m_r lever_b[3] I_b[9] I_r[9] */
-#define MAP_SIZE 52
-
-typedef struct {
-    int form, ball_qpos, robot_qpos, ball_dof, robot_dof, slide_qpos[3], slide_dof[3];
-    double slide_axis[9], ball_origin[3], z_shift, z_shift_robot;
-    int motor[3], nu;
-    double m_b, m_r, lever_b[3], I_b[9], I_r[9];
-} Map;
-
-static void map_parse(const double *p, Map *m) {
-    m->form = (int)p[0];
-    m->ball_qpos = (int)p[1];
-    m->robot_qpos = (int)p[2];
-    m->ball_dof = (int)p[3];
-    m->robot_dof = (int)p[4];
-    for (int i = 0; i < 3; i++) {
-        m->slide_qpos[i] = (int)p[5 + i];
-        m->slide_dof[i] = (int)p[8 + i];
-        m->ball_origin[i] = p[20 + i];
-        m->motor[i] = (int)p[25 + i];
-        m->lever_b[i] = p[31 + i];
-    }
-    memcpy(m->slide_axis, p + 11, 9 * sizeof(double));
-    m->z_shift = p[23];
-    m->z_shift_robot = p[24];
-    m->nu = (int)p[28];
-    m->m_b = p[29];
-    m->m_r = p[30];
-    memcpy(m->I_b, p + 34, 9 * sizeof(double));
-    memcpy(m->I_r, p + 43, 9 * sizeof(double));
-}
+/* The state map's spec: Map, map_parse, MAP_SIZE and each field's offset GEN_MAP_<name>, generated
+ * from mjcf/mapping.py's MAP_FIELDS (tools/codegen.py). */
+#include "_map.h"
 
 typedef struct {
     double q_b[4], q_r[4], w_b[3], w_r[3], v_r[3], p_r[3];
@@ -135,19 +104,23 @@ typedef void (*mj_step_fn)(const void *m, void *d);
 static const char *map_check(const double *p, Py_ssize_t nq, Py_ssize_t nv, Py_ssize_t nu) {
     for (int i = 0; i < MAP_SIZE; i++)
         if (!isfinite(p[i])) return "map spec: an entry is not finite";
-    if (!is_index(p[0], 0, 2)) return "map spec: form must be 0 (tree) or 1 (free body)";
-    int tree = p[0] == 0;
+    if (!is_index(p[GEN_MAP_form], 0, 2)) return "map spec: form must be 0 (tree) or 1 (free body)";
+    int tree = p[GEN_MAP_form] == 0;
     int qw = tree ? 4 : 7, vw = tree ? 3 : 6; /* a ball joint's or a free joint's width */
-    if (!is_index(p[1], 0, nq - qw + 1) || !is_index(p[2], 0, nq - qw + 1) ||
-        !is_index(p[3], 0, nv - vw + 1) || !is_index(p[4], 0, nv - vw + 1))
+    if (!is_index(p[GEN_MAP_ball_qpos], 0, nq - qw + 1) ||
+        !is_index(p[GEN_MAP_robot_qpos], 0, nq - qw + 1) ||
+        !is_index(p[GEN_MAP_ball_dof], 0, nv - vw + 1) ||
+        !is_index(p[GEN_MAP_robot_dof], 0, nv - vw + 1))
         return "map spec: a joint index lies outside qpos/qvel";
     if (tree)
         for (int i = 0; i < 3; i++)
-            if (!is_index(p[5 + i], 0, nq) || !is_index(p[8 + i], 0, nv))
+            if (!is_index(p[GEN_MAP_slide_qpos + i], 0, nq) ||
+                !is_index(p[GEN_MAP_slide_dof + i], 0, nv))
                 return "map spec: a slide joint index lies outside qpos/qvel";
-    if (!is_index(p[28], 0, 17)) return "map spec: nu must be 0..16";
+    if (!is_index(p[GEN_MAP_nu], 0, 17)) return "map spec: nu must be 0..16";
+    double n_ctrl = nu < p[GEN_MAP_nu] ? (double)nu : p[GEN_MAP_nu];
     for (int i = 0; i < 3; i++)
-        if (!is_index(p[25 + i], -1, (double)(nu < p[28] ? nu : p[28])))
+        if (!is_index(p[GEN_MAP_motor + i], -1, n_ctrl))
             return "map spec: a motor index lies outside ctrl";
     return NULL;
 }

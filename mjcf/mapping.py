@@ -18,7 +18,7 @@ and the thesis's upright rest state maps onto MuJoCo's contact equilibrium.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import mujoco
 import numpy as np
@@ -29,8 +29,21 @@ from ballbot.model import state as S
 from . import names as N
 from .builder import form_of, static_equilibrium
 
-#: the entries of the state map's spec (:func:`map_spec`; ``mjcf/_loop.c``'s MAP_SIZE)
-MAP_SIZE = 52
+#: the state map's spec (:func:`map_spec`), in order: each field's name, size and C type.
+#: tools/codegen.py writes ``mjcf/_loop.c``'s ``Map``, its unpacking and the fields' offsets from
+#: this list (``mjcf/_map.h``), so the two sides read one layout. ``form``: 0 the tree (the ball's
+#: slide joints ``slide_*``, ``ball_origin``), 1 the free bodies (``z_shift_robot``); ``motor``:
+#: the actuator of each body axis (−1: none) of the ``nu`` the model has.
+MAP_FIELDS = (
+    ("form", 1, "int"), ("ball_qpos", 1, "int"), ("robot_qpos", 1, "int"),
+    ("ball_dof", 1, "int"), ("robot_dof", 1, "int"), ("slide_qpos", 3, "int"),
+    ("slide_dof", 3, "int"), ("slide_axis", 9, "double"), ("ball_origin", 3, "double"),
+    ("z_shift", 1, "double"), ("z_shift_robot", 1, "double"), ("motor", 3, "int"),
+    ("nu", 1, "int"), ("m_b", 1, "double"), ("m_r", 1, "double"), ("lever_b", 3, "double"),
+    ("I_b", 9, "double"), ("I_r", 9, "double"),
+)  # fmt: skip
+#: the entries of the state map's spec
+MAP_SIZE = sum(size for _, size, _ in MAP_FIELDS)
 
 
 def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
@@ -410,21 +423,24 @@ def map_spec(state_map: StateMap | FreeBodyMap) -> np.ndarray:
     unpacks."""
     # the tree map keeps its indices and inertials in a Layout, the free-body map on itself
     src: Layout | FreeBodyMap = state_map.layout if isinstance(state_map, StateMap) else state_map
-    spec = np.zeros(MAP_SIZE)
-    spec[0] = 0 if isinstance(src, Layout) else 1
-    spec[1:5] = [src.ball_qpos, src.robot_qpos, src.ball_dof, src.robot_dof]
-    spec[23] = state_map.z_shift
-    spec[25:28] = [float(a) for a in state_map._motors]
-    spec[28] = state_map.model.nu
-    spec[29:31] = [src.m_b, src.m_r]
-    spec[31:34] = src.lever_b
-    spec[34:43] = np.asarray(src.I_b, dtype=float).reshape(9)
-    spec[43:52] = np.asarray(src.I_r, dtype=float).reshape(9)
+    tree = isinstance(src, Layout)
+    values: dict[str, Any] = {
+        "form": 0 if tree else 1,
+        "ball_qpos": src.ball_qpos, "robot_qpos": src.robot_qpos,
+        "ball_dof": src.ball_dof, "robot_dof": src.robot_dof,
+        "z_shift": state_map.z_shift, "motor": [float(a) for a in state_map._motors],
+        "nu": state_map.model.nu, "m_b": src.m_b, "m_r": src.m_r, "lever_b": src.lever_b,
+        "I_b": src.I_b, "I_r": src.I_r,
+    }  # fmt: skip
     if isinstance(src, Layout):  # the ball's slide joints
-        spec[5:8] = src.slide_qpos
-        spec[8:11] = src.slide_dof
-        spec[11:20] = np.asarray(src.slide_axis, dtype=float).reshape(9)
-        spec[20:23] = src.ball_origin
+        values.update(slide_qpos=src.slide_qpos, slide_dof=src.slide_dof,
+                      slide_axis=src.slide_axis, ball_origin=src.ball_origin)  # fmt: skip
     else:
-        spec[24] = src.z_shift_robot
-    return spec
+        values["z_shift_robot"] = src.z_shift_robot
+    parts = []
+    for name, size, _ in MAP_FIELDS:
+        value = np.asarray(values.get(name, np.zeros(size)), dtype=float).reshape(-1)
+        if value.size != size:
+            raise ValueError(f"the state map's {name} has {value.size} entries, not {size}")
+        parts.append(value)
+    return np.concatenate(parts)

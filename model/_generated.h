@@ -179,6 +179,29 @@ static void gen_momenta(const Model *m, const Kin *k, const double *v, double *P
     P[11] = m->I_r*v[11];
 }
 
+/* the ball on the ground and the body on the joint, the horizontal centre of mass kept: out = [p_r, p_b] (reads x's positions and k->d only) */
+static void gen_grounded_positions(const Model *m, const double *x, const Kin *k, double *out) {
+    const double j0 = 1.0/(m->m_b + m->m_r);
+    out[0] = j0*(-k->d[0]*m->m_b + m->m_b*x[0] + m->m_r*x[13]);
+    out[1] = j0*(-k->d[1]*m->m_b + m->m_b*x[1] + m->m_r*x[14]);
+    out[2] = m->r;
+    out[3] = k->d[0] + out[0];
+    out[4] = k->d[1] + out[1];
+    out[5] = k->d[2] + out[2];
+}
+
+/* v = [v_b, v_r] by the joint and rolling at the rates w_b, w_r (d: the joint's lever) */
+static void gen_consistent_velocities(const Model *m, const double *d, const double *w_b, const double *w_r, double *v) {
+    const double j0 = m->r*w_r[1];
+    const double j1 = m->r*w_r[0];
+    v[0] = -d[1]*w_b[2] + d[2]*w_b[1] + j0;
+    v[1] = d[0]*w_b[2] - d[2]*w_b[0] - j1;
+    v[2] = -d[0]*w_b[1] + d[1]*w_b[0];
+    v[3] = j0;
+    v[4] = -j1;
+    v[5] = 0;
+}
+
 /* free: model/equations.py's residuals, the largest |component| of each, in RESIDUALS order */
 static void gen_residuals_free(const Model *m, const double *x, const Kin *k, double *out) {
     out[0] = fmax(fmax(fabs(-k->d[0] + x[0] - x[13]), fabs(-k->d[1] - x[14] + x[1])), fabs(-k->d[2] - x[15] + x[2]));

@@ -87,17 +87,10 @@ static int model_project(const Model *m, const double *x_in, double *x) {
     normalize4(x + 19, x + 19);
     Kin k;
     kinematics(m, x, &k);
-    double M = m->m_b + m->m_r;
-    double p_r[3];
-    for (int i = 0; i < 3; i++) {
-        double com = (m->m_b * x[i] + m->m_r * x[13 + i]) / M;
-        p_r[i] = com - (m->m_b / M) * k.d[i];
-    }
-    p_r[2] = m->r;
-    for (int i = 0; i < 3; i++) {
-        x[13 + i] = p_r[i];
-        x[i] = p_r[i] + k.d[i];
-    }
+    double pos[6]; /* [p_r, p_b] (generated) */
+    gen_grounded_positions(m, x, &k, pos);
+    memcpy(x + 13, pos, 3 * sizeof(double));
+    memcpy(x, pos + 3, 3 * sizeof(double));
     /* v = [v_b, ω_b, v_r, ω_r]; J: the velocity constraints (model/equations.py) */
     double v[12];
     memcpy(v, k.v_b, 3 * sizeof(double));
@@ -139,18 +132,17 @@ static int model_project(const Model *m, const double *x_in, double *x) {
 /* SpatialModel.consistent_state(q_b, w_b, w_r, ball_xy, q_r = identity) */
 static int consistent_state(const Model *m, const double *q_b_in, const double *w_b,
                             const double *w_r, double bx, double by, double *x) {
-    double q_b[4], d[3], v[12], t[3], P[12];
+    double q_b[4], d[3], v[12], lin[6], P[12];
     Kin k; /* gen_momenta reads its rotation only */
-    const double r_w[3] = {0.0, 0.0, -m->r};
     normalize4(q_b_in, q_b);
     to_matrix(q_b, k.R);
     for (int i = 0; i < 3; i++) d[i] = k.R[3 * i + 2] * m->l;
     const double p_r[3] = {bx, by, m->r};
-    cross(r_w, w_r, v + 6); /* v_r, rolling (3.32) */
-    cross(w_b, d, t);
+    gen_consistent_velocities(m, d, w_b, w_r, lin); /* [v_b, v_r] (generated) */
     for (int i = 0; i < 3; i++) {
-        v[i] = v[6 + i] + t[i]; /* v_b, the joint (3.21) */
+        v[i] = lin[i];
         v[3 + i] = w_b[i];
+        v[6 + i] = lin[3 + i];
         v[9 + i] = w_r[i];
     }
     gen_momenta(m, &k, v, P);

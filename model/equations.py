@@ -165,6 +165,24 @@ def ball_rate(a: Any, r: Any, v_r: Any) -> Any:
     return a.vec(-v_r[1] / r, v_r[0] / r, 0.0)
 
 
+def grounded_positions(a: Any, p: Any, p_b: Any, p_r: Any, d_b: Any) -> dict[str, Any]:
+    """The positions' part of the reset projection (thesis §3.3): the ball on the ground and the
+    body on the joint (3.21), the horizontal centre of mass kept (the mass-weighted closest
+    point with the orientations fixed; ``d_b`` the joint's lever at them)."""
+    M = p["m_b"] + p["m_r"]
+    com = (p["m_b"] * p_b + p["m_r"] * p_r) / M
+    ball = com - (p["m_b"] / M) * d_b
+    ball = a.vec(ball[0], ball[1], p["r"])
+    return {"p_r": ball, "p_b": ball + d_b}
+
+
+def consistent_velocities(a: Any, p: Any, d_b: Any, w_b: Any, w_r: Any) -> dict[str, Any]:
+    """The linear velocities that satisfy rolling (3.32) and the joint (3.21, differentiated) at
+    the rates ``w_b``, ``w_r`` (a consistent state's, before the variant's own constraints)."""
+    v_r = a.cross(a.vec(0, 0, -p["r"]), w_r)
+    return {"v_r": v_r, "v_b": v_r + a.cross(w_b, d_b)}
+
+
 def velocity_constraints(
     a: Any, p: Any, d_b: Any, z_b: Any, v: dict[str, Any], structure: str
 ) -> dict[str, Any]:

@@ -198,7 +198,6 @@ class SpatialModel:
         #: number of actuated torque components in B (thesis §3.2.3: the IMD has two)
         self.n_inputs = EQ.n_inputs(EQ.STRUCTURE_OF[variant])
         p = params
-        self._r_w = np.array([0.0, 0.0, -p.r])
         #: the structure of M U = N (model/equations.py) and the parameters its rows read
         self.structure = EQ.STRUCTURE_OF[variant]
         self._p = EQ.parameters(p, self.damping)
@@ -365,15 +364,11 @@ class SpatialModel:
     def project_python(self, x: np.ndarray) -> np.ndarray:
         """:meth:`project` by the straightforward path."""
         x = _projectable(x).copy()
-        p = self.params
         x[S.Q_B] = quat.normalize(x[S.Q_B])
         x[S.Q_R] = quat.normalize(x[S.Q_R])
         k = self.kinematics(x)
-        com = (p.m_b * x[S.P_B] + p.m_r * x[S.P_R]) / p.total_mass
-        p_r = com - (p.m_b / p.total_mass) * k.d_b
-        p_r[2] = p.r
-        x[S.P_R] = p_r
-        x[S.P_B] = p_r + k.d_b
+        grounded = EQ.grounded_positions(EQ.NUMERIC, self._p, x[S.P_B], x[S.P_R], k.d_b)
+        x[S.P_R], x[S.P_B] = grounded["p_r"], grounded["p_b"]
         v = np.concatenate([k.v_b, k.w_b, k.v_r, k.w_r])
         J = self.velocity_jacobian(k)
         mass_inv = EQ.inverse_mass(self._p, k.R_b)  # the kinetic-energy metric's inverse
@@ -413,9 +408,8 @@ class SpatialModel:
         R_b = quat.to_matrix(q_b)
         d_b = R_b[:, 2] * p.l
         p_r = np.array([ball_xy[0], ball_xy[1], p.r], dtype=float)
-        v_r = EQ.NUMERIC.cross(self._r_w, w_r)
-        v_b = v_r + EQ.NUMERIC.cross(w_b, d_b)
-        mom = EQ.momenta(EQ.NUMERIC, self._p, R_b, v_b, w_b, v_r, w_r)
+        v = EQ.consistent_velocities(EQ.NUMERIC, self._p, d_b, w_b, w_r)
+        mom = EQ.momenta(EQ.NUMERIC, self._p, R_b, v["v_b"], w_b, v["v_r"], w_r)
         x = S.join(p_r + d_b, mom["P_b"], q_b, mom["L_b"], p_r, mom["P_r"], q_r, mom["L_r"])
         return self.project(x)
 

@@ -94,7 +94,8 @@ def test_the_residuals_are_declared_in_the_order_the_records_use():
 
 @pytest.mark.parametrize("structure", EQ.STRUCTURES)
 def test_the_other_declared_functions_read_alike_in_both_algebras(structure):
-    """energy, residuals, velocity constraints, velocities and momenta: the numbers of the
+    """energy, residuals, velocity constraints, velocities and momenta, the projection's
+    positions and a consistent state's velocities: the numbers of the
     numeric algebra (with affine forms where the readable path uses them) are sympy's."""
     variant = {"free": "damped", "ball_yaw": "ball_yaw", "imd": "imd"}[structure]
     model = SpatialModel(BallbotParams.thesis(), variant, "python")
@@ -130,6 +131,15 @@ def test_the_other_declared_functions_read_alike_in_both_algebras(structure):
     mom = EQ.momenta(EQ.NUMERIC, p, kin["R_b"], v[0:3], v[3:6], v[6:9], v[9:12])
     back = Minv @ np.concatenate([mom[n] for n in EQ.MOMENTA])
     np.testing.assert_allclose(back, v, rtol=1e-12, atol=1e-12)  # momenta and velocities invert
+    d_sym, S_B, S_R = k_sym["d_b"], slice(0, 3), slice(13, 16)
+    num = EQ.grounded_positions(EQ.NUMERIC, p, x[S_B], x[S_R], kin["d_b"])
+    sym_pos = EQ.grounded_positions(sym, p, sp.Matrix(x_sym[S_B]), sp.Matrix(x_sym[S_R]), d_sym)
+    for name in ("p_r", "p_b"):
+        close(num[name], sym_pos[name])
+    num = EQ.consistent_velocities(EQ.NUMERIC, p, kin["d_b"], v[3:6], v[9:12])
+    sym_v = EQ.consistent_velocities(sym, p, d_sym, sp.Matrix(v[3:6]), sp.Matrix(v[9:12]))
+    for name in ("v_b", "v_r"):
+        close(num[name], sym_v[name])
 
 
 def test_an_affine_form_refuses_operands_of_the_wrong_shape():
@@ -249,3 +259,12 @@ def test_a_new_controller_is_one_class(tmp_path, monkeypatch):
             m = np.concatenate([meas.q_b, meas.w_b, meas.p_r, meas.v_r])
             assert core.torque(cspec, rspec, meas.t, m, out) == 0
             assert out == pytest.approx(ctrl.torque(meas, circle(meas.t)), rel=1e-12, abs=1e-12)
+
+
+def test_the_committed_state_map_layout_is_what_its_list_gives():
+    """mjcf/_map.h (the compiled loop's Map) is mjcf/mapping.py's MAP_FIELDS, and map_spec packs
+    exactly that many entries: one layout on both sides."""
+    from ballbot.mjcf import mapping
+
+    assert codegen.MAP_TARGET.read_text() == codegen.map_header()
+    assert mapping.MAP_SIZE == sum(size for _, size, _ in mapping.MAP_FIELDS)
