@@ -256,7 +256,7 @@ static PyObject *py_mj_loop(PyObject *self, PyObject *const *args, Py_ssize_t na
         MjKin k;
         map_velocities(&M, qpos, qvel, &k);
         Meas me;
-        meas_set(&me, k.q_b, k.w_b, k.p_r, k.v_r);
+        meas_set(&me, t, k.q_b, k.w_b, k.p_r, k.v_r);
         RefSample rs;
         gen_reference(R, t, &rs);
         double tau[3];

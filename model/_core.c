@@ -45,7 +45,7 @@ static int standalone_control(const Sim *S, double t, const double *x, Kin *k, R
                               double *tau) {
     kinematics(&S->plant, x, k);
     Meas me;
-    meas_set(&me, k->q_b, k->w_b, x + 13, k->v_r);
+    meas_set(&me, t, k->q_b, k->w_b, x + 13, k->v_r);
     gen_reference(S->ref, t, ref);
     if (control(S->ctrl, &me, ref, tau) != ERR_NONE) return ST_MODEL;
     for (int i = 0; i < 3; i++)
@@ -477,7 +477,7 @@ static PyObject *py_torque(PyObject *self, PyObject *const *args, Py_ssize_t nar
     gen_reference(BD(B[1]), t, &rs);
     Meas me;
     const double *mv = BD(B[2]);
-    meas_set(&me, mv, mv + 4, mv + 7, mv + 10);
+    meas_set(&me, t, mv, mv + 4, mv + 7, mv + 10);
     res = PyLong_FromLong(control(BD(B[0]), &me, &rs, BD(B[3])));
 done:
     release(B, 4);

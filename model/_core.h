@@ -27,7 +27,7 @@
 #include <Python.h> /* first, as Python asks */
 
 /* The control laws and references, each traced from its one text in model/controllers.py and
- * model/references.py (tools/codegen.py, tools/ctrace.py): gen_control_law, gen_reference,
+ * model/references.py (tools/codegen.py, model/trace.py): gen_control_law, gen_reference,
  * their spec checks and GEN_CTRL_SIZE, GEN_REF_SIZE. */
 #include "_laws.h"
 
@@ -103,9 +103,10 @@ static int poll_signals(Poll *p) {
 #define ST_EFFORT 8  /* more function evaluations than the segment's budget */
 #define ST_INTERRUPT 9 /* a signal handler raised (Ctrl-C, SIGTERM): the exception is set */
 
-/* what a controller measures (controllers.Measurement, less the time) */
-static void meas_set(Meas *me, const double *q_b, const double *w_b, const double *p_r,
+/* what a controller measures at time t (controllers.Measurement) */
+static void meas_set(Meas *me, double t, const double *q_b, const double *w_b, const double *p_r,
                      const double *v_r) {
+    me->t = t;
     memcpy(me->q_b, q_b, sizeof me->q_b);
     memcpy(me->w_b, w_b, sizeof me->w_b);
     memcpy(me->p_r, p_r, sizeof me->p_r);

@@ -3,7 +3,7 @@
  * `.venv/bin/python tools/codegen.py`; tests/test_codegen.py checks that this file is what the
  * laws give. It calls the primitives of model/_numerics.h (the attitude charts, lu_solve; Meas
  * and RefSample) and model/_model.h (the model's solve and consistent state); model/_core.h
- * includes it. (sympy is not used here: the laws are traced, tools/ctrace.py.) */
+ * includes it. (sympy is not used here: the laws are traced, model/trace.py.) */
 #ifndef BALLBOT_LAWS_H
 #define BALLBOT_LAWS_H
 #include "_model.h"
@@ -863,7 +863,7 @@ static const char *gen_controller_check(const double *p) {
     return NULL;
 }
 
-static const char *const GEN_CTRL_LAYOUTS[] = {"PDController(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1)", "ID25Controller(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1,feedforward:1,thesis_damping:1,D_v:1,m_b:1,m_r:1,l:1,r:1,g:1,I_r:1,I_b:3)", "ID3DController(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1,feedforward:1,model:12)", "LinearFeedback(actuated_yaw:1,K:30,N:18,station:2)"};
+static const char *const GEN_CTRL_LAYOUTS[] = {"PDController(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1)#38309b56391594eb", "ID25Controller(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1,feedforward:1,thesis_damping:1,D_v:1,m_b:1,m_r:1,l:1,r:1,g:1,I_r:1,I_b:3)#4d7584d291201548", "ID3DController(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1,feedforward:1,model:12)#b6aa991919ec1144", "LinearFeedback(actuated_yaw:1,K:30,N:18,station:2)#f191fad3534333bd"};
 
 static const char *gen_reference_check(const double *p) {
     const char *e = NULL;
@@ -904,6 +904,6 @@ static const char *gen_reference_check(const double *p) {
     return NULL;
 }
 
-static const char *const GEN_REF_LAYOUTS[] = {"CircleReference(amplitude:1,period:1,t_setup:1)", "LineReference(amplitude:1,period:1,heading:1)", "UprightReference()"};
+static const char *const GEN_REF_LAYOUTS[] = {"CircleReference(amplitude:1,period:1,t_setup:1)#ff671e8aa753755c", "LineReference(amplitude:1,period:1,heading:1)#a9a95c29c64053ac", "UprightReference()#196078d82c3400b9"};
 
 #endif /* BALLBOT_LAWS_H */

@@ -227,8 +227,10 @@ static double twist_rate(const double *q_in, const double *wv, const double *the
     return dot3(zb, d);
 }
 
+/* what a controller measures (controllers.Measurement): the time, the body's attitude and rate,
+ * the ball's position and velocity */
 typedef struct {
-    double q_b[4], w_b[3], p_r[3], v_r[3];
+    double t, q_b[4], w_b[3], p_r[3], v_r[3];
 } Meas;
 
 #define ERR_NONE 0

@@ -169,7 +169,7 @@ class _Saturating:
         raise NotImplementedError
 
     def torque(self, meas: Measurement, ref: ReferenceSample) -> np.ndarray:
-        tau_b = laws.evaluate(type(self).law, self.parameters(), meas, ref)
+        tau_b = laws.evaluate(type(self), self.parameters(), meas, ref)
         return self.saturate(np.asarray(tau_b, dtype=float))
 
 
@@ -203,7 +203,8 @@ class _AttitudeController(_Saturating):
         self, meas: Measurement, ref: ReferenceSample
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         """(θ, e, ė, ψ): attitude, tilt error, its rate, yaw (:func:`tilt_errors`)."""
-        theta, e, e_dot, psi = laws.evaluate(tilt_errors, self.parameters(), meas, ref)
+        theta, e, e_dot, psi = laws.evaluate(type(self), self.parameters(), meas, ref,
+                                             law=tilt_errors)
         return theta, e, e_dot, psi
 
     def describe(self) -> dict[str, Any]:

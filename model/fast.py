@@ -25,6 +25,7 @@ paths to round-off of each other.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 from collections.abc import Iterator
@@ -95,6 +96,14 @@ REC_COLS = 39
 #: build is not an import error: tools/codegen.py, which regenerates what the build is made
 #: from, imports this package; every request for the compiled path raises with this reason.
 STALE: str | None = None
+if _BUILT and os.path.dirname(os.path.abspath(compiled.__file__ or "")) != os.path.dirname(
+    os.path.abspath(__file__)
+):  # pragma: no cover - another tree's build found through the import path
+    STALE = (
+        f"ballbot.model._core was found at {compiled.__file__}, not beside {__file__}: another "
+        "tree's build; build this one (pip install -e .)"
+    )
+    _BUILT = False
 if _BUILT:
     CTRL_SIZE, REF_SIZE = compiled.abi()[2:4]
 else:  # pragma: no cover - without a build no spec is packed
@@ -180,19 +189,38 @@ def _own_kind(obj: object) -> int | None:
     return kind if isinstance(kind, int) else None
 
 
+@functools.cache
+def _built_kind(cls: type, which: int) -> int | None:
+    """The number of ``cls``'s law in the build (found by its layout and its law's digest,
+    :func:`~ballbot.model.trace.fingerprint`), or None when the build has no law of that
+    class's name (a class registered after it was built: it runs on the Python path). A law of
+    that name with another layout or another C is a stale build: refused."""
+    from . import trace
+
+    built = compiled.layouts()[which]
+    mine = trace.fingerprint(cls, ("controller", "reference")[which])
+    if mine in built:
+        return built.index(mine)
+    name = cls.__name__ + "("
+    if any(b.startswith(name) for b in built):
+        raise RuntimeError(
+            f"ballbot.model._core is stale: its law of {cls.__name__} is not the class's "
+            f"({mine} is not among {', '.join(built)}); regenerate and rebuild "
+            "(tools/codegen.py; pip install -e .)"
+        )
+    return None
+
+
 def _law_spec(obj: object, which: int, head: list[float], size: int) -> np.ndarray | None:
-    """The spec of a compiled law's object: ``head``, then its parameters packed in its class's
-    ``SPEC`` order (model/laws.py), zero-padded to ``size``; None for a class not compiled."""
-    kind = _own_kind(obj)
+    """The spec of a compiled law's object: its number in the build, ``head``, then its
+    parameters packed in its class's ``SPEC`` order (model/laws.py), zero-padded to ``size``;
+    None for a class not compiled."""
+    if _own_kind(obj) is None:
+        return None
+    cls: type = type(obj)
+    kind = _built_kind(cls, which)
     if kind is None:
         return None
-    cls = type(obj)
-    built = compiled.layouts()[which]
-    if kind >= len(built) or built[kind] != laws.signature(cls):
-        raise RuntimeError(
-            f"ballbot.model._core is stale: it has no law {laws.signature(cls)} as kind {kind}; "
-            "regenerate and rebuild (tools/codegen.py; pip install -e .)"
-        )
     flat = [float(kind), *head, *laws.pack(cls, obj.parameters())]  # type: ignore[attr-defined]
     spec = np.zeros(size)
     spec[: len(flat)] = flat

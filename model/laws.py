@@ -14,11 +14,14 @@ A compiled controller or reference is a class that declares
 and is registered with :func:`controller` or :func:`reference`, which number it in the compiled
 core. The readable path evaluates ``law`` with numbers (:data:`NUMERIC`); ``tools/codegen.py``
 evaluates the same text with a tracer whose values are C expressions and writes each law as a C
-function into ``model/_laws.h``, which ``model/_core.c`` includes; a test regenerates the file
-and compares it with the one committed. So a new controller is one class in one file (and a
+function into ``model/_laws.h``, which the core includes; a test regenerates the file and
+compares it with the one committed, and model/fast.py refuses a build whose law's C is not the
+class's (``trace.fingerprint``). So a new controller is one class in one file (and a
 regeneration): its Python and its C are the same text.
 
-The algebra offers: ``+ − * / **`` and ``@`` on numbers and numpy arrays, ``a.vec``,
+The algebra offers: ``+ − * /`` and ``@`` on numbers and numpy arrays (no ``**``: write
+``x * x``; no ``==``, ``<``, ``if``, ``abs`` or math/numpy functions on a traced value: the tracer
+refuses them, model/trace.py), ``a.vec``,
 ``a.sin``, ``a.cos``, ``a.sqrt``, ``a.atan2``, ``a.wrap`` (an angle into [−π, π)), the
 comparisons ``a.lt``, ``a.ge``, ``a.gt`` and ``a.both``, ``a.select(cond, then, otherwise)``
 (each branch a value or a function of none, only the chosen one evaluated), ``a.solve(A, b)``,
@@ -156,9 +159,21 @@ class _Numeric:
     """The algebra of numbers: Python floats and numpy arrays."""
 
     pi = math.pi
-    sin = staticmethod(math.sin)
-    cos = staticmethod(math.cos)
-    sqrt = staticmethod(math.sqrt)
+
+    # math's, with C's answers where math raises (a NaN, not an exception: the compiled path's
+    # non-finite torque is reported as such)
+    @staticmethod
+    def sin(x: float) -> float:
+        return math.sin(x) if math.isfinite(x) else math.nan
+
+    @staticmethod
+    def cos(x: float) -> float:
+        return math.cos(x) if math.isfinite(x) else math.nan
+
+    @staticmethod
+    def sqrt(x: float) -> float:
+        return math.sqrt(x) if x >= 0 else math.nan
+
     atan2 = staticmethod(math.atan2)
 
     @staticmethod
@@ -240,6 +255,19 @@ class _Numeric:
 NUMERIC = _Numeric()
 
 
-def evaluate(law: Callable[..., Any], values: Mapping[str, Any], *args: Any) -> Any:
-    """``law`` evaluated with numbers on parameters ``values``."""
-    return law(NUMERIC, Values(values), *args)
+def evaluate(cls: type, values: Mapping[str, Any], *args: Any, law: Callable[..., Any] | None = None
+             ) -> Any:  # fmt: skip
+    """``cls``'s law (or ``law``, a piece of one) evaluated with numbers on the parameters
+    ``values``, as the compiled path sees them: only ``cls.SPEC``'s, each a float64 (IEEE
+    arithmetic, as in C: a division by zero is an infinity, not an exception) or a float64 array
+    of its declared shape; an internal model as itself."""
+    seen: dict[str, Any] = {}
+    for p in cls.SPEC:  # type: ignore[attr-defined]
+        v = values[p.name]
+        if isinstance(p, ModelParam):
+            seen[p.name] = v
+        elif p.shape == ():
+            seen[p.name] = np.float64(v)
+        else:
+            seen[p.name] = np.asarray(v, dtype=float).reshape(p.shape)
+    return (law or cls.law)(NUMERIC, Values(seen), *args)  # type: ignore[attr-defined]

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from . import equations
 from . import quaternion as quat
 from . import state as S
 
@@ -109,8 +110,8 @@ def rate_jacobian(angles: np.ndarray) -> np.ndarray:
 
 
 def _ball_rate(model: Linearizable, v: np.ndarray) -> np.ndarray:
-    r = model.params.r
-    return np.array([-v[1] / r, v[0] / r, 0.0])  # rolling v_r = r_w × ω_r, and ω_r,z = 0
+    """Rolling v_r = r_w × ω_r inverted, ω_r,z = 0 (model/equations.py's ball_rate)."""
+    return np.asarray(equations.ball_rate(equations.NUMERIC, model.params.r, v))
 
 
 def _full(model: Linearizable, z: np.ndarray) -> np.ndarray:

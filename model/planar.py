@@ -46,6 +46,12 @@ DAMPING_READINGS = ("ground", "thesis")
 # and the compiled id25 controller evaluate this text; docs/design.md §8.2) ---------------------
 
 
+def coefficients(p: Any, axis: int) -> tuple[Any, Any, Any]:
+    """(a, b, c) of (2.19): a = I_r + (m_r + m_b) r², b = I_b[axis] + m_b l², c = m_b r l."""
+    return (p.I_r + (p.m_r + p.m_b) * (p.r * p.r), p.I_b[axis] + p.m_b * (p.l * p.l),
+            p.m_b * p.r * p.l)  # fmt: skip
+
+
 def equations(
     a: Any, p: Any, axis: int, D: Any, thesis: Any, phi: Any, phi_dot: Any, theta_dot: Any
 ) -> tuple[tuple[tuple[Any, Any, Any], ...], tuple[Any, Any]]:
@@ -54,9 +60,7 @@ def equations(
     ``p``: the parameters by attribute (m_b, m_r, l, r, g, I_b, I_r); ``axis``: which body
     inertia I_b[axis] the plane has; ``D``: the damping coefficient; ``thesis``: the damping
     reading (true: (2.21)'s −D θ̇, false: the ground's −D (θ̇ + φ̇); see the module docstring)."""
-    A = p.I_r + (p.m_r + p.m_b) * (p.r * p.r)
-    B = p.I_b[axis] + p.m_b * (p.l * p.l)
-    c = p.m_b * p.r * p.l
+    A, B, c = coefficients(p, axis)
     cos, sin = a.cos(phi), a.sin(phi)
     damping = a.select(thesis, lambda: D * theta_dot, lambda: D * (theta_dot + phi_dot))
     C = ((A, A + c * cos, -1.0), (c * cos, B + c * cos, 1.0))
@@ -99,22 +103,22 @@ class PlanarModel:
 
     @property
     def a(self) -> float:
-        p = self.params
-        return p.I_r + (p.m_r + p.m_b) * p.r**2
+        a: float = coefficients(self.params, 0)[0]
+        return a
 
     @property
     def b(self) -> float:
-        p = self.params
-        return p.I_b[0] + p.m_b * p.l**2
+        b: float = coefficients(self.params, 0)[1]
+        return b
 
     @property
     def c(self) -> float:
-        p = self.params
-        return p.m_b * p.r * p.l
+        c: float = coefficients(self.params, 0)[2]
+        return c
 
     def _b_for(self, axis: int) -> float:
-        p = self.params
-        return p.I_b[axis] + p.m_b * p.l**2
+        b: float = coefficients(self.params, axis)[1]
+        return b
 
     def _damping(self) -> float:
         return self.params.D_v if self.include_damping else 0.0

@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 
 import codegen
 
-from ballbot.model import BallbotParams, SpatialModel, fast, laws
+from ballbot.model import BallbotParams, SpatialModel, fast, laws, trace
 from ballbot.model import equations as EQ
 
 
@@ -170,7 +170,7 @@ def test_an_edit_of_a_law_reaches_its_c(monkeypatch):
     changes its generated function, and only its own."""
     from ballbot.model import controllers as C
 
-    before = {cls: codegen.controller_function(cls) for cls in laws.CONTROLLERS}
+    before = {cls: trace.controller_c(cls) for cls in laws.CONTROLLERS}
 
     def halved(a, c, m, ref):
         _, e, e_dot, psi = C.tilt_errors(a, c, m, ref)
@@ -178,19 +178,69 @@ def test_an_edit_of_a_law_reaches_its_c(monkeypatch):
         return C.to_body(a, c, m.q_b, a.vec(tau_xy[0], tau_xy[1], C.yaw_torque(a, c, m, ref, psi)))
 
     monkeypatch.setattr(C.PDController, "law", staticmethod(halved))
-    after = {cls: codegen.controller_function(cls) for cls in laws.CONTROLLERS}
+    after = {cls: trace.controller_c(cls) for cls in laws.CONTROLLERS}
     assert [cls for cls in laws.CONTROLLERS if after[cls] != before[cls]] == [C.PDController]
 
 
-def test_a_branch_on_a_traced_value_is_refused():
-    """A law must branch with a.select: Python's ``if`` on a traced value cannot be written
-    as C, and is refused when traced rather than silently taking one branch."""
-    import ctrace
+@pytest.mark.parametrize(
+    ("slip", "message"),
+    [
+        (lambda tr, x: bool(x), r"a\.select"),  # Python's if on a traced value
+        (lambda tr, x: x == 1.0, r"a\.lt"),  # == would be Python's identity: a silent branch
+        (lambda tr, x: x < 1.0, r"a\.lt"),
+        (lambda tr, x: np.sin(tr.vec(x, x)), r"a\.sin"),
+        (lambda tr, x: __import__("math").sqrt(x), "Python number"),
+        (lambda tr, x: x**2, r"x \* x"),  # the numeric path's scalar ** is libm's pow
+        (lambda tr, x: abs(x), "abs"),
+        # branches alike in their count of values but not in their nesting
+        (lambda tr, x: tr.select(x, lambda: (tr.vec(x, x), x), lambda: (x, tr.vec(x, x))),
+         "differ in shape"),
+        (lambda tr, x: tr.select(x, (), ()), "no value"),
+        (lambda tr, x: tr.solve([[x, x, x], [x, x, x]], [x, x]), "square"),
+        (lambda tr, x: tr.param(trace.ModelRef(0), "I_b"), "scalar parameter"),
+    ],
+)
+def test_a_law_the_tracer_cannot_write_faithfully_is_refused(slip, message):
+    """What the C could not do as the numeric path does is refused when traced, naming the
+    algebra's way, rather than written as C that computes something else (a review found ==
+    and mismatched select branches compiling silently to other torques)."""
+    tr = trace.Tracer()
+    with pytest.raises((TypeError, ValueError), match=message):
+        slip(tr, tr.field("p[0]"))
 
-    tr = ctrace.Tracer()
-    with pytest.raises(TypeError, match=r"a\.select"):
-        if tr.field("p[0]"):
-            pass
+
+def test_an_edited_law_without_a_rebuild_is_refused(monkeypatch):
+    """The build records each law's layout and a digest of its C (trace.fingerprint); a class
+    whose law is not the built one's is refused by name, not run with the old C. A registered
+    class the build does not have runs on the Python path."""
+    from ballbot.model import controllers as C
+
+    plant = SpatialModel(BallbotParams.thesis(), "ball_yaw")
+    pd = C.make_controller("pd", plant)
+    assert fast.controller_spec(pd)[0] == laws.CONTROLLERS.index(C.PDController)
+
+    def doubled(a, c, m, ref):
+        _, e, e_dot, psi = C.tilt_errors(a, c, m, ref)
+        tau_xy = 2.0 * c.kp * e + c.kd * e_dot
+        return C.to_body(a, c, m.q_b, a.vec(tau_xy[0], tau_xy[1], C.yaw_torque(a, c, m, ref, psi)))
+
+    monkeypatch.setattr(C.PDController, "law", staticmethod(doubled))
+    fast._built_kind.cache_clear()
+    try:
+        with pytest.raises(RuntimeError, match="stale: its law of PDController"):
+            fast.controller_spec(pd)
+        monkeypatch.setattr(laws, "CONTROLLERS", list(laws.CONTROLLERS))
+
+        @laws.controller
+        class NotBuilt(C.PDController):
+            @staticmethod
+            def law(a, c, m, ref):
+                return a.vec(0.0, 0.0, 0.0)
+
+        assert fast.controller_spec(NotBuilt(C.Gains(1.0, 1.0), True)) is None
+    finally:
+        monkeypatch.undo()
+        fast._built_kind.cache_clear()
 
 
 def test_a_new_controller_is_one_class(tmp_path, monkeypatch):
@@ -237,7 +287,7 @@ def test_a_new_controller_is_one_class(tmp_path, monkeypatch):
     core = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(core)
     layouts = core.layouts()[0]
-    assert layouts[-1] == laws.signature(Proportional)
+    assert layouts[-1] == trace.fingerprint(Proportional, "controller")
     assert layouts[:-1] == fast.compiled.layouts()[0]  # the others' laws unchanged
 
     rng = np.random.default_rng(11)

@@ -31,11 +31,10 @@ import sys
 import time
 from pathlib import Path
 
-import ctrace
 import sympy as sp
 
 from ballbot.mjcf import mapping
-from ballbot.model import controllers, laws, references  # noqa: F401  (registers the laws)
+from ballbot.model import controllers, laws, references, trace  # noqa: F401  (registers the laws)
 from ballbot.model import equations as EQ
 from ballbot.model import state as S
 
@@ -449,62 +448,6 @@ def generate() -> str:
 # -- the control laws and references (model/laws.py's classes, traced) ---------------------------
 
 
-def _traced_parameters(tracer: ctrace.Tracer, cls: type) -> laws.Values:
-    """A law's parameters as the C that reads them: entry ``i`` of its spec is ``p[i]``."""
-    values, at = {}, 0
-    for prm in cls.SPEC:  # type: ignore[attr-defined]
-        if isinstance(prm, laws.ModelParam):
-            values[prm.name] = ctrace.ModelRef(at)
-        elif prm.shape == ():
-            values[prm.name] = tracer.field(f"p[{at}]")
-        else:
-            values[prm.name] = tracer.array([f"p[{at + i}]" for i in range(prm.size)], prm.shape)
-        at += prm.size
-    return laws.Values(values)
-
-
-def _body(tracer: ctrace.Tracer, outputs: list[str], results: list) -> list[str]:
-    return [*tracer.prelude, *tracer.lines,
-            *(f"    {o} = {tracer.code(v)};" for o, v in zip(outputs, results, strict=True))]  # fmt: skip
-
-
-def controller_function(cls: type) -> str:
-    tr = ctrace.Tracer()
-    c = _traced_parameters(tr, cls)
-    meas = laws.Values({name: tr.array([f"me->{name}[{i}]" for i in range(n)])
-                        for name, n in (("q_b", 4), ("w_b", 3), ("p_r", 3), ("v_r", 3))})  # fmt: skip
-    ref = laws.Values({name: tr.array([f"ref->{name}[{i}]" for i in range(2)])
-                       for name in ("theta", "theta_dot", "theta_ddot")})  # fmt: skip
-    ref.psi = tr.field("ref->psi")
-    tau_b = ctrace.flatten(cls.law(tr, c, meas, ref))  # type: ignore[attr-defined]
-    if len(tau_b) != 3:
-        raise ValueError(f"{cls.__name__}.law gave {len(tau_b)} torques, not 3")
-    return "\n".join([
-        f"/* {cls.__name__}.law ({cls.__module__}): τ_b before the saturation */",
-        f"static int gen_law_{cls.__name__}(const double *p, const Meas *me, const RefSample *ref, "
-        "double *tau_b) {",
-        *_body(tr, [f"tau_b[{i}]" for i in range(3)], tau_b),
-        "    return ERR_NONE;",
-        "}",
-    ])  # fmt: skip
-
-
-def reference_function(cls: type) -> str:
-    tr = ctrace.Tracer()
-    c = _traced_parameters(tr, cls)
-    sample = ctrace.flatten(cls.law(tr, c, tr.field("t")))  # type: ignore[attr-defined]
-    body = _body(tr, [*(f"o->{n}[{i}]" for n in ("theta", "theta_dot", "theta_ddot")
-                        for i in range(2)), "o->psi"], sample)  # fmt: skip
-    if any("return" in line for line in body):
-        raise ValueError(f"{cls.__name__}.law can fail (a solve); a reference cannot")
-    return "\n".join([
-        f"/* {cls.__name__}.law ({cls.__module__}) */",
-        f"static void gen_ref_{cls.__name__}(const double *p, double t, RefSample *o) {{",
-        *body,
-        "}",
-    ])  # fmt: skip
-
-
 def _checks(cls: type, what: str, head: int) -> list[str]:
     """The checks of one class's parameters (model/laws.py's Param.check)."""
     lines, at = [], head
@@ -543,12 +486,21 @@ def _dispatch(what: str, registry: list[type], head: int) -> list[str]:
         lines += _checks(cls, what, head)
         lines.append("        break;")
     lines += ["    }", "    return NULL;", "}", ""]
-    layouts = ", ".join(f'"{laws.signature(c)}"' for c in registry)
+    layouts = ", ".join(f'"{trace.fingerprint(c, what)}"' for c in registry)
     lines.append(f"static const char *const GEN_{up}_LAYOUTS[] = {{{layouts}}};")
     return lines
 
 
+def _unique(registry: list[type], what: str) -> None:
+    names = [c.__name__ for c in registry]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"two compiled {what}s are named {', '.join(twice)}: their C would clash")
+
+
 def laws_header() -> str:
+    _unique(laws.CONTROLLERS, "controller")
+    _unique(laws.REFERENCES, "reference")
     ctrl_size = laws.CONTROLLER_HEAD + max(laws.spec_size(c) for c in laws.CONTROLLERS)
     ref_size = laws.REFERENCE_HEAD + max(laws.spec_size(c) for c in laws.REFERENCES)
     parts = [
@@ -569,8 +521,8 @@ def laws_header() -> str:
     parts.append("#if defined(__GNUC__)\n#pragma GCC diagnostic push\n"
                  '#pragma GCC diagnostic ignored "-Wunused-parameter"\n'
                  '#pragma GCC diagnostic ignored "-Wunused-but-set-variable"\n#endif')  # fmt: skip
-    parts += [controller_function(c) for c in laws.CONTROLLERS]
-    parts += [reference_function(c) for c in laws.REFERENCES]
+    parts += [trace.controller_c(c) for c in laws.CONTROLLERS]
+    parts += [trace.reference_c(c) for c in laws.REFERENCES]
     law = ["/* the controller of kind p[0]: τ_b before the saturation; ERR_NONE or ERR_MODEL */",
            "static int gen_control_law(const double *p, const Meas *me, const RefSample *ref, "
            "double *tau_b) {", "    switch ((int)p[0]) {"]  # fmt: skip
@@ -598,7 +550,7 @@ LAWS_HEAD = """\
  * `.venv/bin/python tools/codegen.py`; tests/test_codegen.py checks that this file is what the
  * laws give. It calls the primitives of model/_numerics.h (the attitude charts, lu_solve; Meas
  * and RefSample) and model/_model.h (the model's solve and consistent state); model/_core.h
- * includes it. (sympy is not used here: the laws are traced, tools/ctrace.py.) */
+ * includes it. (sympy is not used here: the laws are traced, model/trace.py.) */
 #ifndef BALLBOT_LAWS_H
 #define BALLBOT_LAWS_H
 #include "_model.h"
@@ -650,6 +602,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--check", action="store_true", help="compare with the committed files")
     ap.add_argument("--out-dir", type=Path, help="write the headers there (tools/mutants.py)")
     args = ap.parse_args(argv)
+    traced = Path(laws.__file__).resolve().parents[1]
+    if traced != ROOT and args.out_dir is None:  # the classes of one tree, the files of another
+        print(f"tools/codegen.py: the ballbot package imported is {traced}'s, not {ROOT}'s; "
+              "run it with that tree's tools/ (or give --out-dir)", file=sys.stderr)  # fmt: skip
+        return 2
     t0 = time.perf_counter()
     where = args.out_dir or TARGET.parent
     outputs = {where / TARGET.name: generate(), where / LAWS_TARGET.name: laws_header(),

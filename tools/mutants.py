@@ -23,8 +23,9 @@ working tree is never touched), and runs only its named killers against that cop
   killers run only the mutant's path's cases: ``BALLBOT_TEST_PATHS``); the environment still
   decides the tests without the fixture (the long closed loops).
 - C mutants rebuild ``_core`` in the copy and run the same physics tests on the compiled path.
-- Code-generator mutants (area ``codegen``: ``tools/ctrace.py``) regenerate the headers with
-  the slipped generator in the copy, rebuild, and run physics tests on the compiled path.
+- Code-generator mutants (area ``codegen``: the tracer, ``model/trace.py``) regenerate the
+  headers with the slipped tracer in the copy, rebuild, and run physics tests on the compiled
+  path.
 - MJCF mutants (the builder, the state map) are killed by the harness itself:
   ``run_checks(Twin(), quick=True)`` (stages 1, 2, 3, 5) must fail some check. A slip in a
   shipped file that the builder overwrites from the parameters (area ``mjcf-file``) is invisible
@@ -266,12 +267,12 @@ CATALOGUE: list[Mutant] = [
     _m("c-swing-rate-sign", "model-c", "model/_numerics.h",
        "out[0] = -zd[1] * ratio - zb[1] * ratio_dot;", "out[0] = -zd[1] * ratio + zb[1] * ratio_dot;",
        "the C twin of quaternion.swing_rate with a sign slip in θ̇_x's tilting term", [CHART]),
-    _m("trace-reversed-operands", "codegen", "tools/ctrace.py",
+    _m("trace-reversed-operands", "codegen", "model/trace.py",
        "left, right = (o, self.code) if reverse else (self.code, o)",
        "left, right = (self.code, o)",
        "the tracer writes a reflected operation (2π / T, 1 − x) with its operands swapped",
        [CIRCLE_SHAPE, TILT_LAW]),
-    _m("trace-select-branches-swapped", "codegen", "tools/ctrace.py",
+    _m("trace-select-branches-swapped", "codegen", "model/trace.py",
        "first = self._branch(then)", "first = self._branch(otherwise)",
        "the tracer's if/else takes the other branch's value where the condition holds",
        [TILT_LAW, YAW_LAW]),
@@ -499,20 +500,15 @@ def run_mutant(m: Mutant, keep: bool = False) -> dict:
     try:
         copy = _copy_package(tmp)
         model_dir = copy / "ballbot" / "model"
-        if m.path.startswith("tools/"):  # the code generator: regenerate the C with it
-            shutil.copytree(ROOT / "tools", tmp / "tools",
-                            ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
-            target = tmp / m.path
-        else:
-            target = copy / "ballbot" / m.path
+        target = copy / "ballbot" / m.path
         text = target.read_text()
         target.write_text(text.replace(m.old, m.new, 1))
-        if m.path.startswith("tools/"):
+        if m.area == "codegen":  # the code generator: regenerate the C with it, in the copy
             subprocess.run(
-                [PYTHON, str(tmp / "tools" / "codegen.py"), "--out-dir", str(model_dir)],
+                [PYTHON, str(ROOT / "tools" / "codegen.py"), "--out-dir", str(model_dir)],
                 check=True, capture_output=True, text=True, env=_env(copy, False),
             )  # fmt: skip
-        if m.path.endswith((".c", ".h")) or m.path.startswith("tools/"):
+        if m.path.endswith((".c", ".h")) or m.area == "codegen":
             _build_core(model_dir)
         result = run_killers(copy, m.python_path, m.killers)
     finally:
