@@ -20,9 +20,8 @@ import threading
 from pathlib import Path
 from typing import NoReturn
 
-from ballbot.mjcf.plant import no_mujoco_log_file
 from ballbot.model.lifeline import STOP_SIGNALS, interrupt
-from ballbot.model.simulation import PACKAGE_VERSION
+from ballbot.model.version import PACKAGE_VERSION
 from ballbot.validation.staging import OutputConflict
 
 from .commands import (
@@ -103,7 +102,6 @@ NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 def main(argv: list[str] | None = None) -> int:
     main_thread = threading.current_thread() is threading.main_thread()
     previous = {sig: signal.signal(sig, interrupt) for sig in STOP_SIGNALS} if main_thread else {}
-    no_mujoco_log_file()
     try:
         parser = build_parser()
         argv = sys.argv[1:] if argv is None else list(argv)
@@ -118,6 +116,11 @@ def main(argv: list[str] | None = None) -> int:
             sys.stdout.flush()  # pipe is caught, not at the interpreter's exit (status 120)
             raise
         args.argv = argv
+        # after the parse: --help and a usage error import no MuJoCo (their start-up stays
+        # light), and nothing has run MuJoCo yet
+        from ballbot.mjcf.plant import no_mujoco_log_file
+
+        no_mujoco_log_file()
         try:
             for flag, path in output_flags(parser, args):  # before any work, naming the flag
                 require_writable(flag, path)

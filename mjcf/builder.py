@@ -40,13 +40,9 @@ from . import names as N
 if TYPE_CHECKING:
     import numpy.typing as npt
 
-INTEGRATORS = {
-    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
-    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
-}
-IMD_FORMS = ("pair", "frictionloss", "damper")
+INTEGRATORS = {name: getattr(mujoco.mjtIntegrator, f"mjINT_{name.upper()}")
+               for name in N.INTEGRATOR_NAMES}  # fmt: skip
+IMD_FORMS = N.IMD_FORMS
 #: the IMD form each MJCF form's file holds (``imd=None``)
 FILE_IMD = {"tree": "pair", "freebody": "damper"}
 
@@ -61,7 +57,7 @@ DAMPER_KV = 5.0  # N m s/rad: the 0.3.0 files' imd_damper (stable under every in
 # scene without an <option> gives the included robot file, and what MjSpec.attach keeps when the
 # parent scene sets none (mjcf/README.md, "Options") — or the MJX scene's (scene*_mjx.xml: options
 # and contact pairs for float32 MJX and MuJoCo Warp).
-OPTION_SETS = ("scene", "defaults", "mjx")
+OPTION_SETS = N.OPTION_SETS
 DEFAULT_IMD_FRICTIONLOSS = 1e4  # N m: far above any τ_bz the controllers ask for
 
 

@@ -58,6 +58,12 @@ FILES = {
 }
 MJCF_VARIANTS = ("ball_yaw", "imd")
 FORMS = ("tree", "freebody")
+#: MuJoCo's integrators the builder sets (builder.INTEGRATORS maps them to mjtIntegrator)
+INTEGRATOR_NAMES = ("RK4", "implicitfast", "implicit", "Euler")
+#: how a file holds the IMD's constraint 4 (builder, docs/mjcf.md)
+IMD_FORMS = ("pair", "frictionloss", "damper")
+#: the physics options a twin is built with: the scene file's, MuJoCo's defaults, the MJX scene's
+OPTION_SETS = ("scene", "defaults", "mjx")
 
 # MJX scenes (Menagerie convention: scene_mjx.xml per variant): the same robot files, options and
 # contact pairs for float32 MJX and MuJoCo Warp; tree form only

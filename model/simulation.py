@@ -36,18 +36,13 @@ from .controllers import Controller, Measurement
 from .references import ReferenceSample
 from .spatial import RESIDUAL_NAMES, Kinematics, ModelError, SpatialModel
 from .trajectory import Trajectory, attitude_series
+from .version import PACKAGE_VERSION
 
 if TYPE_CHECKING:
     import numpy.typing as npt
 
     from .params import BallbotParams
 
-try:  # the distribution's version, when installed
-    from importlib.metadata import version as _dist_version
-
-    PACKAGE_VERSION = _dist_version("ballbot-workbench")
-except Exception:  # pragma: no cover - source tree without installation
-    PACKAGE_VERSION = "unknown"
 
 
 #: the effort bound of a standalone run: at most this many derivative evaluations per simulated
@@ -71,10 +66,7 @@ def effort_reason(t: float) -> str:
     )
 
 
-#: The largest fall tilt: at 90 degrees the body lies level with the ball's centre, and beyond it
-#: its centre of mass would sink below the ball's and its shell through the floor, which the
-#: model (no contact for the body) would not stop. Reaching it is always a fall.
-MAX_FALL_TILT_DEG = 90.0
+MAX_FALL_TILT_DEG = S.MAX_FALL_TILT_DEG  # model/state.py's (the command line reads it there)
 
 
 def check_fall_tilt(fall_tilt_deg: float) -> None:

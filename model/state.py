@@ -68,3 +68,9 @@ def join(
 ) -> np.ndarray:
     """Assemble a state vector from its parts (thesis (3.13) order)."""
     return np.concatenate([p_b, P_b, q_b, L_b, p_r, P_r, q_r, L_r]).astype(float)
+
+
+#: The largest fall tilt: at 90 degrees the body lies level with the ball's centre, and beyond it
+#: its centre of mass would sink below the ball's and its shell through the floor, which the
+#: model (no contact for the body) would not stop. Reaching it is always a fall.
+MAX_FALL_TILT_DEG = 90.0

@@ -993,3 +993,28 @@ def test_a_lock_that_is_not_a_file_is_refused_at_once(tmp_path, capsys, damage):
               "--jobs", "1", "--quiet", "--out", str(out)])  # fmt: skip
     assert info.value.code == 2 and "is not this tool's lock" in capsys.readouterr().err
     assert sorted(os.listdir(out)) == [lock.name]
+
+
+def test_help_imports_none_of_the_heavy_libraries():
+    """``ballbot --help`` and every command's ``--help`` import no MuJoCo, scipy, matplotlib,
+    Rerun or JAX (a fresh interpreter each): their start-up is the parsers' (numpy and the
+    model's names), not the engines' (issue 26: 2–3 s of CPU before, ~0.35 s after, measured by
+    hand; a timed test would not hold on a busy machine, this one cannot drift)."""
+    from ballbot.cli.app import COMMANDS
+
+    heavy = ("mujoco", "scipy", "matplotlib", "rerun", "jax")
+    for command in ["", *(c.__name__.rsplit(".", 1)[-1] for c in COMMANDS)]:
+        argv = [command, "--help"] if command else ["--help"]
+        code = (
+            "import sys\n"
+            "from ballbot.cli.app import main\n"
+            "try:\n"
+            f"    main({argv!r})\n"
+            "except SystemExit:\n"
+            "    pass\n"
+            f"print([m for m in {heavy!r} if m in sys.modules], file=sys.stderr)\n"
+        )
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              timeout=120)  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        assert done.stderr.strip().splitlines()[-1] == "[]", (command, done.stderr)

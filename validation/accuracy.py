@@ -20,11 +20,15 @@ from __future__ import annotations
 
 import itertools
 import math
+from typing import TYPE_CHECKING
 
-from ballbot.mjcf.builder import imd_of
 from ballbot.mjcf.names import MJCF_VARIANTS
 
-from .scenarios import Scenario, run_all
+if TYPE_CHECKING:
+    from .scenarios import Scenario
+
+# The scenarios' runner and the builder (MuJoCo) are imported where they are used: the command
+# line's parser reads this module's names (``ballbot accuracy --help``).
 
 INTEGRATORS = ("Euler", "implicitfast", "RK4")
 TIMESTEPS = (1e-3, 2e-3, 5e-3, 10e-3)
@@ -43,6 +47,8 @@ def accuracy_scenarios(
     timesteps=TIMESTEPS,
 ) -> list[Scenario]:
     """The standalone reference and every MuJoCo setting, per variant (3D ID 1000/200/100/50)."""
+    from .scenarios import Scenario
+
     out = []
     for variant in variants:
         base = Scenario(
@@ -78,6 +84,8 @@ def _relative(value, reference):
 
 def accuracy_rows(results: dict[str, dict], variants=VARIANTS) -> list[dict]:
     """One row per MuJoCo setting: status, constraint quality and the steady differences."""
+    from ballbot.mjcf.builder import imd_of
+
     rows = []
     for variant in variants:
         ref = results[f"accuracy/{variant}/standalone"].get("steady")
@@ -130,6 +138,8 @@ def run_accuracy(
     timesteps=TIMESTEPS,
 ) -> dict:
     """Run the matrix (cached per scenario, on ``jobs`` processes) and return the table."""
+    from .scenarios import run_all
+
     scenarios = accuracy_scenarios(
         variants, amplitude_deg, period, duration, integrators, timesteps
     )

@@ -6,7 +6,12 @@ and ``func=run``, and ``run(args) -> int``, which returns the exit status or rai
 
 - ``common``: what several commands share: ``UsageError``/``EXIT_USAGE``, the number types for
   argparse, ``load_params``, the ``--jobs``/``--scheduler`` checks and pool.
-- ``simulate``: ``ballbot simulate``, one closed-loop scenario on either engine.
+- ``simulate``: ``ballbot simulate``, one closed-loop scenario on either engine (its parser;
+  ``_simulate`` its run).
+
+A command module imports at its top only what its parser needs (``ballbot COMMAND --help``
+loads no MuJoCo, scipy, matplotlib or Rerun: tests/test_cli.py); what the command runs, it
+imports in ``run``.
 - ``mjcf``: ``ballbot mjcf``, export the MJCF twin for a parameter set.
 - ``render``: ``ballbot render``, offscreen pictures of the shipped scenes.
 - ``accuracy``: ``ballbot accuracy``, the twin under integrator × time step × option set.

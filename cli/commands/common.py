@@ -18,7 +18,7 @@ from ballbot.model.fileio import (
     check_file_target,
     existing_target,
 )
-from ballbot.model.simulation import MAX_FALL_TILT_DEG
+from ballbot.model.state import MAX_FALL_TILT_DEG
 
 EXIT_USAGE = 2
 ENGINES = ("standalone", "mujoco")

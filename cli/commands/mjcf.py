@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ballbot.mjcf import FORMS, MJCF_VARIANTS, export
+from ballbot.mjcf.names import FORMS, MJCF_VARIANTS
 from ballbot.model import ParameterError
 from ballbot.validation.staging import StagedOutput
 
@@ -38,6 +38,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    from ballbot.mjcf.builder import export  # MuJoCo: here, not for ``ballbot mjcf --help``
+
     try:
         params = load_params(args)
     except ParameterError as exc:

@@ -5,9 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ballbot.model.trajectory import Trajectory
 from ballbot.validation.staging import claim_file
-from ballbot.viz import save_rrd
 
 from .common import UsageError, output_path, require_own_file, require_rerun
 
@@ -44,6 +42,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    # here, not above: ``ballbot rrd --help`` imports no Rerun
+    from ballbot.model.trajectory import Trajectory
+    from ballbot.viz import save_rrd
+
     require_rerun(f"a recording ({args.out})")
     runs = {}
     for path in args.trajectories:

@@ -8,10 +8,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from rerun.chunk import RrdReader
-
 from ballbot.model.lifeline import dying_with_this_process
-from ballbot.viz.stream import no_display, rerun_cli, rerun_program
 
 from .common import UsageError
 
@@ -30,6 +27,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    # here, not above: ``ballbot view --help`` imports no Rerun
+    from ballbot.viz.stream import no_display, rerun_cli, rerun_program
+
     _check_rrd(args.file)
     if problem := no_display():
         raise UsageError(
@@ -51,6 +51,8 @@ def run(args) -> int:
 
 
 def _check_rrd(path: Path) -> None:
+    from rerun.chunk import RrdReader
+
     if not path.is_file():
         raise UsageError(f"{path}: no such file")
     try:
