@@ -20,7 +20,7 @@ import threading
 from pathlib import Path
 from typing import NoReturn
 
-from ballbot.model.lifeline import STOP_SIGNALS, interrupt
+from ballbot.model.lifeline import STOP_SIGNALS, interrupt, stop_received
 from ballbot.model.version import PACKAGE_VERSION
 from ballbot.validation.staging import OutputConflict
 
@@ -116,14 +116,14 @@ def main(argv: list[str] | None = None) -> int:
             sys.stdout.flush()  # pipe is caught, not at the interpreter's exit (status 120)
             raise
         args.argv = argv
-        # after the parse: --help and a usage error import no MuJoCo (their start-up stays
-        # light), and nothing has run MuJoCo yet
-        from ballbot.mjcf.plant import no_mujoco_log_file
-
-        no_mujoco_log_file()
         try:
             for flag, path in output_flags(parser, args):  # before any work, naming the flag
                 require_writable(flag, path)
+            # after the parse: --help and a usage error import no MuJoCo (their start-up stays
+            # light), and nothing has run MuJoCo yet
+            from ballbot.mjcf.plant import no_mujoco_log_file
+
+            no_mujoco_log_file()
             code = args.func(args)
             sys.stdout.flush()  # the same for what the command printed
             return code
@@ -132,6 +132,13 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("ballbot: interrupted; nothing was written", file=sys.stderr)
             return 130
+        except BaseException:
+            # a stop signal while a library still initialised: MuJoCo's extension modules turn
+            # the interrupted initialisation into ImportError ("initialization failed")
+            if stop_received():
+                print("ballbot: interrupted; nothing was written", file=sys.stderr)
+                return 130
+            raise
     except BrokenPipeError:  # stdout's reader went away (`ballbot … | head`): stop quietly
         _discard_stdout()
         return EXIT_BROKEN_PIPE

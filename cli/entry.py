@@ -62,11 +62,28 @@ def _bad_mplbackend() -> str | None:
     return None
 
 
+#: the values mujoco 4.1.0 accepts for MUJOCO_GL on Linux (mujoco/rendering/classic/gl_context.py);
+#: it refuses others with a RuntimeError when it is first imported, which a command now does
+#: only once it runs (``--help`` imports no MuJoCo): checked here, for every command alike
+MUJOCO_GL_VALUES = ("disable", "disabled", "off", "false", "0", "enable", "enabled", "on", "true",
+                    "1", "glfw", "", "glx", "egl", "osmesa")  # fmt: skip
+
+
+def _bad_mujoco_gl() -> str | None:
+    value = os.environ.get("MUJOCO_GL")
+    if value is None or value.lower().strip() in MUJOCO_GL_VALUES or sys.platform != "linux":
+        return None
+    return (
+        f"MUJOCO_GL={value!r} is not a backend MuJoCo accepts; unset it or set it to egl or "
+        "osmesa (headless) or glfw"
+    )
+
+
 def _start():
     """Import the command line and return its ``main``, or the exit status if the start-up
     was refused or interrupted (the message is printed)."""
     try:
-        if problem := _bad_mplbackend():
+        if problem := _bad_mplbackend() or _bad_mujoco_gl():
             print(f"ballbot: error: {problem}", file=sys.stderr)
             return 2
         from ballbot.cli.app import main as run
@@ -95,7 +112,9 @@ def main() -> int:
         if isinstance(run, int):
             return run
         status = run()
-        from ballbot.viz.stream import abandoned
+        # a command that never streamed has nothing abandoned (and need not import Rerun)
+        stream = sys.modules.get("ballbot.viz.stream")
+        abandoned = stream.abandoned if stream is not None else (lambda: False)
     except KeyboardInterrupt:  # a second Ctrl-C during the first one's cleanup, or a late one
         print("ballbot: interrupted", file=sys.stderr)
         return 130

@@ -134,28 +134,37 @@ sys.exit(main())
 
 
 @pytest.mark.parametrize(
-    "module, sig",
+    "module, sig, command",
     [
         # MuJoCo's extension modules turn an interrupted initialisation into ImportError
         # ("initialization failed"): the traceback and status 1 the third campaign met
-        ("mujoco._enums", "SIGTERM"),
-        ("mujoco._structs", "SIGINT"),
-        ("numpy", "SIGHUP"),
-        ("rerun", "SIGTERM"),
-        ("matplotlib.pyplot", "SIGINT"),
+        ("mujoco._enums", "SIGTERM", "linearize"),
+        ("mujoco._structs", "SIGINT", "linearize"),
+        ("numpy", "SIGHUP", "linearize"),
+        # Rerun and matplotlib load only in a run that draws or streams (simulate's)
+        ("rerun", "SIGTERM", "simulate"),
+        ("matplotlib.pyplot", "SIGINT", "simulate"),
     ],
 )
-def test_an_interrupt_during_start_up_is_one_line_and_status_130(tmp_path, module, sig):
+def test_an_interrupt_during_start_up_is_one_line_and_status_130(tmp_path, module, sig, command):
     """Ctrl-C, SIGTERM or SIGHUP while the command still imports its libraries."""
     lin = tmp_path / "lin.json"
+    argv = (["linearize", "--json", str(lin)] if command == "linearize"
+            else ["simulate", "--duration", "0.2", "--quiet", "--out", str(lin)])  # fmt: skip
     child = subprocess.run(
-        [sys.executable, "-c", _SIGNAL_AT_IMPORT, module, sig, "linearize", "--json", str(lin)],
+        [sys.executable, "-c", _SIGNAL_AT_IMPORT, module, sig, *argv],
         capture_output=True,
         text=True,
         timeout=120,
     )
     assert child.returncode == 130, (child.returncode, child.stderr)
-    assert child.stderr.strip() == "ballbot: interrupted while starting; nothing was written"
+    # one line: "while starting" when the signal came before the command line was imported,
+    # or the command's own when its run imported the library (the engines load there, so that
+    # --help stays light)
+    assert child.stderr.strip() in (
+        "ballbot: interrupted while starting; nothing was written",
+        "ballbot: interrupted; nothing was written",
+    ), child.stderr
     assert not lin.exists() and not child.stdout
 
 
@@ -261,7 +270,8 @@ def test_the_watchdog_ends_a_process_whose_main_thread_does_not_answer():
 
 def test_sighup_stops_a_run_like_ctrl_c_and_a_bad_mujoco_gl_is_a_usage_error(tmp_path):
     """SIGHUP (the terminal closed) takes Ctrl-C's path; MUJOCO_GL=bogus, which mujoco refuses
-    when it is imported, is one line and status 2, even for --help."""
+    when it is imported, is one line and status 2, even for --help (which imports no MuJoCo:
+    the console script checks it first)."""
     out = tmp_path / "run"
     child = _start(["simulate", "--duration", "100000", "--quiet", "--out", str(out)], tmp_path)
     try:
