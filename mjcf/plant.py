@@ -61,24 +61,11 @@ except ImportError:  # pragma: no cover - a source tree without the built extens
 
 LOOP_ABI = 1
 MJ_SPEC_SIZE = MAP_SIZE + fast.CTRL_SIZE + fast.REF_SIZE + 2
-#: why the built loop cannot be used (built from other sources than these), or None
-LOOP_STALE: str | None = None
-if _LOOP_BUILT and os.path.dirname(os.path.abspath(_loop.__file__ or "")) != os.path.dirname(
-    os.path.abspath(__file__)
-):  # pragma: no cover - another tree's build found through the import path
-    LOOP_STALE = (
-        f"ballbot.mjcf._loop was found at {_loop.__file__}, not beside {__file__}: another "
-        "tree's build; build this one (pip install -e .)"
-    )
-    _LOOP_BUILT = False
-if _LOOP_BUILT and _loop.abi() != (
-    LOOP_ABI, fast.CTRL_SIZE, fast.REF_SIZE, MAP_SIZE, MJ_SPEC_SIZE
-):  # pragma: no cover - a stale build
-    LOOP_STALE = (
-        f"ballbot.mjcf._loop is stale (layout {_loop.abi()}, this source's ABI {LOOP_ABI}); "
-        "reinstall: pip install -e ."
-    )
-    _LOOP_BUILT = False
+#: why the built loop cannot be used (fast.build_problem: another tree's, or built from other
+#: sources than these), or None
+_LAYOUT = (LOOP_ABI, fast.CTRL_SIZE, fast.REF_SIZE, MAP_SIZE, MJ_SPEC_SIZE)
+LOOP_STALE = fast.build_problem(_loop, __file__, _LAYOUT) if _LOOP_BUILT else None
+_LOOP_BUILT = _LOOP_BUILT and LOOP_STALE is None
 
 
 def compiled_loop(implementation: str) -> bool:

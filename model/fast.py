@@ -29,7 +29,7 @@ import functools
 import math
 import os
 from collections.abc import Iterator
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -92,37 +92,39 @@ MODEL_SIZE = sum(size for _, size in equations.MODEL_SPEC)  # 12: model/equation
 CTRL_HEAD = laws.CONTROLLER_HEAD  # kind, torque limit (0: none), then the law's parameters
 REF_HEAD = laws.REFERENCE_HEAD  # kind, then the reference's parameters
 REC_COLS = 39
-#: why the built extension cannot be used (a build older than the sources), or None. A stale
-#: build is not an import error: tools/codegen.py, which regenerates what the build is made
-#: from, imports this package; every request for the compiled path raises with this reason.
-STALE: str | None = None
-if _BUILT and os.path.dirname(os.path.abspath(compiled.__file__ or "")) != os.path.dirname(
-    os.path.abspath(__file__)
-):  # pragma: no cover - another tree's build found through the import path
-    STALE = (
-        f"ballbot.model._core was found at {compiled.__file__}, not beside {__file__}: another "
-        "tree's build; build this one (pip install -e .)"
-    )
-    _BUILT = False
+
+
+def build_problem(module: Any, home: str, layout: tuple[int, ...]) -> str | None:
+    """Why the built extension ``module`` cannot serve the sources of the file ``home``, or
+    None: it was found outside their folder (another tree's build, through the import path), or
+    its ``abi()`` is not ``layout`` (a build older than the sources; ``layout[0]`` the ABI)."""
+    name = module.__name__
+    if os.path.dirname(os.path.abspath(module.__file__ or "")) != os.path.dirname(
+        os.path.abspath(home)
+    ):  # pragma: no cover - another tree's build found through the import path
+        return (
+            f"{name} was found at {module.__file__}, not beside {home}: another tree's build; "
+            "build this one (pip install -e .)"
+        )
+    if module.abi() != layout:  # pragma: no cover - a stale build
+        return (
+            f"{name} is stale (layout {module.abi()}, this source's ABI {layout[0]}); "
+            "reinstall: pip install -e ."
+        )
+    return None
+
+
 if _BUILT:
     CTRL_SIZE, REF_SIZE = compiled.abi()[2:4]
 else:  # pragma: no cover - without a build no spec is packed
     CTRL_SIZE = REF_SIZE = 0
 SIM_SIZE = MODEL_SIZE + CTRL_SIZE + REF_SIZE + 4
-
-if _BUILT and compiled.abi() != (
-    CORE_ABI,
-    MODEL_SIZE,
-    CTRL_SIZE,
-    REF_SIZE,
-    SIM_SIZE,
-    REC_COLS,
-):  # pragma: no cover - a stale build
-    STALE = (
-        f"ballbot.model._core is stale (layout {compiled.abi()}, this source's ABI {CORE_ABI}); "
-        "reinstall: pip install -e ."
-    )
-    _BUILT = False
+#: why the built extension cannot be used (:func:`build_problem`), or None. A stale build is not
+#: an import error: tools/codegen.py, which regenerates what the build is made from, imports
+#: this package; every request for the compiled path raises with this reason.
+_LAYOUT = (CORE_ABI, MODEL_SIZE, CTRL_SIZE, REF_SIZE, SIM_SIZE, REC_COLS)
+STALE = build_problem(compiled, __file__, _LAYOUT) if _BUILT else None
+_BUILT = _BUILT and STALE is None
 
 # status codes of _core.segment and of ballbot.mjcf._loop.mj_loop (model/_core.h)
 ST_OK, ST_FELL, ST_STATE, ST_CTRL, ST_DERIV, ST_MODEL, ST_SMALL, ST_WARNING, ST_EFFORT = range(9)

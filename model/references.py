@@ -38,7 +38,7 @@ class _Traced:
         raise NotImplementedError
 
     def __call__(self, t: float) -> ReferenceSample:
-        theta, theta_dot, theta_ddot, psi = laws.evaluate(type(self), vars(self), t)
+        theta, theta_dot, theta_ddot, psi = laws.evaluate(type(self), self.parameters(), t)
         # fresh arrays: a sample's arrays are the caller's to change
         return ReferenceSample(np.array(theta), np.array(theta_dot), np.array(theta_ddot),
                                float(psi))  # fmt: skip
