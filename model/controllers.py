@@ -144,8 +144,9 @@ ATTITUDE_SPEC: tuple[laws.Param | laws.ModelParam, ...] = tuple(
 class _Saturating:
     """What every controller ends with: the motors' saturation, each component of τ_b (each
     motor axis in B) clipped to ±``torque_limit`` (N m; None: no limit), after the control law.
-    The thesis gives no limit; the comparison of controllers (validation/comparison.py) sets one,
-    without which every controller here recovers from a 59° initial tilt (the fall is at 60°).
+    The thesis gives no limit; the comparison of controllers
+    (validation/experiments/controllers.py) sets one, without which every controller here
+    recovers from a 59° initial tilt (the fall is at 60°).
 
     A compiled law's class (model/laws.py) gives its law and its ``parameters``; ``torque``
     evaluates the law with numbers (the compiled core runs the same law's C)."""

@@ -81,17 +81,17 @@ def test_the_rate_of_change_is_the_full_models_and_a_is_its_derivative(params, v
 
 def test_stage6_passes_on_the_twin_and_fails_a_wrong_l(params):
     checks = stage6_linearization()
-    failed = [c["id"] for c in checks if not c["passed"]]
+    failed = [c.id for c in checks if not c.passed]
     assert not failed, failed
-    assert {c["stage"] for c in checks} == {6}
-    worst = max(c["measured"] for c in checks if c["id"].endswith("_mujoco"))
+    assert {c.stage for c in checks} == {6}
+    worst = max(c.measured for c in checks if c.id.endswith("_mujoco"))
     assert worst < LINEAR_MJ_TOL
-    wrong = {c["id"]: c for c in stage6_linearization(twin_params={"l": params.l * 1.01})}
+    wrong = {c.id: c for c in stage6_linearization(twin_params={"l": params.l * 1.01})}
     for variant in L.LINEARIZED_VARIANTS:
         for form in ("tree", "freebody"):
-            assert not wrong[f"linear_{variant}_{form}_A_mujoco"]["passed"]
-        assert wrong[f"linear_{variant}_A_planar"]["passed"]  # the models are not the twin
-    assert not wrong["linear_imd_tree_frictionloss_A_mujoco"]["passed"]
+            assert not wrong[f"linear_{variant}_{form}_A_mujoco"].passed
+        assert wrong[f"linear_{variant}_A_planar"].passed  # the models are not the twin
+    assert not wrong["linear_imd_tree_frictionloss_A_mujoco"].passed
 
 
 def test_the_linearize_command(tmp_path, capsys):

@@ -1,5 +1,5 @@
 """The LQR and the generic linear feedback (model/controllers.py), motor saturation, pushes, and
-the controllers' side-by-side comparison (validation/comparison.py).
+the controllers' side-by-side comparison (validation/experiments/controllers.py).
 
 Invariants first: the chart rates, the closed loop's stability and optimality, the nonlinear
 closed loop following the linear one to second order, yaw equivariance, the impulse's angular
@@ -22,7 +22,7 @@ from ballbot.model import quaternion as quat
 from ballbot.model import state as S
 from ballbot.model.references import CircleReference, UprightReference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator, initial_state
-from ballbot.validation import comparison as CMP
+from ballbot.validation.experiments import controllers as CMP
 
 UP = UprightReference()
 
@@ -289,14 +289,14 @@ def test_a_gap_between_the_engines_fails_stage_7():
                             "mujoco": eng(b, top_b, torque[1])}}  # fmt: skip
 
     def verdicts(r):
-        return {c["id"].split("/")[-2]: c["passed"] for c in CMP._checks(r, 9)}
+        return {c.subject.quantity: c.passed for c in CMP._checks(r, 9)}
 
     assert all(verdicts(row(40.0, 40.2)).values())
     assert verdicts(row(40.0, 44.0)) == {"push": True, "tilt": False, "peak_torque": True}
     assert not verdicts(row(40.0, 40.0, top_b=True))["tilt"]
     assert not verdicts(row(40.0, 40.0, torque=(6.0, 6.2)))["peak_torque"]
     # a bisection too coarse to tell the threshold from none fails instead of passing
-    coarse = {c["id"].split("/")[-2]: c["passed"] for c in CMP._checks(row(10.0, 10.0), 3)}
+    coarse = {c.subject.quantity: c.passed for c in CMP._checks(row(10.0, 10.0), 3)}
     assert not coarse["push"] and not coarse["tilt"]
 
 

@@ -7,9 +7,13 @@ import math
 
 import pytest
 
+from ballbot.model import BallbotParams
 from ballbot.model.analysis import STEADY_RADIUS_FIT
-from ballbot.validation.experiments import grid_scenarios
+from ballbot.validation.experiment import Context
+from ballbot.validation.experiments import runs
+from ballbot.validation.experiments.sweeps import grid_runs
 from ballbot.validation.pairs import BALL_YAW_YAW_FLOOR, groups, pair_checks, tolerance
+from ballbot.validation.records import Result, Results, Run
 from ballbot.validation.scenarios import Scenario, run_all, run_scenario
 
 
@@ -33,97 +37,117 @@ def test_a_drifting_circle_is_not_steady_and_a_closed_one_is():
     assert closed["radius_fit_relative"] < 1e-3 and closed["speed_drift_relative"] < 0.01
 
 
-def _fake(name, engine="standalone", variant="imd", **steady):
+def _fake(experiment, case, form, variant="imd", status="ok", **steady):
+    """A result of ``case`` in ``form`` (standalone, mujoco) with the given steady figures."""
     base = {
         "speed_mps": 2.0,
         "radius_m": 1.0,
+        "radius_fit_m": 1.0,
         "yaw_rate_radps": -2.0,
         "attitude_error_rms_deg": 4.0,
+        "attitude_error_max_deg": 4.0,
+        "window": {"t_start": 10.0, "t_end": 20.0, "periods": 2},
         "steady": True,
         "not_steady_reason": "",
     }
     t = [0.1 * i for i in range(201)]
-    return {
-        "status": "ok",
-        "scenario": {
-            "name": name,
-            "engine": engine,
-            "variant": variant,
-            "amplitude_deg": 10.0,
-            "mujoco_form": "tree",
-            "mujoco_imd": None,
-            "mujoco_timestep": None,
-        },
-        "steady": {**base, **steady},
-        "series": {"t": t, "theta_x": [0.0] * len(t), "theta_y": [0.0] * len(t)},
-    }
+    engine = "standalone" if form == "standalone" else "mujoco"
+    s = Scenario(f"{case}/{form}", engine=engine, variant=variant, amplitude_deg=10.0)
+    entry = {
+        "status": status,
+        "steady": {**base, **steady} if status == "ok" else None,
+        "series": {k: [0.0] * len(t) for k in ("err_deg", "x", "y", "yaw_rate", "theta_x",
+                                                "theta_y")} | {"t": t},
+    }  # fmt: skip
+    return Result.from_entry(Run(s, experiment, case), entry)
 
 
 def _results(*rs):
-    return {r["scenario"]["name"]: r for r in rs}
+    return Results({r.name: r for r in rs})
+
+
+def _with(r: Result, **entry) -> Result:
+    """``r`` with its cache entry changed (the series: a copy)."""
+    new = copy.deepcopy(dict(r.entry))
+    for k, v in entry.items():
+        if isinstance(v, dict) and isinstance(new.get(k), dict):
+            new[k] = {**new[k], **v}
+        else:
+            new[k] = v
+    return Result.from_entry(r.run, new)
 
 
 def test_pairs_are_grouped_by_case_and_compared_quantity_by_quantity():
     res = _results(
-        _fake("sweep/imd/standalone/A10/T5"),
-        _fake("sweep/imd/mujoco/A10/T5", "mujoco", speed_mps=2.0 * 1.0005, radius_m=1.01),
-        _fake("tracking/imd/pd_1/A10/standalone"),  # single engine: no pair
+        _fake("sweep", "sweep/imd/A10/T5", "standalone"),
+        _fake("sweep", "sweep/imd/A10/T5", "mujoco", speed_mps=2.0 * 1.0005, radius_m=1.01),
+        _fake("tracking", None, "standalone"),  # single engine: no pair
     )
-    assert set(groups(res)) == {"sweep/imd/A10/T5"}
-    checks = {c["details"]["quantity"]: c for c in pair_checks(res)}
+    assert set(groups(res.values())) == {"sweep/imd/A10/T5"}
+    checks = {c.subject.quantity: c for c in pair_checks(res.values())}
     assert set(checks) == {"speed", "radius", "yaw_rate", "attitude_error_rms"}
-    assert checks["speed"]["passed"] and math.isclose(checks["speed"]["measured"], 5e-4)
-    assert not checks["radius"]["passed"] and checks["radius"]["verdict"] == "failed"
-    assert checks["radius"]["details"]["signed"] == pytest.approx(0.01)
+    assert checks["speed"].passed and math.isclose(checks["speed"].measured, 5e-4)
+    assert not checks["radius"].passed and checks["radius"].verdict == "failed"
+    assert checks["radius"].details["signed"] == pytest.approx(0.01)
+    record = checks["radius"].as_dict()  # metrics.json's form
+    assert record["id"] == "pair/sweep/imd/A10/T5/mujoco/radius"
+    assert {k: record["details"][k] for k in ("family", "case", "form", "quantity")} == {
+        "family": "sweep", "case": "sweep/imd/A10/T5", "form": "mujoco", "quantity": "radius"}
 
 
 def test_the_ball_yaw_bodys_yaw_rate_is_compared_in_absolute_terms():
     zero = {"yaw_rate_radps": 1e-9}
-    res = _results(
-        _fake("fig4_3/ball_yaw/standalone", variant="ball_yaw", **zero),
-        _fake("fig4_3/ball_yaw/mujoco", "mujoco", variant="ball_yaw", yaw_rate_radps=5e-9),
-    )
-    (yaw,) = [c for c in pair_checks(res) if c["details"]["quantity"] == "yaw_rate"]
-    assert yaw["id"] == "closed_loop_ball_yaw_mujoco_yaw_rate"  # stage 4's ids kept
-    assert yaw["passed"] and yaw["measured"] == pytest.approx(4e-9)  # relative would be 4
-    assert yaw["tolerance"] == BALL_YAW_YAW_FLOOR
-    res["fig4_3/ball_yaw/mujoco"]["steady"]["yaw_rate_radps"] = 2e-6
-    (yaw,) = [c for c in pair_checks(res) if c["details"]["quantity"] == "yaw_rate"]
-    assert not yaw["passed"]
+    a = _fake("fig4_3", "fig4_3/ball_yaw", "standalone", variant="ball_yaw", **zero)
+    b = _fake("fig4_3", "fig4_3/ball_yaw", "mujoco", variant="ball_yaw", yaw_rate_radps=5e-9)
+    (plain,) = [c for c in pair_checks([a, b]) if c.subject.quantity == "yaw_rate"]
+    assert plain.id == "pair/fig4_3/ball_yaw/mujoco/yaw_rate"
+    (yaw,) = [c for c in pair_checks([a, b], headline=True) if c.subject.quantity == "yaw_rate"]
+    assert yaw.id == "closed_loop_ball_yaw_mujoco_yaw_rate"  # the headline's ids kept
+    assert yaw.passed and yaw.measured == pytest.approx(4e-9)  # relative would be 4
+    assert yaw.tolerance == BALL_YAW_YAW_FLOOR
+    b = _with(b, steady={"yaw_rate_radps": 2e-6})
+    (yaw,) = [c for c in pair_checks([a, b]) if c.subject.quantity == "yaw_rate"]
+    assert not yaw.passed
 
 
 def test_a_pair_that_is_not_steady_is_compared_on_its_trajectory():
-    a = _fake("tracking/imd/id25/A15/standalone", steady=False, not_steady_reason="drifts")
-    b = _fake("tracking/imd/id25/A15/mujoco", "mujoco")
-    checks = pair_checks(_results(a, b))
-    verdicts = {c["details"]["quantity"]: c for c in checks}
+    case = "tracking/imd/id25/A15"
+    a = _fake("tracking", case, "standalone", steady=False, not_steady_reason="drifts")
+    b = _fake("tracking", case, "mujoco")
+    verdicts = {c.subject.quantity: c for c in pair_checks([a, b])}
     assert set(verdicts) == {"steady", "trajectory"}  # the steady figures are not compared
-    assert verdicts["steady"]["verdict"] == "not steady"
-    assert "standalone: drifts" in verdicts["steady"]["reason"]
-    assert verdicts["trajectory"]["passed"]  # identical tilt series
-    b = copy.deepcopy(b)
-    b["series"]["theta_x"][50] = 0.01 * math.radians(10)  # 1 % of A at t = 5 s
-    (traj,) = [c for c in pair_checks(_results(a, b)) if c["details"]["quantity"] == "trajectory"]
-    assert not traj["passed"] and traj["measured"] == pytest.approx(0.01)
-    b["series"]["theta_x"][50] = 0.0
-    b["series"]["theta_x"][150] = 1.0  # after the 10 s horizon: not compared
-    (traj,) = [c for c in pair_checks(_results(a, b)) if c["details"]["quantity"] == "trajectory"]
-    assert traj["passed"]
+    assert verdicts["steady"].verdict == "not steady"
+    assert "standalone: drifts" in verdicts["steady"].reason
+    assert verdicts["trajectory"].passed  # identical tilt series
+    theta = [0.0] * 201
+    theta[50] = 0.01 * math.radians(10)  # 1 % of A at t = 5 s
+    (traj,) = [c for c in pair_checks([a, _with(b, series={"theta_x": theta})])
+               if c.subject.quantity == "trajectory"]  # fmt: skip
+    assert not traj.passed and traj.measured == pytest.approx(0.01)
+    theta[50], theta[150] = 0.0, 1.0  # after the 10 s horizon: not compared
+    (traj,) = [c for c in pair_checks([a, _with(b, series={"theta_x": theta})])
+               if c.subject.quantity == "trajectory"]  # fmt: skip
+    assert traj.passed
 
 
 def test_a_run_that_ends_early_against_one_that_does_not_fails():
-    b = _fake("sweep/imd/mujoco/A10/T5", "mujoco")
-    b.update(status="fell", t_end=3.0, reason="tilt beyond 60°", steady=None)
-    (c,) = pair_checks(_results(_fake("sweep/imd/standalone/A10/T5"), b))
-    assert not c["passed"] and "fell at 3 s" in c["reason"]
+    b = _with(_fake("sweep", "sweep/imd/A10/T5", "mujoco"), status="fell", t_end=3.0,
+              reason="tilt beyond 60°", steady=None)  # fmt: skip
+    (c,) = pair_checks([_fake("sweep", "sweep/imd/A10/T5", "standalone"), b])
+    assert not c.passed and "fell at 3 s" in c.reason
 
 
 def test_tolerances_follow_the_form():
-    sc = {"variant": "imd", "mujoco_form": "tree", "mujoco_imd": None, "mujoco_timestep": 2e-3}
+    sc = Scenario("x", engine="mujoco", variant="imd", mujoco_timestep=2e-3)
     assert tolerance(sc, "speed", -4.0)[0] == pytest.approx(1e-3)
     tol, why = tolerance(sc, "attitude_error_rms", -4.0)
     assert tol == pytest.approx(1e-3 + 4.0 * 2e-3 / 2) and "zero-order hold" in why
-    assert tolerance({**sc, "mujoco_form": "freebody"}, "radius", -4.0)[0] == pytest.approx(4.5e-2)
+    freebody = sc.with_(mujoco_form="freebody")
+    assert tolerance(freebody, "radius", -4.0)[0] == pytest.approx(4.5e-2)
+
+
+def _run(planned: list[Run], **kw) -> Results:
+    return Results.of(planned, run_all([r.scenario for r in planned], **kw))
 
 
 @pytest.mark.parametrize("wrong_param", [{"l": 0.69 * 1.01}, {"r": 0.106 * 1.01}])
@@ -133,19 +157,19 @@ def test_a_twin_one_percent_off_fails_at_every_grid_point(wrong_param):
     its steady speed and radius (measured: 2.3e-3-2.5e-3 for l, 1.3e-3-2.0e-3 for r, against
     1e-3); the correct twin passes at the same points."""
     grid = {"ball_yaw": ((10.0,), (4.0,)), "imd": ((8.0,), (5.0,))}
-    scen = grid_scenarios(grid, ("standalone", "mujoco"))
-    wrong = [s if s.engine == "standalone" else s.with_(twin_params=wrong_param) for s in scen]
-    for scenarios, should_pass in ((wrong, False), (scen, True)):
-        checks = pair_checks(run_all(scenarios, None, jobs=2, quiet=True))
-        pairs = {(c["details"]["case"], c["details"]["form"]) for c in checks}
+    planned = grid_runs(grid, ("standalone", "mujoco"))
+    wrong = [Run(r.scenario.for_twin(wrong_param), r.experiment, r.case) for r in planned]
+    for scenarios, should_pass in ((wrong, False), (planned, True)):
+        checks = pair_checks(_run(scenarios, cache_dir=None, jobs=2, quiet=True).values())
+        pairs = {(c.subject.case, c.subject.form) for c in checks}
         assert pairs == {
             ("sweep/ball_yaw/A10/T4", "mujoco"),
             ("sweep/imd/A8/T5", "mujoco"),
             ("sweep/imd/A8/T5", "mujoco-frictionloss"),
         }
         for c in checks:
-            if c["details"]["quantity"] in ("speed", "radius"):
-                assert c["passed"] is should_pass, (c["id"], c["measured"], c["tolerance"])
+            if c.subject.quantity in ("speed", "radius"):
+                assert c.passed is should_pass, (c.id, c.measured, c.tolerance)
 
 
 def test_the_default_reports_shipped_imd_passes_its_spiral_out_transients(tmp_path):
@@ -153,26 +177,22 @@ def test_the_default_reports_shipped_imd_passes_its_spiral_out_transients(tmp_pa
     pair) pass stage 4, the spiral-out transients included (the 0.3.0 file's damper failed
     ``tracking/imd/id25/A15``: 0.0119 against 0.0031). Teeth: the same cases with the damper in
     the file's place fail there (measured 0.0119), since the check is the file's, not widened."""
-    from ballbot.validation.experiments import plan, scenarios
-
-    chosen = [
-        s
-        for s in scenarios(plan("default"))
-        if s.name.startswith("tracking/imd/id") and s.name.endswith(("/standalone", "/mujoco"))
+    ctx = Context("default", ("standalone", "mujoco"), BallbotParams.thesis())
+    chosen = [r for r in runs(ctx) if r.experiment == "tracking" and r.scenario.variant == "imd"
+              and r.scenario.controller in ("id25", "id3d")
+              and r.form in ("standalone", "mujoco")]  # fmt: skip
+    assert {r.scenario.controller for r in chosen} == {"id25", "id3d"} and len(chosen) == 8
+    results = _run(chosen, cache_dir=tmp_path / "cache", jobs=2, quiet=True)
+    checks = pair_checks(results.values())
+    assert len(checks) >= 4 and all(c.passed for c in checks), [
+        (c.id, c.measured, c.tolerance) for c in checks if not c.passed
     ]
-    assert {s.name.split("/")[2] for s in chosen} == {"id25", "id3d"} and len(chosen) == 8
-    damper = [s.with_(mujoco_imd="damper") for s in chosen if s.engine == "mujoco"]
-    results = run_all(chosen, tmp_path / "cache", jobs=2, quiet=True)
-    checks = pair_checks(results)
-    assert len(checks) >= 4 and all(c["passed"] for c in checks), [
-        (c["id"], c["measured"], c["tolerance"]) for c in checks if not c["passed"]
-    ]
-    # the damper stands in for the file: named as the file's runs, so stage 4 checks it
+    # the damper stands in for the file: its results as the file's runs, so stage 4 checks it
+    files = [r for r in chosen if r.form == "mujoco"]
+    damper = [r.scenario.with_(mujoco_imd="damper") for r in files]
     soft = run_all(damper, tmp_path / "cache", jobs=2, quiet=True)
-    for name, r in soft.items():
-        r["scenario"]["mujoco_imd"] = None
-        results[name] = r
-    failed = {c["id"] for c in pair_checks(results) if not c["passed"]}
+    stand_ins = Results({r.name: Result.from_entry(r, soft[r.name]) for r in files})
+    failed = {c.id for c in pair_checks((results | stand_ins).values()) if not c.passed}
     assert "pair/tracking/imd/id25/A15/mujoco/trajectory" in failed
 
 
@@ -265,3 +285,34 @@ def test_a_kept_trajectory_that_does_not_match_its_entry_is_recomputed(tmp_path,
     npz.unlink()
     run_all([kept], cache, jobs=1, quiet=True)
     assert "warning" not in capsys.readouterr().err and npz.is_file()
+
+
+def test_pairs_and_grids_read_no_names():
+    """Stage 4, the sweep grids and the report's worst points select on the runs' typed fields:
+    results under arbitrary names (not one ``/`` in them) give the same checks and grids as
+    under the names the harness gives."""
+    from ballbot.validation.experiments.sweeps import sweep_grid, worst_rows
+
+    named = [
+        _fake("sweep", "sweep/imd/A10/T5", "standalone"),
+        _fake("sweep", "sweep/imd/A10/T5", "mujoco", radius_m=1.0002),
+        _fake("sweep", "sweep/imd/A12/T5", "standalone"),
+        _fake("sweep", "sweep/imd/A12/T5", "mujoco", radius_m=1.02),
+    ]
+    named = [Result.from_entry(Run(r.scenario.with_(amplitude_deg=a), r.run.experiment,
+                                   r.run.case), r.entry)
+             for r, a in zip(named, (10.0, 10.0, 12.0, 12.0), strict=True)]  # fmt: skip
+    anonymous = [Result.from_entry(Run(r.scenario.with_(name=f"run {i}"), r.run.experiment,
+                                       f"case {i // 2}"), r.entry)
+                 for i, r in enumerate(named)]  # fmt: skip
+
+    def seen(results):
+        checks = pair_checks(results)
+        return ([(c.subject.quantity, c.measured, c.passed) for c in checks],
+                [row[2:] for row in worst_rows(checks)],
+                sweep_grid(results, "imd", "mujoco", "radius_m")[2].tolist())  # fmt: skip
+
+    a, b = seen(named), seen(anonymous)
+    assert a == b and len(a[0]) == 8
+    assert a[2] == [[1.0002], [1.02]]  # by amplitude, from the scenarios' fields
+    assert [row[-1] for row in a[1] if row[0] == "radius"] == ["**FAIL**"]  # A12's 2 %

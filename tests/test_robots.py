@@ -129,26 +129,38 @@ def test_mjcf_export_of_a_set_loads_in_plain_mujoco_with_its_masses(tmp_path, na
 
 
 def test_claims_about_the_thesis_robot_are_not_applicable_to_another():
-    from ballbot.validation import experiments as E
-    from ballbot.validation import report
+    from dataclasses import replace
 
-    fig33 = {"standalone_max_difference_rad": 1e-9}
-    speed = {"rows": [{"case": "speed/Dv0.5/standalone", "speed_simulated_mps": 1.43,
-                       "speed_from_relation_mps": 1.43}]}  # fmt: skip
-    residuals = {"max_constraint_residual": 1e-11}
-    thesis = {c["claim"][:12]: c for c in E.claims({}, [], fig33, speed, residuals)}
-    other = {c["claim"][:12]: c for c in E.claims({}, [], fig33, speed, residuals, robot="kugle")}
-    assert thesis["Steady speed"]["verdict"] == "contradicted"  # 1.43 is not the thesis's 1.832
-    assert other["Steady speed"]["verdict"] == "not applicable"
-    assert other["Steady speed"]["evidence"].startswith("not applicable (parameters: kugle)")
-    assert "1.4300 m/s" in other["Steady speed"]["evidence"]  # the measurement is still shown
-    for claim in ("The 3D model", "Constraint e"):  # the model and the method: judged as usual
-        assert other[claim]["verdict"] == thesis[claim]["verdict"] == "confirmed"
-    n_a = sum(c["verdict"] == "not applicable" for c in other.values())
-    assert n_a == len(other) - 2 >= 1
-    s = report.summary([], {}, list(other.values()))
-    assert s["claims"] == {"confirmed": 2} and s["claims_not_applicable"] == n_a
-    assert f"2 confirmed; {n_a} not applicable" in report.headline(s)
+    from ballbot.validation import report
+    from ballbot.validation.experiment import Context
+    from ballbot.validation.experiments import steady_speed, sweeps
+    from ballbot.validation.records import Results
+
+    speed = {"rows": [{"case": "speed/Dv0.5/standalone", "engine": "standalone", "D_v": 0.5,
+                       "speed_simulated_mps": 1.43, "speed_from_relation_mps": 1.43}]}  # fmt: skip
+    thesis_ctx = Context("quick", ("standalone",), BallbotParams.thesis())
+    kugle_ctx = replace(thesis_ctx, params=BallbotParams.named("kugle"), robot_name="kugle")
+
+    def judged(ctx):
+        claims = steady_speed.claims(ctx, Results(), speed) + sweeps.claims(ctx, Results())
+        claims.append(ctx.claim("The 3D model on a line", "§3.4", "confirmed", "1e-9 rad",
+                                thesis_specific=False))  # fmt: skip
+        return {c.claim[:12]: c for c in claims}
+
+    thesis, other = judged(thesis_ctx), judged(kugle_ctx)
+    assert thesis["Steady speed"].verdict == "contradicted"  # 1.43 is not the thesis's 1.832
+    assert other["Steady speed"].verdict == "not applicable"
+    assert other["Steady speed"].evidence.startswith("not applicable (parameters: kugle)")
+    assert "1.4300 m/s" in other["Steady speed"].evidence  # the measurement is still shown
+    assert thesis["The example "].verdict == "not reproducible"  # no runs: no top speed
+    assert other["The example "].verdict == "not applicable"
+    # the model and the method: judged as usual
+    assert other["The 3D model"].verdict == thesis["The 3D model"].verdict == "confirmed"
+    n_a = sum(c.verdict == "not applicable" for c in other.values())
+    assert n_a == len(other) - 1 == 2
+    s = report.summary([], Results(), list(other.values()))
+    assert s["claims"] == {"confirmed": 1} and s["claims_not_applicable"] == n_a
+    assert f"1 confirmed; {n_a} not applicable" in report.headline(s)
 
 
 def test_steady_speed_sensitivity_to_damping_and_ball_inertia():
@@ -157,7 +169,7 @@ def test_steady_speed_sensitivity_to_damping_and_ball_inertia():
     10 % is asked). The ball's inertia is a small part of the rolling inertia I_r + (m_b + m_r) r²,
     so the I_r question (0.018 vs 0.0174) moves the speed by at most twice the relative change of
     that sum (0.1 %), smaller I_r (lighter ball rolling) being faster."""
-    from ballbot.validation.experiments import speed_sensitivity
+    from ballbot.validation.experiments.steady_speed import speed_sensitivity
 
     sens = speed_sensitivity()
     p = BallbotParams.thesis()

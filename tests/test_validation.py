@@ -17,14 +17,14 @@ RELEVANT = ("mapping_", "instant_ball_yaw_wdot_b", "instant_ball_yaw_F_r", "hori
 
 
 def _by_id(checks):
-    return {c["id"]: c for c in checks}
+    return {c.id: c for c in checks}
 
 
 def test_correct_twin_passes_every_check():
     checks = run_checks(Twin(), quick=True)
-    failed = [c["id"] for c in checks if not c["passed"]]
+    failed = [c.id for c in checks if not c.passed]
     assert not failed, failed
-    assert {c["stage"] for c in checks} == {1, 2, 3, 5}
+    assert {c.stage for c in checks} == {1, 2, 3, 5}
 
 
 def test_two_percent_heavier_body_fails_the_relevant_checks():
@@ -43,7 +43,7 @@ def test_two_percent_heavier_body_fails_the_relevant_checks():
         "convergence_ball_yaw",
         "convergence_imd",
     ):
-        assert not checks[cid]["passed"], cid
+        assert not checks[cid].passed, cid
 
 
 def test_a_one_sided_mapping_error_fails_stage_1(monkeypatch):
@@ -62,24 +62,24 @@ def test_a_one_sided_mapping_error_fails_stage_1(monkeypatch):
 
         monkeypatch.setattr(cls, "to_thesis", low)
     checks = stage1_mapping(Twin(), n=5)
-    assert checks and not any(c["passed"] for c in checks)
-    assert all(c["measured"] >= 1e-7 for c in checks)
+    assert checks and not any(c.passed for c in checks)
+    assert all(c.measured >= 1e-7 for c in checks)
 
 
 def test_a_negative_measure_fails_its_check():
-    from ballbot.validation.checks import check
+    from ballbot.validation.records import check
 
-    assert not check("x", 1, "x", -0.5, 0.25, "a signed difference")["passed"]
-    assert check("x", 1, "x", 0.1, 0.25, "a magnitude")["passed"]
+    assert not check("x", 1, "x", -0.5, 0.25, "a signed difference").passed
+    assert check("x", 1, "x", 0.1, 0.25, "a magnitude").passed
 
 
 def test_flipped_torque_sign_fails_the_dynamics_checks():
     checks = _by_id(run_checks(Twin(torque_sign=-1.0), quick=True))
     # the mapping and the passive convergence study do not involve the torque: they still pass
-    assert checks["mapping_ball_yaw"]["passed"] and checks["convergence_ball_yaw"]["passed"]
+    assert checks["mapping_ball_yaw"].passed and checks["convergence_ball_yaw"].passed
     for cid, c in checks.items():
         if cid.startswith(("instant_", "horizon_")):
-            assert not c["passed"], cid
+            assert not c.passed, cid
 
 
 def test_sweep_records_failures_and_resumes_from_its_cache(tmp_path):
@@ -150,7 +150,11 @@ def test_validate_quick_writes_complete_reports(tmp_path):
         assert set(r["engines"]) == {"standalone", "mujoco"}
         assert {f"controllers/{case}/{q}/mujoco" for q in ("push", "tilt", "peak_torque")} <= ids
         assert f"pair/controllers/{case}/mujoco/attitude_error_rms" in ids
-    assert all(row[-1].startswith("PASS") for row in report.controller_rows(m))
+    md = (out / "report.md").read_text()
+    table = md.split('<a id="controllers"></a>')[1].split("<a id=")[0]
+    verdicts = [line.rstrip(" |").rsplit("| ", 1)[-1] for line in table.splitlines()
+                if line.startswith("| ball_yaw") or line.startswith("| imd")]  # fmt: skip
+    assert len(verdicts) == len(rows) and all(v.startswith("PASS") for v in verdicts), verdicts
     for c in m["checks"]:
         assert c["reason"] and (c["tolerance"] > 0 or c["verdict"] == "not steady")
     # every sweep grid point ran on both engines and both MuJoCo IMD forms, and is checked
@@ -209,15 +213,18 @@ def test_validate_quick_writes_complete_reports(tmp_path):
 
 def test_validate_exit_status_and_bad_input(tmp_path, capsys, monkeypatch):
     import ballbot.validation.validate as V
+    from ballbot.validation.records import Claim, Results, Subject, check, not_compared
 
     def failing(*args, **kw):
         checks = [
-            {"id": "instant_ball_yaw_F_r", "passed": False, "measured": 0.2, "tolerance": 0.1},
-            {"id": "pair/x/mujoco/steady", "passed": True, "verdict": "not steady"},
-        ]
+            check("instant_ball_yaw_F_r", 2, "F_r", 0.2, 0.1, "softness"),
+            not_compared("pair/x/mujoco/steady", 4, "x", "drifts",
+                         Subject("x", "mujoco", "steady", case="x")),
+        ]  # fmt: skip
+        claims = [Claim("a claim", "§1", "confirmed", "measured")]
         return {
-            "summary": report.summary(checks, {}, [{"verdict": "confirmed"}]),
-            "checks": checks,
+            "summary": report.summary(checks, Results(), claims),
+            "checks": [c.as_dict() for c in checks],
         }
 
     monkeypatch.setattr(V, "validate", failing)
@@ -298,7 +305,7 @@ def test_a_wrong_yaw_inertia_fails_stage_2_in_the_states_that_see_it():
     )
     for cid in ("instant_imd_wdot_r", "instant_imd_F_r", "instant_imd_frictionloss_wdot_r",
                 "instant_imd_frictionloss_F_r"):  # fmt: skip
-        assert not checks[cid]["passed"], cid
+        assert not checks[cid].passed, cid
 
 
 @pytest.mark.parametrize("order", [0.9, 1.1])
@@ -316,6 +323,33 @@ def test_stage_5_passes_an_order_within_a_quarter_of_one_on_either_side(monkeypa
         return C.stage5_convergence(Twin(), timesteps=(2e-3, 1e-3, 5e-4))
 
     checks = stage5(order)
-    assert [c["details"]["order"] for c in checks] == pytest.approx([order, order])
-    assert all(c["passed"] for c in checks)
-    assert not any(c["passed"] for c in stage5(0.6))
+    assert [c.details["order"] for c in checks] == pytest.approx([order, order])
+    assert all(c.passed for c in checks)
+    assert not any(c.passed for c in stage5(0.6))
+
+
+@pytest.mark.parametrize("level, count", [("quick", 61), ("default", 166), ("full", 714 + 68)])
+def test_each_experiment_declares_its_own_runs(level, count):
+    """Every experiment module of ``validation/experiments`` names itself, plans its runs at
+    each level and judges them. The names are unique across experiments (the cache and the
+    report key on them), every run is its module's, and the totals are the harness's before
+    the experiments were split into modules (61 quick and 166 default scenarios, measured from
+    the same cache with identical metrics; full: 714 grid runs, the thesis grids on both engines
+    and the IMD's frictionloss form, and 68 others, counted from the harness before)."""
+    from ballbot.model import BallbotParams
+    from ballbot.validation.experiment import Context
+    from ballbot.validation.experiments import EXPERIMENTS
+
+    ctx = Context(level, ("standalone", "mujoco"), BallbotParams.thesis())
+    names = []
+    for module in EXPERIMENTS:
+        assert callable(module.runs) and callable(module.evaluate) and module.NAME
+        mine = module.runs(ctx)
+        families = {r.experiment for r in mine}
+        assert families <= {module.NAME, getattr(module, "STARTUP", module.NAME)}, families
+        for r in mine:  # a declared case is what the harness once read out of the name
+            parts = r.name.split("/")
+            assert r.case is None or (r.form in parts and "/".join(
+                p for p in parts if p != r.form) == r.case), r.name  # fmt: skip
+        names += [r.name for r in mine]
+    assert len(names) == len(set(names)) == count

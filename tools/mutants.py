@@ -64,7 +64,7 @@ CHECKS = "checks"  # killer: the harness's own checks must fail on the mutated t
 HARNESS_SNIPPET = """
 import json, sys
 from ballbot.validation.checks import Twin, run_checks
-failed = [c["id"] for c in run_checks(Twin(), quick=True) if not c["passed"]]
+failed = [c.id for c in run_checks(Twin(), quick=True) if not c.passed]
 print(json.dumps(failed))
 sys.exit(1 if failed else 0)
 """
@@ -368,8 +368,8 @@ CATALOGUE: list[Mutant] = [
        "stage 2 reports the best state instead of the worst",
        [f"{T_VAL}::test_a_wrong_yaw_inertia_fails_stage_2_in_the_states_that_see_it"]),
     _m("pair-difference-signed", "checks", "validation/pairs.py",
-       "    rel = d / abs(a[key]) if a[key] else math.inf\n    return abs(rel), rel",
-       "    rel = d / abs(a[key]) if a[key] else math.inf\n    return rel, rel",
+       "    rel = d / abs(va) if va else math.inf\n    return abs(rel), rel",
+       "    rel = d / abs(va) if va else math.inf\n    return rel, rel",
        "a pair compares its signed relative difference: a twin that is slow passes",
        [f"{T_PAIRS}::test_a_twin_one_percent_off_fails_at_every_grid_point"]),
     # -- the Rerun logging (killed by the tests that read the .rrd back) ----------------------

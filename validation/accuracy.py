@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING
 from ballbot.mjcf.names import MJCF_VARIANTS
 
 if TYPE_CHECKING:
+    from .records import Results
     from .scenarios import Scenario
 
 # The scenarios' runner and the builder (MuJoCo) are imported where they are used: the command
@@ -33,6 +34,7 @@ if TYPE_CHECKING:
 INTEGRATORS = ("Euler", "implicitfast", "RK4")
 TIMESTEPS = (1e-3, 2e-3, 5e-3, 10e-3)
 OPTION_SETS = ("scene", "defaults")
+NAME = "accuracy"
 VARIANTS = MJCF_VARIANTS  # the twin's variants (mjcf.names)
 #: the IMD forms of the table: the file's (None) and the 0.3.0 file's soft damper
 IMD_FORMS = (None, "damper")
@@ -82,27 +84,28 @@ def _relative(value, reference):
     return (value - reference) / abs(reference)
 
 
-def accuracy_rows(results: dict[str, dict], variants=VARIANTS) -> list[dict]:
+def accuracy_rows(results: Results, variants=VARIANTS) -> list[dict]:
     """One row per MuJoCo setting: status, constraint quality and the steady differences."""
     from ballbot.mjcf.builder import imd_of
 
     rows = []
     for variant in variants:
-        ref = results[f"accuracy/{variant}/standalone"].get("steady")
-        for r in results.values():
-            sc = r["scenario"]
-            if sc["variant"] != variant or sc["engine"] == "standalone":
+        reference = results.one(NAME, "standalone", variant=variant)
+        ref = reference.steady if reference is not None else None
+        for r in results.where(NAME, variant=variant):
+            sc = r.scenario
+            if sc.engine == "standalone":
                 continue
-            steady = r.get("steady") if r.get("status") == "ok" else None
-            q = r.get("residuals_max", {})
+            steady = r.steady_figures
+            q = r.residuals_max
             row = {
                 "variant": variant,
-                "imd": imd_of(sc["mujoco_imd"], sc["mujoco_form"]) if variant == "imd" else None,
-                "option_set": sc["mujoco_option_set"],
-                "integrator": sc["mujoco_integrator"],
-                "timestep_s": sc["mujoco_timestep"],
-                "status": r.get("status"),
-                "reason": r.get("reason", ""),
+                "imd": imd_of(sc.mujoco_imd, sc.mujoco_form) if variant == "imd" else None,
+                "option_set": sc.mujoco_option_set,
+                "integrator": sc.mujoco_integrator,
+                "timestep_s": sc.mujoco_timestep,
+                "status": r.status,
+                "reason": r.reason,
                 "slip_mps": q.get("slip_speed"),
                 "ball_yaw_radps": q.get("ball_yaw_rate"),
                 "imd_violation_radps": q.get("imd_rate") if variant == "imd" else None,
@@ -110,17 +113,15 @@ def accuracy_rows(results: dict[str, dict], variants=VARIANTS) -> list[dict]:
                 "speed_rel": None,
                 "radius_rel": None,
                 "yaw_rate_diff": None,
-                "wall_time_s": r.get("wall_time_s"),
+                "wall_time_s": r.wall_time_s,
             }
             if steady and ref:
-                row["speed_rel"] = _relative(steady["speed_mps"], ref["speed_mps"])
-                row["radius_rel"] = _relative(steady["radius_m"], ref["radius_m"])
+                row["speed_rel"] = _relative(steady.speed_mps, ref.speed_mps)
+                row["radius_rel"] = _relative(steady.radius_m, ref.radius_m)
                 if variant == "imd":
-                    row["yaw_rate_diff"] = _relative(
-                        steady["yaw_rate_radps"], ref["yaw_rate_radps"]
-                    )
+                    row["yaw_rate_diff"] = _relative(steady.yaw_rate_radps, ref.yaw_rate_radps)
                 else:  # zero by symmetry: the absolute difference (rad/s)
-                    row["yaw_rate_diff"] = steady["yaw_rate_radps"] - ref["yaw_rate_radps"]
+                    row["yaw_rate_diff"] = steady.yaw_rate_radps - ref.yaw_rate_radps
             rows.append(row)
     return rows
 
@@ -138,13 +139,15 @@ def run_accuracy(
     timesteps=TIMESTEPS,
 ) -> dict:
     """Run the matrix (cached per scenario, on ``jobs`` processes) and return the table."""
+    from .records import Results, Run
     from .scenarios import run_all
 
     scenarios = accuracy_scenarios(
         variants, amplitude_deg, period, duration, integrators, timesteps
     )
-    results = run_all(scenarios, cache_dir, jobs, "accuracy", quiet, pool=pool)
-    refs = {v: results[f"accuracy/{v}/standalone"].get("steady") for v in variants}
+    entries = run_all(scenarios, cache_dir, jobs, "accuracy", quiet, pool=pool)
+    results = Results.of([Run(s, NAME) for s in scenarios], entries)
+    refs = {v: _reference_entry(results, v) for v in variants}
     return {
         "scenario": {
             "reference": "circle with spiral-out (thesis (4.6)-(4.7))",
@@ -158,6 +161,12 @@ def run_accuracy(
         "standalone": refs,
         "rows": accuracy_rows(results, variants),
     }
+
+
+def _reference_entry(results: Results, variant: str) -> dict | None:
+    """The standalone reference's steady figures as the table's JSON records them."""
+    r = results.one(NAME, "standalone", variant=variant)
+    return None if r is None else r.entry.get("steady")
 
 
 def _fmt(value, kind) -> str:

@@ -28,13 +28,17 @@ import numpy as np
 from ballbot.mjcf import build_model, state_map
 from ballbot.mjcf.plant import INTEGRATOR_NAMES
 from ballbot.model import BallbotParams, fast
+from ballbot.model.controllers import DEFAULT_GAINS
 from ballbot.model.fileio import atomic_target, strict_json
 from ballbot.model.simulation import versions
 
-from . import experiments as E
 from .checks import random_states
+from .records import Results, Run
 from .scenarios import Scenario, make_simulator, run_all
 from .sweep import sweep_scenarios
+
+#: the closed loops benched: the thesis's controllers at their default gains (kp, kd)
+_GAINS = {name: (g.kp, g.kd) for name, g in DEFAULT_GAINS.items()}
 
 
 def _best_of(fn, repeats: int, number: int) -> float:
@@ -138,11 +142,11 @@ def closed_loop(duration: float = 60.0, python_too: bool = True) -> list[dict]:
         (engine, variant, controller, gains, "auto")
         for engine in ("standalone", "mujoco")
         for variant in ("ball_yaw", "imd")
-        for controller, gains in (("pd", (1000.0, 50.0)), *E.ID_GAINS.items())
+        for controller, gains in _GAINS.items()
     ]
     if python_too:  # the straightforward path, for the speed-up in the same run
         cases += [
-            (e, "ball_yaw", "id3d", E.ID_GAINS["id3d"], "python") for e in ("standalone", "mujoco")
+            (e, "ball_yaw", "id3d", _GAINS["id3d"], "python") for e in ("standalone", "mujoco")
         ]
     for engine, variant, controller, (kp, kd), implementation in cases:
         s = Scenario(
@@ -203,12 +207,13 @@ def sweep_throughput(sample: int = 4, jobs: int | None = None, grid: str = "samp
         picked = scenarios
     with tempfile.TemporaryDirectory() as cache:
         t0 = time.perf_counter()
-        results = run_all(picked, Path(cache), jobs=jobs, label="bench sweep", quiet=True)
+        entries = run_all(picked, Path(cache), jobs=jobs, label="bench sweep", quiet=True)
         wall = time.perf_counter() - t0
+    results = Results.of([Run(s, "sweep") for s in picked], entries)
     per_minute = 60.0 * len(picked) / wall
     by_engine = {}
     for engine in ("standalone", "mujoco"):
-        walls = [r["wall_time_s"] for r in results.values() if r["scenario"]["engine"] == engine]
+        walls = [r.wall_time_s or 0.0 for r in results.values() if r.scenario.engine == engine]
         by_engine[engine] = {"runs": len(walls), "run_wall_s_mean": float(np.mean(walls))}
     return {
         "grid": grid,
@@ -220,7 +225,7 @@ def sweep_throughput(sample: int = 4, jobs: int | None = None, grid: str = "samp
         "default_grid_runs": len(sweep_scenarios("default")),
         "full_grid_runs": len(sweep_scenarios("thesis")),
         "grid_minutes_at_this_rate": len(scenarios) / per_minute,
-        "failed": [n for n, r in results.items() if r.get("status") != "ok"],
+        "failed": [n for n, r in results.items() if not r.ok],
     }
 
 

@@ -23,6 +23,8 @@ from ballbot.mjcf.builder import imd_of
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 
+from .records import Check, Subject, check
+
 D_MIN = 0.9999  # solimp of the shipped contact (mjcf/ballbot.xml)
 
 # (variant, IMD form (None: the file's), integrator, MJCF form): the forms compared with the
@@ -65,26 +67,6 @@ class Twin:
         return model, state_map(model), mujoco.MjData(model)
 
 
-def check(cid, stage, name, measured, tolerance, reason, details=None, passed=None) -> dict:
-    """One check's record. ``measured`` is a magnitude (an error, a ratio of errors, a distance
-    of a fitted order from its value): it passes when 0 <= measured <= tolerance. A negative
-    value fails, since it means a signed difference reached the comparison (a lost ``abs``)."""
-    measured = float(measured)
-    ok = bool(0.0 <= measured <= tolerance) if passed is None else bool(passed)
-    ok = ok and bool(np.isfinite(measured)) and measured >= 0.0
-    return {
-        "id": cid,
-        "stage": stage,
-        "name": name,
-        "measured": measured,
-        "tolerance": float(tolerance),
-        "passed": ok,
-        "verdict": "passed" if ok else "failed",
-        "reason": reason,
-        "details": details or {},
-    }
-
-
 def random_states(variant, rng, n, params: BallbotParams | None = None):
     """``n`` random consistent states and torques of a robot: tilts ~0.15 rad, body rates
     ~0.5 rad/s, ball rates ~8 rad/s and torques ~20 N m for Table 3.3. The torques scale with
@@ -115,7 +97,7 @@ def random_states(variant, rng, n, params: BallbotParams | None = None):
 # -- stage 1 ------------------------------------------------------------------------------------
 
 
-def stage1_mapping(twin: Twin, n: int = 50, seed: int = 1) -> list[dict]:
+def stage1_mapping(twin: Twin, n: int = 50, seed: int = 1) -> list[Check]:
     out = []
     for variant, form in (
         ("ball_yaw", "tree"),
@@ -174,12 +156,17 @@ def softness(model, data, rows: np.ndarray | None = None) -> float:
 INSTANT_KEYS = ("wdot_b", "wdot_r", "a_r", "F_r", "tau_rz", "tau_bz")
 
 
+def form_label(imd: str | None, form: str) -> str:
+    """The engine-and-form label (records.form_of) of a MuJoCo form the stages compare."""
+    return "mujoco" + ("-freebody" if form == "freebody" else "") + (f"-{imd}" if imd else "")
+
+
 def _suffix(imd: str | None, form: str) -> str:
     """A check id's form part: none for the shipped tree file."""
     return ("" if form == "tree" else "_freebody") + (f"_{imd}" if imd else "")
 
 
-def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
+def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[Check]:
     out = []
     for variant, imd, _, form in FORMS:
         model, smap, data = twin.build(variant, imd, form=form)
@@ -251,6 +238,7 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[dict]:
                         "kappa_max": max(kappas),
                         "states": n,
                     },
+                    subject=Subject("instant", form_label(imd, form), key, variant),
                 )
             )
     return out
@@ -293,7 +281,7 @@ def _reference(m, x0, tau, horizon):
     return quat.swing_twist(x[6:10])[0], x[13:15], tilt
 
 
-def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> list[dict]:
+def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> list[Check]:
     """From the same state with the same constant torque, the tilt after 0.1–0.5 s.
 
     Every form runs its file's (or the stated) integrator at 1 ms; all are RK4, so what may
@@ -350,7 +338,7 @@ def stage3_horizons(twin: Twin, seed: int = 3, horizons=(0.1, 0.25, 0.5)) -> lis
     return out
 
 
-def stage5_convergence(twin: Twin, timesteps=(4e-3, 2e-3, 1e-3, 5e-4), horizon=0.5) -> list[dict]:
+def stage5_convergence(twin: Twin, timesteps=(4e-3, 2e-3, 1e-3, 5e-4), horizon=0.5) -> list[Check]:
     """MuJoCo − standalone difference vs time step, implicitfast: the order is ~1."""
     out = []
     for variant, imd in (("ball_yaw", None), ("imd", None)):
@@ -379,7 +367,7 @@ def stage5_convergence(twin: Twin, timesteps=(4e-3, 2e-3, 1e-3, 5e-4), horizon=0
     return out
 
 
-def run_checks(twin: Twin | None = None, quick: bool = False) -> list[dict]:
+def run_checks(twin: Twin | None = None, quick: bool = False) -> list[Check]:
     twin = twin or Twin()
     n1, n2 = (20, 8) if quick else (50, 20)
     return [

@@ -37,7 +37,7 @@ from ballbot.mjcf.builder import imd_of
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import linear as L
 
-from .checks import check
+from .records import Check, check
 
 #: 2 ↔ 3, relative to the largest entry (see the module docstring; measured below it)
 LINEAR_MJ_TOL = 2e-3
@@ -145,7 +145,7 @@ FORMS_6 = (
 
 
 def stage6_linearization(params: BallbotParams | None = None,
-                         twin_params: dict | None = None) -> list[dict]:  # fmt: skip
+                         twin_params: dict | None = None) -> list[Check]:  # fmt: skip
     """The three-way check; ``twin_params`` overrides the MJCF's parameters only (teeth)."""
     params = params or BallbotParams.thesis()
     twin = params.with_overrides(twin_params or {})

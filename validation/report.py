@@ -9,14 +9,18 @@ import importlib.resources
 import json
 import math
 import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ballbot.model.analysis import STEADY_RADIUS_FIT, STEADY_SPEED_DRIFT, STEADY_YAW_DRIFT
 
-from . import comparison as CMP
 from .checks import D_MIN
+from .experiment import SECTIONS, Section, cell
 from .pairs import BALL_YAW_YAW_FLOOR, HORIZON_S, KAPPA_FREEBODY
+from .records import Check, Claim, Results
 
 SCHEMA_VERSION = 1
 
@@ -24,28 +28,58 @@ SCHEMA_VERSION = 1
 # -- metrics.json --------------------------------------------------------------------------------
 
 
-def scenario_rows(results: dict) -> list[dict]:
+@dataclass(frozen=True)
+class Report:
+    """Everything a validation found, typed: what ``metrics.json``, ``report.md`` and
+    ``report.html`` are written from.
+
+    Attributes:
+        provenance: how and where it ran (``metrics.json``'s ``provenance``).
+        checks: every check, staged and of the experiments, in stage order.
+        results: every scenario's result.
+        claims: the thesis's claims, in the experiments' order.
+        parts: the experiments' own entries of ``metrics.json`` (``fig3_3``, ``sweeps``,
+            ``steady_speed``, ``forms``, ``controllers``).
+        sections: the experiments' own report sections.
+    """
+
+    provenance: dict
+    checks: list[Check]
+    results: Results
+    claims: list[Claim]
+    parts: Mapping[str, Any] = field(default_factory=dict)
+    sections: list[Section] = field(default_factory=list)
+
+    @property
+    def summary(self) -> dict:
+        return summary(self.checks, self.results, self.claims)
+
+    def metrics(self) -> dict:
+        return metrics(self)
+
+
+def scenario_rows(results: Results) -> list[dict]:
     rows = []
     for name, r in results.items():
-        sc = r.get("scenario", {})
+        sc = r.scenario
         rows.append(
             {
                 "id": name,
-                "engine": sc.get("engine"),
-                "variant": sc.get("variant"),
-                "controller": sc.get("controller"),
-                "gains": [sc.get("kp"), sc.get("kd")],
-                "amplitude_deg": sc.get("amplitude_deg"),
-                "period_s": sc.get("period"),
-                "duration_s": sc.get("duration"),
-                "parameters": sc.get("params", {}),
-                "status": r.get("status"),
-                "reason": r.get("reason", ""),
-                "steady": r.get("steady"),
-                "max_speed_mps": r.get("max_speed_mps"),
-                "residuals_max": r.get("residuals_max", {}),
-                "wall_time_s": r.get("wall_time_s"),
-                "key": r.get("key"),
+                "engine": sc.engine,
+                "variant": sc.variant,
+                "controller": sc.controller,
+                "gains": [sc.kp, sc.kd],
+                "amplitude_deg": sc.amplitude_deg,
+                "period_s": sc.period,
+                "duration_s": sc.duration,
+                "parameters": sc.params,
+                "status": r.status,
+                "reason": r.reason,
+                "steady": r.entry.get("steady"),
+                "max_speed_mps": r.max_speed_mps,
+                "residuals_max": dict(r.residuals_max),
+                "wall_time_s": r.wall_time_s,
+                "key": r.entry.get("key"),
             }
         )
     return rows
@@ -117,17 +151,17 @@ def _jsonable(obj):
     return obj
 
 
-def summary(checks: list[dict], results: dict, claims_table: list[dict]) -> dict:
+def summary(checks: list[Check], results: Results, claims: list[Claim]) -> dict:
     """The counts the reports open with: checks passed, failed and not steady, the thesis's
     claims by verdict, the runs that ended early."""
-    failed = [c["id"] for c in checks if not c["passed"]]
-    not_steady = [c["id"] for c in checks if c.get("verdict") == "not steady"]
+    failed = [c.id for c in checks if not c.passed]
+    not_steady = [c.id for c in checks if c.not_steady]
     tally: dict[str, int] = {}
-    for c in claims_table:
-        if c["verdict"] != "not applicable":  # another robot's report: counted apart
-            tally[c["verdict"]] = tally.get(c["verdict"], 0) + 1
+    for c in claims:
+        if c.verdict != "not applicable":  # another robot's report: counted apart
+            tally[c.verdict] = tally.get(c.verdict, 0) + 1
     return {
-        "claims_not_applicable": sum(c["verdict"] == "not applicable" for c in claims_table),
+        "claims_not_applicable": sum(c.verdict == "not applicable" for c in claims),
         "passed": not failed,
         "checks": len(checks),
         "checks_passed": len(checks) - len(failed) - len(not_steady),
@@ -135,7 +169,7 @@ def summary(checks: list[dict], results: dict, claims_table: list[dict]) -> dict
         "checks_not_steady": not_steady,
         "claims": tally,
         "scenarios": len(results),
-        "scenarios_failed": [n for n, r in results.items() if r.get("status") != "ok"],
+        "scenarios_failed": [n for n, r in results.items() if not r.ok],
     }
 
 
@@ -152,22 +186,22 @@ def headline(s: dict) -> str:
     )
 
 
-def metrics(
-    provenance, checks, results, claims_table, speed, fig33, grids, forms=None, controllers=None
-) -> dict:
+def metrics(r: Report) -> dict:
+    """``metrics.json`` (``metrics.schema.json``): strict JSON (NaN and infinities as null)."""
+    parts = r.parts
     return _jsonable(
         {
             "schema_version": SCHEMA_VERSION,
-            "summary": summary(checks, results, claims_table),
-            "provenance": provenance,
-            "checks": checks,
-            "scenarios": scenario_rows(results),
-            "claims": claims_table,
-            "steady_speed": speed,
-            "fig3_3": {k: v for k, v in fig33.items() if k.endswith("_rad")},
-            "sweeps": grids,
-            "forms": forms or {"rows": [], "tree_vs_freebody_after_10s": None},
-            "controllers": controllers or {"rows": []},
+            "summary": r.summary,
+            "provenance": r.provenance,
+            "checks": [c.as_dict() for c in r.checks],
+            "scenarios": scenario_rows(r.results),
+            "claims": [c.as_dict() for c in r.claims],
+            "steady_speed": parts["steady_speed"],
+            "fig3_3": parts["fig3_3"],
+            "sweeps": parts["sweeps"],
+            "forms": parts.get("forms") or {"rows": [], "tree_vs_freebody_after_10s": None},
+            "controllers": parts.get("controllers") or {"rows": []},
         }
     )
 
@@ -175,44 +209,39 @@ def metrics(
 # -- text reports ----------------------------------------------------------------------------------
 
 
-def _fmt(v):
-    if v is None:
-        return "–"
-    if isinstance(v, float):
-        return f"{v:.3g}"
-    return str(v)
-
-
-def _verdict(c: dict) -> str:
-    if c.get("verdict") == "not steady":
+def _verdict(c: Check) -> str:
+    if c.not_steady:
         return "NOT STEADY"
-    return "PASS" if c["passed"] else "**FAIL**"
+    return "PASS" if c.passed else "**FAIL**"
 
 
-def _is_pair(c: dict) -> bool:
-    return c["id"].startswith("pair/")
+def _in_pair_table(c: Check) -> bool:
+    """A pair listed in the pairs table, not the checks table; the headline's pairs stay in the
+    checks table too, under the ids stage 4 has always given them."""
+    return c.subject is not None and c.subject.is_pair and not c.subject.headline
 
 
-def _attention(m: dict) -> list[list[str]]:
+def _attention(checks: list[Check]) -> list[list[str]]:
     """The failed and the not-steady checks, with their numbers (the reports' top)."""
     return [
-        [c["id"], _verdict(c), _fmt(c["measured"]), _fmt(c["tolerance"]), c["reason"]]
-        for c in m["checks"]
-        if not c["passed"] or c.get("verdict") == "not steady"
+        [c.id, _verdict(c), cell(c.measured), cell(c.tolerance), c.reason]
+        for c in checks
+        if not c.passed or c.not_steady
     ]
 
 
-def pair_rows(checks: list[dict]) -> list[list[str]]:
+def pair_rows(checks: list[Check]) -> list[list[str]]:
     """One row per cross-engine pair: its verdict and each quantity's difference/tolerance."""
-    by_pair: dict[tuple[str, str], dict] = {}
+    by_pair: dict[tuple[str, str], dict[str, Check]] = {}
     for c in checks:
-        d = c.get("details", {})
-        if c["stage"] != 4 or "case" not in d:
+        s = c.subject
+        if c.stage != 4 or s is None or not s.is_pair:
             continue
-        by_pair.setdefault((d["case"], d["form"]), {})[d["quantity"]] = c
+        assert s.case is not None
+        by_pair.setdefault((s.case, s.form), {})[s.quantity] = c
     rows = []
     for (case, form), qs in by_pair.items():
-        if not all(c["passed"] for c in qs.values()):
+        if not all(c.passed for c in qs.values()):
             verdict = "**FAIL**"
         else:
             verdict = "NOT STEADY" if "steady" in qs else "PASS"
@@ -222,327 +251,77 @@ def pair_rows(checks: list[dict]) -> list[list[str]]:
     return rows
 
 
-def _cell(c: dict | None) -> str:
+def _cell(c: Check | None) -> str:
     if c is None:
         return "–"
-    return f"{_fmt(c['measured'])} / {_fmt(c['tolerance'])}" + ("" if c["passed"] else " FAIL")
+    return f"{cell(c.measured)} / {cell(c.tolerance)}" + ("" if c.passed else " FAIL")
 
 
-def worst_rows(checks: list[dict]) -> list[list[str]]:
-    """Per variant and MuJoCo form, the sweep grid point where each quantity differs most."""
-    worst: dict[tuple[str, str, str], dict] = {}
-    for c in checks:
-        d = c.get("details", {})
-        if d.get("family") != "sweep" or c["measured"] is None or "signed" not in d:
-            continue
-        key = (d["case"].split("/")[1], d["form"], d["quantity"])
-        if key not in worst or c["measured"] / c["tolerance"] > (
-            worst[key]["measured"] / worst[key]["tolerance"]
-        ):
-            worst[key] = c
-    rows = []
-    for (variant, form, q), c in sorted(worst.items()):
-        d = c["details"]
-        rows.append(
-            [
-                variant,
-                form,
-                q.replace("_", " "),
-                "/".join(d["case"].split("/")[2:]),
-                f"{d['signed']:+.3g}",
-                _fmt(c["tolerance"]),
-                "PASS" if c["passed"] else "**FAIL**",
-            ]
-        )
-    return rows
+def _scenario_rows(results: Results) -> list[list[str]]:
+    out = []
+    for name, r in results.items():
+        st = r.steady
+        why = r.reason or (f"not steady: {st.not_steady_reason}"
+                           if st is not None and st.steady is False else "")  # fmt: skip
+        out.append([
+            name,
+            r.status,
+            cell(st.attitude_error_rms_deg if st else None),
+            cell(st.speed_mps if st else None),
+            cell(st.radius_m if st else None),
+            cell(st.yaw_rate_radps if st else None),
+            cell(r.wall_time_s),
+            why[:160],
+        ])  # fmt: skip
+    return out
 
 
-def sensitivity_rows(sens: dict | None) -> list[list[str]]:
-    """The steady-speed table's rows for :func:`~ballbot.validation.experiments.speed_sensitivity`:
-    I_r and D_v varied one at a time from the set's values (standalone; the set's own row is
-    the speed/Dv… row of the set's D_v)."""
-    rows = []
-    for r in (sens or {}).get("rows", []):
-        if r["label"] == "the set's value":
-            continue
-        assert sens is not None  # it has rows
-        speed = r["speed_mps"]
-        rows.append(
-            [
-                f"sensitivity: {r['parameter']} = {r['value']:.4g} {r['label']}".strip(),
-                _fmt(r["value"] if r["parameter"] == "D_v" else sens["base"]["D_v"]),
-                "standalone",
-                _fmt(r["radius_m"]),
-                "–" if speed is None else f"{speed:.4f} ({r['relative_change']:+.2%})",
-                "–",
-                "yes" if r.get("steady") else "NO",
-            ]
-        )
-    return rows
-
-
-def _tables(m: dict) -> list[tuple[str, str, list[str], list[list[str]]]]:
-    """The report's sections: (key, title, header, rows), the failed checks first."""
-    checks = [
-        [
-            c["id"],
-            str(c["stage"]),
-            _verdict(c),
-            _fmt(c["measured"]),
-            _fmt(c["tolerance"]),
-            c["reason"],
-        ]
-        for c in m["checks"]
-        if not _is_pair(c)
-    ]
-    claims_rows = [[c["claim"], c["source"], c["verdict"], c["evidence"]] for c in m["claims"]]
-    speed = m["steady_speed"]
-    speed_rows = [
-        [
-            r["case"],
-            _fmt(r["D_v"]),
-            r["engine"],
-            _fmt(r["radius_m"]),
-            f"{r['speed_simulated_mps']:.4f}",
-            f"{r['speed_from_relation_mps']:.4f}",
-            "yes" if r.get("steady") else f"NO: {r.get('not_steady_reason', '')}",
-        ]
-        for r in speed["rows"]
-    ]
-    if speed.get("thesis_applicable", True):
-        speed_rows.append(["thesis", "?", "MATLAB", "–", "1.832", "1.838", "–"])
-    else:
-        speed_rows.append(
-            ["thesis (its own robot): not applicable", "?", "MATLAB", "–", "1.832", "1.838", "–"]
-        )
-    speed_rows += sensitivity_rows(speed.get("sensitivity"))
-    qs = speed["quasi_static"]
-    speed_rows.append(
-        [
-            "quasi-static pendulum estimate",
-            "0",
-            "formula",
-            _fmt(qs["radius_m"]),
-            "–",
-            f"{qs['speed_mps']:.4f}",
-            "–",
-        ]
-    )
-    forms = []
-    for r in m["forms"]["rows"]:
-        q = r["quality_max"]
-        forms.append(
-            [
-                r["form"],
-                _fmt(r["instantaneous_max_relative_error"]),
-                _fmt(r["kappa_max"]),
-                _fmt(r["fig4_3_speed_relative_difference"]),
-                _fmt(r.get("fig4_3_transient_over_A")),
-                _fmt(q.get("joint_gap")),
-                _fmt(q.get("slip_speed")),
-                _fmt(q.get("ball_yaw_rate")),
-                _fmt(q.get("imd_rate")),
-                _fmt(q.get("penetration")),
-            ]
-        )
-    d = m["forms"]["tree_vs_freebody_after_10s"]
-    if d:
-        forms.append(
-            [
-                "tree − free-body after 10 s of Fig 4.3",
-                "–",
-                "–",
-                "–",
-                "–",
-                "–",
-                "–",
-                "–",
-                "–",
-                f"attitude {d['attitude_rad']:.2e} rad, ball {d['ball_position_m']:.2e} m",
-            ]
-        )
-    scen = []
-    for s in m["scenarios"]:
-        st = s.get("steady") or {}
-        scen.append(
-            [
-                s["id"],
-                s["status"],
-                _fmt(st.get("attitude_error_rms_deg")),
-                _fmt(st.get("speed_mps")),
-                _fmt(st.get("radius_m")),
-                _fmt(st.get("yaw_rate_radps")),
-                _fmt(s.get("wall_time_s")),
-                (
-                    s["reason"]
-                    or (
-                        "not steady: " + st["not_steady_reason"]
-                        if st.get("steady") is False
-                        else ""
-                    )
-                )[:160],
-            ]
-        )
-    sections = [
-        (
+def sections(r: Report) -> list[Section]:
+    """The report's sections in :data:`~.experiment.SECTIONS` order, the failed checks first:
+    the generic ones (checks, pairs, claims, scenarios) and the experiments' own."""
+    generic = [
+        Section(
             "checks",
             "Checks: stages 1–7 and the Fig 4.3 closed loop",
             ["id", "stage", "result", "measured", "tolerance", "reason for the tolerance"],
-            checks,
+            [[c.id, str(c.stage), _verdict(c), cell(c.measured), cell(c.tolerance), c.reason]
+             for c in r.checks if not _in_pair_table(c)],
+            NOTES["checks"],
         ),
-        (
+        Section(
             "pairs",
             "Cross-engine pairs: every scenario run on more than one engine or form",
-            [
-                "case",
-                "form",
-                "verdict",
-                "speed (rel.)",
-                "radius (rel.)",
-                "yaw rate",
-                "error rms / A",
-                "tilt, first 10 s / A",
-            ],
-            pair_rows(m["checks"]),
+            ["case", "form", "verdict", "speed (rel.)", "radius (rel.)", "yaw rate",
+             "error rms / A", "tilt, first 10 s / A"],
+            pair_rows(r.checks),
+            NOTES["pairs"],
         ),
-        (
-            "sweeps",
-            "Sweeps: the worst grid point of each quantity, per MuJoCo form",
-            ["variant", "form", "quantity", "grid point", "difference", "tolerance", "result"],
-            worst_rows(m["checks"]),
-        ),
-        (
+        Section(
             "claims",
             "The thesis's claims",
             ["claim", "where", "verdict", "what this project measures"],
-            claims_rows,
+            [[c.claim, c.source, c.verdict, c.evidence] for c in r.claims],
         ),
-        (
-            "controllers",
-            "Controllers side by side: tracking, peak torque, push recovery, region of attraction"
-            + (
-                f" (motors saturating at {m['controllers']['torque_limit_nm']:.3g} N m)"
-                if m.get("controllers", {}).get("torque_limit_nm")
-                else ""
-            ),
-            [
-                "variant",
-                "controller",
-                "tracking error rms (deg)",
-                "steady yaw rate (rad/s)",
-                "peak torque on the circle (N m)",
-                "push recovered (N s)",
-                "initial tilt recovered (deg)",
-                "cross-engine checks",
-            ],
-            controller_rows(m),
-        ),
-        (
-            "speed",
-            "Steady speed at T = 5.56 s, A = 12.33° (§4.3.5)",
-            [
-                "case",
-                "D_v",
-                "engine",
-                "radius (m)",
-                "simulated speed (m/s)",
-                "v = 2πR/T (m/s)",
-                "steady",
-            ],
-            speed_rows,
-        ),
-        (
-            "forms",
-            "MuJoCo formulations vs the standalone model (tree, free-body, IMD forms)",
-            [
-                "form",
-                "stage-2 max rel. error",
-                "κ max",
-                "Fig 4.3 speed rel. diff.",
-                "Fig 4.3 tilt diff. over 10 s / A",
-                "joint gap (m)",
-                "slip (m/s)",
-                "ball yaw (rad/s)",
-                "IMD violation (rad/s)",
-                "penetration (m)",
-            ],
-            forms,
-        ),
-        (
+        Section(
             "scenarios",
-            f"Scenarios ({len(scen)} runs)",
-            [
-                "scenario",
-                "status",
-                "error rms (deg)",
-                "speed (m/s)",
-                "radius (m)",
-                "yaw rate (rad/s)",
-                "wall (s)",
-                "ended early / not steady: why",
-            ],
-            scen,
+            f"Scenarios ({len(r.results)} runs)",
+            ["scenario", "status", "error rms (deg)", "speed (m/s)", "radius (m)",
+             "yaw rate (rad/s)", "wall (s)", "ended early / not steady: why"],
+            _scenario_rows(r.results),
         ),
     ]
-    attention = _attention(m)
+    attention = _attention(r.checks)
     if attention:
-        sections.insert(
-            0,
-            (
-                "attention",
-                "Failed and not-steady checks",
-                ["check", "verdict", "measured", "tolerance", "reason"],
-                attention,
-            ),
-        )
-    return [
-        (key, title, *_drop_empty_columns(header, rows)) for key, title, header, rows in sections
-    ]
-
-
-def controller_rows(m: dict) -> list[list[str]]:
-    """One row per variant and controller; each cell "standalone / MuJoCo"; the last column the
-    verdicts of the checks on those pairs (stage 7, and stage 4 on the tracking run)."""
-
-    def cell(engines, get, fmt):
-        return " / ".join(fmt(get(e)) for e in engines.values())
-
-    def threshold(d):
-        return ("≥ " if d["at_least"] else "") + f"{d['threshold']:.4g}"
-
-    rows = []
-    for r in m.get("controllers", {}).get("rows", []):
-        engines = r["engines"]
-        v, c = r["variant"], r["controller"]
-        mine = [
-            x
-            for x in m["checks"]
-            if x["id"].startswith((f"controllers/{v}/{c}/", f"pair/controllers/{v}/{c}/mujoco"))
-        ]
-        if len(engines) < 2:
-            verdict = "one engine: nothing to compare"
-        elif not mine:
-            verdict = "FAILED: no check on this row"  # a row shown side by side is checked
-        else:
-            bad = [x["id"] for x in mine if not x["passed"]]
-            verdict = f"PASS ({len(mine)} checks)" if not bad else "FAILED: " + ", ".join(bad)
-        tracking = cell(engines, lambda e: e["tracking_error_rms_deg"], _fmt)
-        err = next((x for x in mine if x["id"].endswith("/mujoco/attitude_error_rms")), None)
-        if err is not None:  # the quantity stage 4 compares: the difference relative to A
-            tracking += f" (Δ/A {_fmt(err['measured'])} ≤ {_fmt(err['tolerance'])})"
-        rows.append(
-            [
-                v,
-                c,
-                tracking,
-                cell(engines, lambda e: e.get("yaw_rate_radps"), _fmt),
-                cell(engines, lambda e: e["peak_torque_nm"], _fmt),
-                cell(engines, lambda e: e["push_ns"], threshold),
-                cell(engines, lambda e: e["tilt_deg"], threshold),
-                verdict,
-            ]
-        )
-    return rows
+        generic.append(Section("attention", "Failed and not-steady checks",
+                               ["check", "verdict", "measured", "tolerance", "reason"],
+                               attention))  # fmt: skip
+    everything = generic + list(r.sections)
+    ordered = sorted(everything, key=lambda x: SECTIONS.index(x.key))  # stable
+    out = []
+    for x in ordered:
+        header, rows = _drop_empty_columns(x.header, x.rows)
+        out.append(Section(x.key, x.title, header, rows, x.note))
+    return out
 
 
 def _drop_empty_columns(header: list[str], rows: list[list[str]]):
@@ -564,23 +343,6 @@ plus, for the error of a yawing body, the control's zero-order hold |ψ̇| dt / 
 is tested first (fitted vs mean radius within {STEADY_RADIUS_FIT:.0%}, per-period speed within
 {STEADY_SPEED_DRIFT:.0%}, yaw rate within {STEADY_YAW_DRIFT:.0%}); a pair with a run that is not
 steady is compared on its tilt over the first {HORIZON_S:g} s instead, relative to A.""",
-    "controllers": f"""Pure PD, 2.5D and 3D inverse dynamics (the thesis's default gains) and the
-LQR (Bryson's rule, `ballbot simulate --controller lqr`) on the same scenarios, each cell
-"standalone / MuJoCo". Motors saturate at {CMP.TORQUE_LIMIT:g} N m per component of τ_b for
-Table 3.3, another robot at the same fraction of its m_b g l (an assumption: the thesis gives no
-limit, and without one every controller recovers from a 59° initial tilt, the fall being at 60°,
-and the ID controllers from a {CMP.PUSH_MAX_NS:g} N s push). Tracking: a circle with spiral-out,
-A = {CMP.TRACK_AMPLITUDE_DEG:g}°, T = 5 s, the error rms over its steady window. Push: the
-largest horizontal impulse at the body's COM, from upright rest; tilt: the largest initial tilt
-from rest; recovered = no fall for {CMP.RECOVERY_S:g} s and a tilt below {CMP.UPRIGHT_DEG:g}° at
-the end; found by bisection ("≥" marks the top of the range). PD and ID hold the attitude only
-(a pushed robot rolls away); the LQR keeps station, so it must also stop the ball. The IMD's
-body yaws freely on the circle (its yaw has no input): the thesis's controllers measure the tilt
-rate as ω_b,xy, which that yaw pollutes (hence their IMD error), while the LQR works in the
-heading frame and is unaffected. The last column is the harness's verdict on every pair the row
-shows: stage 7 for the thresholds and peak torque, stage 4 for the tracking run, whose error it
-compares as the engines' difference relative to A (shown in brackets: an error of 1e-3° is the
-difference of two 5° attitudes, and MuJoCo's 1 ms zero-order hold alone moves it by ~1e-4°).""",
     "checks": """The headline run's recording, fig4_3.rrd (standalone as a ghost under MuJoCo),
 opens in the Rerun viewer: `.venv/bin/ballbot view fig4_3.rrd` (or `rerun fig4_3.rrd`).""",
 }
@@ -595,10 +357,10 @@ attraction, peak torque), each against a tolerance derived from the physics, and
 thesis's experiments are reproduced as named scenarios."""
 
 
-def markdown(m: dict, figs: list[tuple[str, str, str]]) -> str:
-    s = m["summary"]
-    p = m["provenance"]
-    sections = _tables(m)
+def markdown(r: Report, figs: list[tuple[str, str, str]]) -> str:
+    s = r.summary
+    p = r.provenance
+    parts = sections(r)
     lines = [
         "# Ballbot validation report",
         "",
@@ -611,13 +373,14 @@ def markdown(m: dict, figs: list[tuple[str, str, str]]) -> str:
         f"Parameters: `{p.get('parameter_set', 'thesis')}`. "
         f"Command: `{' '.join(p['command'])}`.",
         "",
-        "Contents: " + " · ".join(f"[{title}](#{key})" for key, title, _, _ in sections),
+        "Contents: " + " · ".join(f"[{x.title}](#{x.key})" for x in parts),
         "",
     ]
-    for key, title, header, rows in sections:
-        lines += [f'<a id="{key}"></a>', "", f"## {title}", ""]
-        if key in NOTES:
-            lines += [" ".join(NOTES[key].split()), ""]
+    for x in parts:
+        key, header, rows = x.key, x.header, x.rows
+        lines += [f'<a id="{key}"></a>', "", f"## {x.title}", ""]
+        if x.note:
+            lines += [" ".join(x.note.split()), ""]
         lines += [
             "| " + " | ".join(header) + " |",
             "|" + "|".join(" --- " for _ in header) + "|",
@@ -655,10 +418,10 @@ def _cell_class(c: str) -> str:
     return " class='fail'" if "FAIL" in c else ""
 
 
-def html_report(m: dict, figs: list[tuple[str, str, str]], fig_dir) -> str:
-    s = m["summary"]
-    p = m["provenance"]
-    sections = _tables(m)
+def html_report(r: Report, figs: list[tuple[str, str, str]], fig_dir) -> str:
+    s = r.summary
+    p = r.provenance
+    parts = sections(r)
     out = [
         "<!doctype html><html><head><meta charset='utf-8'><title>Ballbot validation report</title>",
         f"<style>{CSS}</style></head><body><h1>Ballbot validation report</h1>",
@@ -670,14 +433,15 @@ def html_report(m: dict, figs: list[tuple[str, str, str]], fig_dir) -> str:
         f"<code>{html.escape(' '.join(p['command']))}</code>.</p>",
         "<nav><b>Contents</b><ol>"
         + "".join(
-            f"<li><a href='#{key}'>{html.escape(title)}</a></li>" for key, title, _, _ in sections
+            f"<li><a href='#{x.key}'>{html.escape(x.title)}</a></li>" for x in parts
         )
         + "</ol></nav>",
     ]
-    for key, title, header, rows in sections:
-        out.append(f"<h2 id='{key}'>{html.escape(title)}</h2>")
-        if key in NOTES:
-            text = html.escape(" ".join(NOTES[key].split()))
+    for x in parts:
+        key, header, rows = x.key, x.header, x.rows
+        out.append(f"<h2 id='{key}'>{html.escape(x.title)}</h2>")
+        if x.note:
+            text = html.escape(" ".join(x.note.split()))
             out.append("<p>" + re.sub(r"`([^`]+)`", r"<code>\1</code>", text) + "</p>")
         table = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>"]
         for row in rows:

@@ -1,7 +1,7 @@
 """``ballbot sweep``: the amplitude × period grids of Figs 4.12–4.14, streamed to disk.
 
-The scenarios are exactly the ``sweep/…`` scenarios of :func:`experiments.scenarios` (built by
-:func:`experiments.grid_scenarios`); ``thesis`` is the full level's grid, 1° × 1 s over the
+The scenarios are exactly the ``sweep/…`` scenarios of the report's sweeps experiment (built by
+:func:`experiments.sweeps.grid_runs`); ``thesis`` is the full level's grid, 1° × 1 s over the
 thesis's ranges. Each finished run is appended to ``DIR/results.jsonl`` as one JSON line
 (written with one unbuffered ``write``), so the file holds finished runs only and an interrupted
 sweep leaves a valid file; every result is also cached, so running the same command again
@@ -20,8 +20,9 @@ from ballbot.mjcf.names import MJCF_VARIANTS
 from ballbot.model.fileio import atomic_target, strict_json
 from ballbot.model.simulation import PACKAGE_VERSION
 
-from . import experiments as E
+from .experiments import sweeps
 from .progress import ProgressBar
+from .records import Result, Run
 from .scenarios import Scenario, _Pool, iter_results
 from .staging import check_outputs, claim_outputs
 
@@ -37,8 +38,8 @@ OUTPUT_NAMES = ("results.jsonl", "summary.json")
 
 def sweep_scenarios(grid: str, engines=ENGINES, variants=VARIANTS) -> list[Scenario]:
     """The grid's scenarios for the given engines and variants."""
-    full = E.plan(GRIDS[grid]).grid
-    return E.grid_scenarios({v: full[v] for v in variants}, tuple(engines))
+    full = sweeps.grid(GRIDS[grid])
+    return [r.scenario for r in sweeps.grid_runs({v: full[v] for v in variants}, tuple(engines))]
 
 
 def _slim(result: dict) -> dict:
@@ -50,6 +51,11 @@ def _slim(result: dict) -> dict:
         "scenario": {k: sc.get(k) for k in ("amplitude_deg", "period", "variant", "engine")},
         "steady": {k: steady.get(k) for k in FIGURES} if steady else None,
     }
+
+
+def _typed(s: Scenario, result: dict) -> Result:
+    """A sweep run's result as the grids read it (its series left out: the summary has none)."""
+    return Result.from_entry(Run(s, sweeps.NAME), {k: v for k, v in result.items() if k != "series"})
 
 
 def _none_for_nan(grid) -> list:
@@ -89,15 +95,18 @@ def run_sweep(
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     slim: dict[str, dict] = {}
+    typed: list[Result] = []  # what the grids are formed from
     failures = []
     bar = ProgressBar(label, len(scenarios), quiet=quiet)
     lines = JsonLines(out / "results.jsonl")
     claim_outputs(out, ["results.jsonl"], exact=False)  # it grows: ours while a regular file
+    by_name = {s.name: s for s in scenarios}
     results = iter_results(scenarios, cache_dir, pool=pool)
     try:
         for name, result in results:
             lines.write({"name": name, **result})
             slim[name] = _slim(result)
+            typed.append(_typed(by_name[name], result))
             if result.get("status") != "ok":
                 failures.append(
                     {"name": name, "status": result.get("status"), "reason": result.get("reason")}
@@ -111,7 +120,7 @@ def run_sweep(
     computed = pool.stats["computed"]
     grids = {
         name: {k: _none_for_nan(v) if k in FIGURES else v for k, v in entry.items()}
-        for name, entry in E.sweep_grids(slim, VARIANTS, ENGINES, FIGURES).items()
+        for name, entry in sweeps.sweep_grids(typed, VARIANTS, ENGINES, FIGURES).items()
     }
     summary = {
         **(meta or {}),

@@ -1,5 +1,5 @@
 """The controllers side by side: pure PD, 2.5D and 3D inverse dynamics, and the LQR, on the same
-scenarios, for both variants, on both engines (issue 15, part 2).
+scenarios, for both variants, on both engines.
 
 Per variant, controller and engine:
 
@@ -36,10 +36,12 @@ import math
 from ballbot.mjcf.names import MJCF_VARIANTS
 from ballbot.model.controllers import CONTROLLERS, DEFAULT_GAINS
 
-from .checks import check
-from .experiments import sweep_forms
-from .scenarios import Scenario, run_all
+from ..experiment import Context, Findings, Section, cell, paired_forms
+from ..pairs import pair_checks
+from ..records import Check, Result, Results, Run, Subject, check
+from ..scenarios import Scenario, run_all
 
+NAME = "controllers"
 VARIANTS = MJCF_VARIANTS  # the twin's variants (mjcf.names)
 #: N m per component of τ_b for Table 3.3: an assumption (the thesis gives no motor data), a
 #: seventh of the body's gravity torque lying flat (m_b g l = 350 N m), so that it holds an 8.2°
@@ -100,32 +102,24 @@ def _base(name: str, variant: str, controller: str, engine: str, twin_params, **
     ).for_twin(twin_params)
 
 
-def tracking_scenarios(engines, params: dict | None = None, twin_params=None) -> list[Scenario]:
-    """The circle runs, named so that stage 4 pairs them (the IMD also in the frictionloss
-    form on MuJoCo, as every tracking pair of the harness)."""
+def runs(ctx: Context) -> list[Run]:
+    """The circle runs, paired on the engines (the IMD also in the frictionloss form on
+    MuJoCo, as every tracking pair of the harness)."""
     out = []
     for variant in VARIANTS:
         for controller in CONTROLLERS:
-            for form, kw in sweep_forms(variant, engines_forms(engines)):
-                out.append(
-                    _base(
-                        f"controllers/{variant}/{controller}/{form}",
-                        variant,
-                        controller,
-                        twin_params=twin_params,
-                        amplitude_deg=TRACK_AMPLITUDE_DEG,
-                        duration=40.0,
-                        sample_rate=50.0,
-                        params=dict(params or {}),
-                        **kw,
-                    )
-                )
+            case = f"{NAME}/{variant}/{controller}"
+            for form, kw in paired_forms(variant, engines_forms(ctx.engines)):
+                s = _base(f"{case}/{form}", variant, controller, twin_params=ctx.twin_params,
+                          amplitude_deg=TRACK_AMPLITUDE_DEG, duration=40.0, sample_rate=50.0,
+                          params=dict(ctx.robot), **kw)  # fmt: skip
+                out.append(Run(s, NAME, case))
     return out
 
 
-def recovered(result: dict) -> bool:
-    tilt = result.get("final_tilt_deg")
-    return result.get("status") == "ok" and tilt is not None and tilt < UPRIGHT_DEG
+def recovered(result: Result) -> bool:
+    tilt = result.final_tilt_deg
+    return result.ok and tilt is not None and tilt < UPRIGHT_DEG
 
 
 class Chain:
@@ -158,9 +152,9 @@ class Chain:
     def next_value(self, first: bool) -> float:
         return self.top if first else 0.5 * (self.lo + self.hi)
 
-    def record(self, value: float, result: dict, first: bool) -> None:
+    def record(self, value: float, result: Result, first: bool) -> None:
         ok = recovered(result)
-        self.runs.append((value, ok, result.get("status", "?")))
+        self.runs.append((value, ok, result.status))
         if first:
             if ok:
                 self.lo, self.censored, self.done = value, True, True
@@ -197,23 +191,14 @@ def bisect(chains, rounds, cache, params=None, twin_params=None, **run_kw) -> No
             **run_kw,
         )
         for c, value, s in todo:
-            c.record(value, results[s.name], i == 0)
+            c.record(value, Result.from_entry(Run(s, NAME), results[s.name]), i == 0)
 
 
-def compare(
-    level: str,
-    engines,
-    cache,
-    tracking_results: dict,
-    params: dict | None = None,
-    twin_params=None,
-    **run_kw,
-) -> tuple[dict, list[dict]]:
-    """The side-by-side table and its stage-7 checks. ``tracking_results`` holds the results of
-    :func:`tracking_scenarios` (run with the harness's other scenarios)."""
-    rounds = ROUNDS.get(level, ROUNDS["default"])
-    forms = engines_forms(engines)
-    tops = {"push": push_max(params), "tilt": TILT_MAX_DEG}
+def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
+    """The side-by-side table, its stage-7 checks and the circle runs' pairs (stage 4)."""
+    rounds = ROUNDS.get(ctx.level, ROUNDS["default"])
+    forms = engines_forms(ctx.engines)
+    tops = {"push": push_max(ctx.robot), "tilt": TILT_MAX_DEG}
     chains = [
         Chain(q, v, c, e, tops[q])
         for q in ("push", "tilt")
@@ -221,20 +206,22 @@ def compare(
         for c in CONTROLLERS
         for e in forms
     ]
-    bisect(chains, rounds, cache, params, twin_params, **run_kw)
+    bisect(chains, rounds, ctx.cache, ctx.robot, ctx.twin_params, **ctx.run_kw)
     by = {(c.quantity, c.variant, c.controller, c.engine): c for c in chains}
-    rows, checks = [], []
+    circles = results.where(NAME)
+    checks = pair_checks(circles)
+    rows = []
     for v in VARIANTS:
         for ctrl in CONTROLLERS:
             row: dict = {"variant": v, "controller": ctrl, "engines": {}}
             for e in forms:
-                r = tracking_results.get(f"controllers/{v}/{ctrl}/{e}", {})
-                steady = r.get("steady") or {}
+                r = results.one(NAME, e, variant=v, controller=ctrl)
+                steady = r.steady_figures if r is not None else None
                 row["engines"][e] = {
-                    "status": r.get("status"),
-                    "tracking_error_rms_deg": steady.get("attitude_error_rms_deg"),
-                    "yaw_rate_radps": steady.get("yaw_rate_radps"),
-                    "peak_torque_nm": r.get("peak_torque_nm"),
+                    "status": r.status if r is not None else None,
+                    "tracking_error_rms_deg": steady.attitude_error_rms_deg if steady else None,
+                    "yaw_rate_radps": steady.yaw_rate_radps if steady else None,
+                    "peak_torque_nm": r.peak_torque_nm if r is not None else None,
                     "push_ns": by[("push", v, ctrl, e)].as_dict(),
                     "tilt_deg": by[("tilt", v, ctrl, e)].as_dict(),
                 }
@@ -242,7 +229,7 @@ def compare(
             if len(forms) == 2:
                 checks += _checks(row, rounds, tops)
     table = {
-        "torque_limit_nm": torque_limit(params),
+        "torque_limit_nm": torque_limit(ctx.robot),
         "tracking": {"amplitude_deg": TRACK_AMPLITUDE_DEG, "period_s": 5.0, "t_setup_s": 10.0},
         "recovery": {
             "duration_s": RECOVERY_S,
@@ -253,16 +240,30 @@ def compare(
         },
         "rows": rows,
     }
-    return table, checks
+    limit = table["torque_limit_nm"]
+    return Findings(
+        checks=checks,
+        metrics={"controllers": table},
+        sections=[Section(
+            "controllers",
+            "Controllers side by side: tracking, peak torque, push recovery, region of attraction"
+            + (f" (motors saturating at {limit:.3g} N m)" if limit else ""),
+            ["variant", "controller", "tracking error rms (deg)", "steady yaw rate (rad/s)",
+             "peak torque on the circle (N m)", "push recovered (N s)",
+             "initial tilt recovered (deg)", "cross-engine checks"],
+            controller_rows(table, checks),
+            NOTE,
+        )],
+    )
 
 
-def _checks(row: dict, rounds: int, tops: dict | None = None) -> list[dict]:
+def _checks(row: dict, rounds: int, tops: dict | None = None) -> list[Check]:
     v, ctrl = row["variant"], row["controller"]
     sa, mj = row["engines"]["standalone"], row["engines"]["mujoco"]
     tops = tops or {"push": PUSH_MAX_NS, "tilt": TILT_MAX_DEG}
     out = []
-    for q, top, unit in (("push_ns", tops["push"], "N s"), ("tilt_deg", tops["tilt"], "deg")):
-        a, b = sa[q], mj[q]
+    for q, key, unit in (("push", "push_ns", "N s"), ("tilt", "tilt_deg", "deg")):
+        a, b, top = sa[key], mj[key], tops[q]
         width = top / 2**rounds  # the bisection's resolution
         tol = 2 * width + THRESHOLD_REL * max(a["threshold"], b["threshold"])
         measured = abs(a["threshold"] - b["threshold"])
@@ -271,10 +272,10 @@ def _checks(row: dict, rounds: int, tops: dict | None = None) -> list[dict]:
         if not a["at_least"] and tol >= 0.5 * a["threshold"]:
             # a check this coarse could not tell a threshold from none: refuse to pass it
             measured = math.inf
-        what = "push recovered from" if q == "push_ns" else "initial tilt recovered from"
+        what = "push recovered from" if q == "push" else "initial tilt recovered from"
         out.append(
             check(
-                f"controllers/{v}/{ctrl}/{q.split('_')[0]}/mujoco",
+                f"{NAME}/{v}/{ctrl}/{q}/mujoco",
                 7,
                 f"{v}, {ctrl}: largest {what} ({unit}), MuJoCo vs standalone",
                 measured if math.isfinite(measured) else float("nan"),
@@ -283,13 +284,14 @@ def _checks(row: dict, rounds: int, tops: dict | None = None) -> list[dict]:
                 f"in its last bracket) + {THRESHOLD_REL:.0%} of the threshold for the engines' "
                 "difference (contact softness)",
                 {"standalone": a["threshold"], "mujoco": b["threshold"], "unit": unit},
+                subject=Subject(NAME, "mujoco", q, v, ctrl),
             )
         )
     a, b = sa["peak_torque_nm"], mj["peak_torque_nm"]
     recorded = a is not None and b is not None
     out.append(
         check(
-            f"controllers/{v}/{ctrl}/peak_torque/mujoco",
+            f"{NAME}/{v}/{ctrl}/peak_torque/mujoco",
             7,
             f"{v}, {ctrl}: peak torque on the circle, MuJoCo vs standalone (relative)",
             abs(a - b) / max(abs(a), 1e-9) if recorded else float("nan"),
@@ -300,6 +302,71 @@ def _checks(row: dict, rounds: int, tops: dict | None = None) -> list[dict]:
             if recorded
             else "a run of the pair gave no torque record",
             {"standalone": a, "mujoco": b, "unit": "N m"} if recorded else None,
+            subject=Subject(NAME, "mujoco", "peak_torque", v, ctrl),
         )
     )
     return out
+
+
+
+def controller_rows(table: dict, checks: list[Check]) -> list[list[str]]:
+    """One row per variant and controller; each cell "standalone / MuJoCo"; the last column the
+    verdicts of the checks on those pairs (stage 7, and stage 4 on the tracking run)."""
+
+    def both(engines, get, fmt=cell):
+        return " / ".join(fmt(get(e)) for e in engines.values())
+
+    def threshold(d):
+        return ("≥ " if d["at_least"] else "") + f"{d['threshold']:.4g}"
+
+    rows = []
+    for r in table.get("rows", []):
+        engines = r["engines"]
+        v, c = r["variant"], r["controller"]
+        mine = [x for x in checks if x.subject is not None and x.subject.family == NAME
+                and x.subject.variant == v and x.subject.controller == c]  # fmt: skip
+        if len(engines) < 2:
+            verdict = "one engine: nothing to compare"
+        elif not mine:
+            verdict = "FAILED: no check on this row"  # a row shown side by side is checked
+        else:
+            bad = [x.id for x in mine if not x.passed]
+            verdict = f"PASS ({len(mine)} checks)" if not bad else "FAILED: " + ", ".join(bad)
+        tracking = both(engines, lambda e: e["tracking_error_rms_deg"])
+        err = next((x for x in mine if x.subject is not None and x.subject.is_pair
+                    and x.subject.form == "mujoco"
+                    and x.subject.quantity == "attitude_error_rms"), None)  # fmt: skip
+        if err is not None:  # the quantity stage 4 compares: the difference relative to A
+            tracking += f" (Δ/A {cell(err.measured)} ≤ {cell(err.tolerance)})"
+        rows.append(
+            [
+                v,
+                c,
+                tracking,
+                both(engines, lambda e: e.get("yaw_rate_radps")),
+                both(engines, lambda e: e["peak_torque_nm"]),
+                both(engines, lambda e: e["push_ns"], threshold),
+                both(engines, lambda e: e["tilt_deg"], threshold),
+                verdict,
+            ]
+        )
+    return rows
+
+
+NOTE = f"""Pure PD, 2.5D and 3D inverse dynamics (the thesis's default gains) and the
+LQR (Bryson's rule, `ballbot simulate --controller lqr`) on the same scenarios, each cell
+"standalone / MuJoCo". Motors saturate at {TORQUE_LIMIT:g} N m per component of τ_b for
+Table 3.3, another robot at the same fraction of its m_b g l (an assumption: the thesis gives no
+limit, and without one every controller recovers from a 59° initial tilt, the fall being at 60°,
+and the ID controllers from a {PUSH_MAX_NS:g} N s push). Tracking: a circle with spiral-out,
+A = {TRACK_AMPLITUDE_DEG:g}°, T = 5 s, the error rms over its steady window. Push: the
+largest horizontal impulse at the body's COM, from upright rest; tilt: the largest initial tilt
+from rest; recovered = no fall for {RECOVERY_S:g} s and a tilt below {UPRIGHT_DEG:g}° at
+the end; found by bisection ("≥" marks the top of the range). PD and ID hold the attitude only
+(a pushed robot rolls away); the LQR keeps station, so it must also stop the ball. The IMD's
+body yaws freely on the circle (its yaw has no input): the thesis's controllers measure the tilt
+rate as ω_b,xy, which that yaw pollutes (hence their IMD error), while the LQR works in the
+heading frame and is unaffected. The last column is the harness's verdict on every pair the row
+shows: stage 7 for the thresholds and peak torque, stage 4 for the tracking run, whose error it
+compares as the engines' difference relative to A (shown in brackets: an error of 1e-3° is the
+difference of two 5° attitudes, and MuJoCo's 1 ms zero-order hold alone moves it by ~1e-4°)."""
