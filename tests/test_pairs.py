@@ -177,7 +177,7 @@ def test_the_default_reports_shipped_imd_passes_its_spiral_out_transients(tmp_pa
     pair) pass stage 4, the spiral-out transients included (the 0.3.0 file's damper failed
     ``tracking/imd/id25/A15``: 0.0119 against 0.0031). Teeth: the same cases with the damper in
     the file's place fail there (measured 0.0119), since the check is the file's, not widened."""
-    ctx = Context("default", ("standalone", "mujoco"), BallbotParams.thesis())
+    ctx = Context(level="default", engines=("standalone", "mujoco"), params=BallbotParams.thesis())
     chosen = [r for r in runs(ctx) if r.experiment == "tracking" and r.scenario.variant == "imd"
               and r.scenario.controller in ("id25", "id3d")
               and r.form in ("standalone", "mujoco")]  # fmt: skip

@@ -39,9 +39,15 @@ def test_every_set_says_where_each_value_comes_from(name):
             assert prov["reasons"][key], f"{listed} {key} needs a reason"
     # every value the file sets is stated in full: no field left to the thesis defaults silently
     data = tomllib.loads((ROOT / f"model/robots/{name}.toml").read_text())
-    assert set(data) - {"provenance"} == set(FIELDS)
+    assert set(data) - {"provenance", "drive"} == set(FIELDS)
     assert p.to_dict() == {k: (list(v) if isinstance(v, list) else v) for k, v in data.items()
-                           if k != "provenance"}  # fmt: skip
+                           if k not in ("provenance", "drive")}  # fmt: skip
+    if "drive" in data:  # a drive the model can run, with where its values come from
+        from ballbot.model.drive import resolve_drive
+
+        drive = resolve_drive(data["drive"]["kind"], name)
+        assert drive is not None and drive.kind == data["drive"]["kind"]
+        assert len(data["drive"]["provenance"]["source"]) > 20
 
 
 def test_derived_values_match_the_arithmetic_in_their_notes():
@@ -138,7 +144,7 @@ def test_claims_about_the_thesis_robot_are_not_applicable_to_another():
 
     speed = {"rows": [{"case": "speed/Dv0.5/standalone", "engine": "standalone", "D_v": 0.5,
                        "speed_simulated_mps": 1.43, "speed_from_relation_mps": 1.43}]}  # fmt: skip
-    thesis_ctx = Context("quick", ("standalone",), BallbotParams.thesis())
+    thesis_ctx = Context(level="quick", engines=("standalone",), params=BallbotParams.thesis())
     kugle_ctx = replace(thesis_ctx, params=BallbotParams.named("kugle"), robot_name="kugle")
 
     def judged(ctx):

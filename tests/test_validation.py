@@ -340,7 +340,7 @@ def test_each_experiment_declares_its_own_runs(level, count):
     from ballbot.validation.experiment import Context
     from ballbot.validation.experiments import EXPERIMENTS
 
-    ctx = Context(level, ("standalone", "mujoco"), BallbotParams.thesis())
+    ctx = Context(level=level, engines=("standalone", "mujoco"), params=BallbotParams.thesis())
     names = []
     for module in EXPERIMENTS:
         assert callable(module.runs) and callable(module.evaluate) and module.NAME

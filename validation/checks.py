@@ -23,7 +23,7 @@ from ballbot.mjcf.builder import imd_of
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 
-from .records import Check, Subject, check
+from .records import Check, Subject, check, form_label
 
 D_MIN = 0.9999  # solimp of the shipped contact (mjcf/ballbot.xml)
 
@@ -156,11 +156,6 @@ def softness(model, data, rows: np.ndarray | None = None) -> float:
 INSTANT_KEYS = ("wdot_b", "wdot_r", "a_r", "F_r", "tau_rz", "tau_bz")
 
 
-def form_label(imd: str | None, form: str) -> str:
-    """The engine-and-form label (records.form_of) of a MuJoCo form the stages compare."""
-    return "mujoco" + ("-freebody" if form == "freebody" else "") + (f"-{imd}" if imd else "")
-
-
 def _suffix(imd: str | None, form: str) -> str:
     """A check id's form part: none for the shipped tree file."""
     return ("" if form == "tree" else "_freebody") + (f"_{imd}" if imd else "")
@@ -238,7 +233,7 @@ def stage2_instantaneous(twin: Twin, n: int = 20, seed: int = 2) -> list[Check]:
                         "kappa_max": max(kappas),
                         "states": n,
                     },
-                    subject=Subject("instant", form_label(imd, form), key, variant),
+                    subject=Subject("instant", form_label("mujoco", form, imd), key, variant=variant),
                 )
             )
     return out

@@ -1,6 +1,9 @@
 """What a thesis experiment declares, and what the harness hands it (docs/design.md §6).
 
-Each experiment is a module of ``validation/experiments/`` with a ``NAME`` and two functions:
+Each experiment is a module of ``validation/experiments/`` with a ``NAME`` (its family: the
+first segment of its runs' names and its pair checks' ids, e.g. ``tracking`` for gains.py, so
+that the ids and the cache keys stay those of the reports before), optionally ``RECORDINGS``
+(the file names of the Rerun recordings it writes into a report's folder), and two functions:
 
 - ``runs(ctx) -> list[Run]``: its scenarios at the context's level, run with every other
   experiment's through one pool and one cache;
@@ -9,8 +12,11 @@ Each experiment is a module of ``validation/experiments/`` with a ``NAME`` and t
   experiment's results (an experiment may read another's: the forms read Fig 4.3's runs);
   ``staged`` the staged checks (stages 1–3, 5, 6).
 
-``ballbot validate`` loops over :data:`ballbot.validation.experiments.EXPERIMENTS` in order;
-the order is the order of the claims and figures in the report.
+A new experiment is picked up once it is in :data:`ballbot.validation.experiments.EXPERIMENTS`;
+``ballbot validate`` loops over that tuple in order, which is the order of the claims and
+figures in the report. Its ``metrics`` entries must be declared in ``metrics.schema.json``
+(whose top level admits no other key); its sections and figures name one of :data:`SECTIONS`,
+a section of its own key at most once.
 
 Levels: ``quick`` (the test suite's: short runs, a 2 × 2 grid), ``default`` (``make report``:
 every experiment, thesis grids at 3° × 2 s (ball_yaw) and 3° × 5 s (IMD)), ``full`` (the
@@ -47,7 +53,13 @@ def headline_duration(level: str) -> float:
     return 30.0 if level == "quick" else 60.0
 
 
-@dataclass(frozen=True)
+def overrides_of(params: BallbotParams) -> dict:
+    """The robot's overrides of Table 3.3 ({} for the thesis's robot)."""
+    thesis = BallbotParams.thesis().to_dict()
+    return {k: v for k, v in params.to_dict().items() if thesis[k] != v}
+
+
+@dataclass(frozen=True, kw_only=True)
 class Context:
     """What every experiment is given.
 
@@ -69,7 +81,7 @@ class Context:
     twin_params: dict = field(default_factory=dict)
     cache: Path | None = None
     run_kw: dict = field(default_factory=dict)
-    _trajectories: dict = field(default_factory=dict, compare=False, repr=False)
+    _trajectories: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.level not in LEVELS:
@@ -78,12 +90,7 @@ class Context:
     @property
     def robot(self) -> dict:
         """The robot's overrides of Table 3.3 ({} for the thesis's robot)."""
-        thesis = BallbotParams.thesis().to_dict()
-        return {k: v for k, v in self.params.to_dict().items() if thesis[k] != v}
-
-    @property
-    def thesis_robot(self) -> bool:
-        return self.params == BallbotParams.thesis()
+        return overrides_of(self.params)
 
     def scenario(self, s: Scenario) -> Scenario:
         """``s`` for this context: the robot's parameters under the scenario's own overrides

@@ -112,6 +112,12 @@ class Gallery:
         self.made: list[tuple[str, str, str]] = []
 
     def add(self, name: str, caption: str, section: str, fig) -> None:
+        from .experiment import SECTIONS
+
+        if section not in SECTIONS:  # it would be written and never shown
+            raise ValueError(f"figure {name}: unknown report section {section!r}")
+        if any(name == made for made, _, _ in self.made):
+            raise ValueError(f"figure {name} drawn twice")
         fig.savefig(self.out_dir / name, dpi=100)
         plt.close(fig)
         self.made.append((name, caption, section))

@@ -1,6 +1,7 @@
-"""Stage 4, the closed loop: every scenario that ran on more than one engine or MuJoCo form is
+"""Stage 4, the closed loop: every case that ran on more than one engine or MuJoCo form is
 checked against its standalone run — Fig 4.3, the tracking runs, every sweep grid point, the
-steady-speed case, and the Fig 3.3 line.
+steady-speed case, the controllers' circles (each experiment calls :func:`pair_checks` on its
+own results; the Fig 3.3 line's check is experiments/fig3_3.py's, with :func:`tolerance`).
 
 A pair of steady runs is compared on four steady figures, each against a tolerance derived per
 form (:func:`tolerance`, which says why):
@@ -16,9 +17,10 @@ run is not steady gets the verdict "not steady", with the reason; it is then com
 trajectory instead: the largest tilt difference over the first ``HORIZON_S`` seconds, relative
 to A. A pair in which one run ended early (fell, diverged) fails.
 
-Every check carries ``details`` = {family, case, form, quantity, standalone, other, signed}
-(signed: the difference with its sign), from which the report draws its worst-point tables and
-heat maps.
+Every check carries a typed :class:`~.records.Subject` (family, form, quantity, the case and
+its coordinates), from which the report draws its pair table, worst points and heat maps, and
+``details`` = {standalone, other, signed} (signed: the difference with its sign);
+``metrics.json`` records the subject's family, case, form and quantity in ``details`` too.
 """
 
 from __future__ import annotations
@@ -167,8 +169,9 @@ class _Pair:
 
     def subject(self, quantity: str) -> Subject:
         s = self.b.scenario
-        return Subject(self.b.run.experiment, self.b.form, quantity, s.variant, s.controller,
-                       s.amplitude_deg, s.period, case=self.case, headline=self.headline)  # fmt: skip
+        return Subject(self.b.run.experiment, self.b.form, quantity, variant=s.variant,
+                       controller=s.controller, amplitude_deg=s.amplitude_deg, period=s.period,
+                       case=self.case, headline=self.headline)  # fmt: skip
 
 
 def _pair(p: _Pair, a_res: Result, b_res: Result) -> list[Check]:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import KW_ONLY, dataclass, field
 from typing import Any
 
 import numpy as np
@@ -22,17 +22,18 @@ from ballbot.model.analysis import SteadyMetrics, SteadyWindow
 from .scenarios import Scenario
 
 
-def form_of(s: Scenario) -> str:
-    """The engine-and-form label of a scenario: standalone, mujoco, mujoco-freebody,
-    mujoco-frictionloss, mujoco-damper (mjx likewise)."""
-    if s.engine == "standalone":
+def form_label(engine: str, mujoco_form: str = "tree", mujoco_imd: str | None = None) -> str:
+    """The engine-and-form label: standalone, mujoco, mujoco-freebody, mujoco-frictionloss,
+    mujoco-damper (mjx likewise); ``mujoco_imd`` None is the file's own IMD."""
+    if engine == "standalone":
         return "standalone"
-    label = s.engine
-    if s.mujoco_form == "freebody":
-        label += "-freebody"
-    if s.mujoco_imd:  # not the file's own
-        label += "-" + s.mujoco_imd
-    return label
+    return (engine + ("-freebody" if mujoco_form == "freebody" else "")
+            + (f"-{mujoco_imd}" if mujoco_imd else ""))  # fmt: skip
+
+
+def form_of(s: Scenario) -> str:
+    """The engine-and-form label of a scenario (:func:`form_label`)."""
+    return form_label(s.engine, s.mujoco_form, s.mujoco_imd)
 
 
 #: forms that are measured and shown, never checked: the soft IMD damper of the 0.3.0 files,
@@ -50,8 +51,10 @@ class Run:
 
     Attributes:
         scenario: what runs (its name is the cache's and the report's label).
-        experiment: the experiment that owns it (``fig4_3``, ``tracking``, ``sweep``, ``speed``,
-            ``startup``, ``controllers``): the ``family`` of its pair checks.
+        experiment: its family, the ``NAME`` of the experiment module that plans it (``fig4_3``,
+            ``tracking`` of gains.py, ``sweep`` of sweeps.py, ``speed`` and ``startup`` of
+            steady_speed.py, ``controllers``): the first segment of its name and of its pair
+            checks' ids, and their ``family``.
         case: the label of the case it belongs to when the case runs on several engines or
             MuJoCo forms (the scenario's name without its form), or None: a run of one form,
             never paired.
@@ -198,7 +201,8 @@ class Results(Mapping[str, Result]):
             and all(getattr(r.scenario, k) == v for k, v in fields.items())
         ]
 
-    def one(self, experiment: str, form: str | None = None, **fields: Any) -> Result | None:
+    def one(self, experiment: str | tuple[str, ...], form: str | None = None,
+            **fields: Any) -> Result | None:  # fmt: skip
         """The single result :meth:`where` selects, or None (a level or engine set without it)."""
         found = self.where(experiment, form, **fields)
         if len(found) > 1:
@@ -215,7 +219,8 @@ class Subject:
         family: ``instant`` (stage 2) or the experiment of a pair (``fig4_3``, ``sweep``, …).
         form: the engine-and-form label compared (:func:`form_of`).
         quantity: what is compared (a stage-2 key, a pair's quantity, ``push``…).
-        variant, controller, amplitude_deg, period_s: the case's coordinates, where it has them.
+        variant, controller, amplitude_deg, period: the case's coordinates, where it has them
+            (keyword-only; named as the Scenario's fields).
         case: a pair's case label (the scenario's name without its form).
         headline: a pair of the report's headline (Fig 4.3): listed among the checks too,
             under the ids stage 4 has always given it (``closed_loop_…``).
@@ -224,10 +229,11 @@ class Subject:
     family: str
     form: str
     quantity: str
+    _: KW_ONLY
     variant: str | None = None
     controller: str | None = None
     amplitude_deg: float | None = None
-    period_s: float | None = None
+    period: float | None = None
     case: str | None = None
     headline: bool = False
 
@@ -256,10 +262,6 @@ class Check:
     @property
     def not_steady(self) -> bool:
         return self.verdict == "not steady"
-
-    @property
-    def failed(self) -> bool:
-        return not self.passed
 
     @property
     def ratio(self) -> float:

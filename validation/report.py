@@ -18,7 +18,7 @@ import numpy as np
 from ballbot.model.analysis import STEADY_RADIUS_FIT, STEADY_SPEED_DRIFT, STEADY_YAW_DRIFT
 
 from .checks import D_MIN
-from .experiment import SECTIONS, Section, cell
+from .experiment import NOT_APPLICABLE, SECTIONS, Section, cell
 from .pairs import BALL_YAW_YAW_FLOOR, HORIZON_S, KAPPA_FREEBODY
 from .records import Check, Claim, Results
 
@@ -158,10 +158,10 @@ def summary(checks: list[Check], results: Results, claims: list[Claim]) -> dict:
     not_steady = [c.id for c in checks if c.not_steady]
     tally: dict[str, int] = {}
     for c in claims:
-        if c.verdict != "not applicable":  # another robot's report: counted apart
+        if c.verdict != NOT_APPLICABLE:  # another robot's report: counted apart
             tally[c.verdict] = tally.get(c.verdict, 0) + 1
     return {
-        "claims_not_applicable": sum(c.verdict == "not applicable" for c in claims),
+        "claims_not_applicable": sum(c.verdict == NOT_APPLICABLE for c in claims),
         "passed": not failed,
         "checks": len(checks),
         "checks_passed": len(checks) - len(failed) - len(not_steady),
@@ -186,9 +186,16 @@ def headline(s: dict) -> str:
     )
 
 
+#: the experiments' entries of metrics.json, in the order it has always had them; an entry
+#: of another experiment follows (metrics.schema.json must declare it)
+PARTS_ORDER = ("steady_speed", "fig3_3", "sweeps", "forms", "controllers")
+
+
 def metrics(r: Report) -> dict:
     """``metrics.json`` (``metrics.schema.json``): strict JSON (NaN and infinities as null)."""
-    parts = r.parts
+    parts = {"forms": {"rows": [], "tree_vs_freebody_after_10s": None},
+             "controllers": {"rows": []}, **r.parts}  # fmt: skip
+    ordered = [k for k in PARTS_ORDER if k in parts] + [k for k in parts if k not in PARTS_ORDER]
     return _jsonable(
         {
             "schema_version": SCHEMA_VERSION,
@@ -197,11 +204,7 @@ def metrics(r: Report) -> dict:
             "checks": [c.as_dict() for c in r.checks],
             "scenarios": scenario_rows(r.results),
             "claims": [c.as_dict() for c in r.claims],
-            "steady_speed": parts["steady_speed"],
-            "fig3_3": parts["fig3_3"],
-            "sweeps": parts["sweeps"],
-            "forms": parts.get("forms") or {"rows": [], "tree_vs_freebody_after_10s": None},
-            "controllers": parts.get("controllers") or {"rows": []},
+            **{k: parts[k] for k in ordered},
         }
     )
 
@@ -316,7 +319,11 @@ def sections(r: Report) -> list[Section]:
                                ["check", "verdict", "measured", "tolerance", "reason"],
                                attention))  # fmt: skip
     everything = generic + list(r.sections)
-    ordered = sorted(everything, key=lambda x: SECTIONS.index(x.key))  # stable
+    keys = [x.key for x in everything]
+    twice = sorted({k for k in keys if keys.count(k) > 1})
+    if twice:  # its anchor and its figures would be repeated
+        raise ValueError(f"report sections given twice: {', '.join(twice)}")
+    ordered = sorted(everything, key=lambda x: SECTIONS.index(x.key))
     out = []
     for x in ordered:
         header, rows = _drop_empty_columns(x.header, x.rows)
@@ -408,7 +415,7 @@ VERDICT_CLASS = {
     "NOT STEADY": "ns",
     "contradicted": "fail",
     "not reproducible": "ns",
-    "not applicable": "na",
+    NOT_APPLICABLE: "na",
 }
 
 

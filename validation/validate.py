@@ -20,8 +20,8 @@ from ballbot.model.simulation import versions
 from . import experiments as E
 from . import report
 from .checks import Twin, run_checks
-from .experiment import Context, Findings
-from .experiments import fig4_3, sweeps
+from .experiment import Context, Findings, overrides_of
+from .experiments import sweeps
 from .figures import Gallery, convergence
 from .linearization import stage6_linearization
 from .records import Results
@@ -29,7 +29,9 @@ from .scenarios import run_all
 from .staging import StagedOutput, check_outputs, exclusive
 
 #: what a report writes into its --out (staged, renamed into place at the end)
-OUTPUTS = ("figures", fig4_3.RECORDING, "metrics.json", "report.md", "report.html")
+#: (the experiments' recordings: their RECORDINGS)
+OUTPUTS = ("figures", *(name for e in E.EXPERIMENTS for name in getattr(e, "RECORDINGS", ())),
+           "metrics.json", "report.md", "report.html")  # fmt: skip
 
 
 def git_revision() -> str:
@@ -91,11 +93,12 @@ def _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler,
     cache = cache or (out / "cache")
     params = params or BallbotParams.thesis()
     run_kw = {"jobs": jobs, "quiet": quiet, "scheduler": scheduler, "pool": pool}
-    ctx = Context(level, engines, params, None, {}, cache, run_kw)
-    params_name = params_name or ("thesis" if not ctx.robot else "custom")
-    twin = replace(twin or Twin(), robot=ctx.robot)
-    ctx = replace(ctx, robot_name=params_name if ctx.robot else None,
-                  twin_params=dict(twin.params))  # fmt: skip
+    robot = overrides_of(params)
+    params_name = params_name or ("thesis" if not robot else "custom")
+    twin = replace(twin or Twin(), robot=robot)
+    ctx = Context(level=level, engines=engines, params=params,
+                  robot_name=params_name if robot else None, twin_params=dict(twin.params),
+                  cache=cache, run_kw=run_kw)  # fmt: skip
     # the staged checks (stages 1-3, 5, and 6: the linearization about upright rest, three ways)
     staged = run_checks(twin, quick=level == "quick") if "mujoco" in engines else []
     if "mujoco" in engines:
@@ -103,10 +106,10 @@ def _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler,
     runs = E.runs(ctx)
     entries = run_all([r.scenario for r in runs], cache, label=f"validate ({level})", **run_kw)
     results = Results.of(runs, entries)
-    found = [(e.NAME, e.evaluate(ctx, results, staged)) for e in E.EXPERIMENTS]
-    checks = staged + [c for _, f in found for c in f.checks]
+    found = [e.evaluate(ctx, results, staged) for e in E.EXPERIMENTS]
+    checks = staged + [c for f in found for c in f.checks]
     checks.sort(key=lambda c: c.stage)  # stable: each stage keeps its own order
-    parts = {k: v for _, f in found for k, v in f.metrics.items()}
+    parts = {k: v for f in found for k, v in f.metrics.items()}
     provenance = {
         "versions": {**versions(), "mujoco": mujoco.__version__, "rerun-sdk": rr.__version__},
         "git_revision": git_revision(),
@@ -134,13 +137,14 @@ def _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler,
     with StagedOutput(out) as stage:
         fig_dir = stage / "figures"
         fig_dir.mkdir()
-        figs = _figures(fig_dir, [f for _, f in found], staged)
-        for _, f in found:
+        figs = _figures(fig_dir, found, staged)
+        for f in found:
             for name, write in f.recordings.items():
+                assert name in OUTPUTS, f"{name}: a recording its experiment does not declare"
                 write(stage / name)
         provenance["wall_time_s"] = time.perf_counter() - t0
-        rep = report.Report(provenance, checks, results, [c for _, f in found for c in f.claims],
-                            parts, [x for _, f in found for x in f.sections])  # fmt: skip
+        rep = report.Report(provenance, checks, results, [c for f in found for c in f.claims],
+                            parts, [x for f in found for x in f.sections])  # fmt: skip
         m = rep.metrics()
         problems = report.validate_against_schema(m)
         if problems:  # a bug of ours, never the user's: fail loudly

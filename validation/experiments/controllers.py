@@ -25,8 +25,8 @@ the top of its range is reported as "at least". Bisection assumes that recovery 
 the push and the tilt.
 
 Cross-engine checks (stage 7): the two engines' thresholds and peak torques. The tracking runs
-are named like the harness's other pairs (``controllers/{variant}/{controller}/{form}``), so
-stage 4 checks their steady figures, the tracking error among them.
+are one case per variant and controller (``controllers/{variant}/{controller}``, a run per
+form), so stage 4 checks their steady figures, the tracking error among them.
 """
 
 from __future__ import annotations
@@ -86,9 +86,9 @@ def engines_forms(engines) -> tuple[str, ...]:
     return tuple(e for e in engines if e in ("standalone", "mujoco"))
 
 
-def _base(name: str, variant: str, controller: str, engine: str, twin_params, **kw) -> Scenario:
-    """A scenario of the comparison: the controller's default gains (the LQR has none), the
-    robot's torque limit, ``twin_params`` on the MuJoCo twin."""
+def _base(name: str, variant: str, controller: str, engine: str, **kw) -> Scenario:
+    """A scenario of the comparison: the controller's default gains (the LQR has none) and the
+    robot's torque limit (``params``: the robot's overrides of Table 3.3)."""
     gains = DEFAULT_GAINS.get(controller)
     return Scenario(
         name,
@@ -99,7 +99,7 @@ def _base(name: str, variant: str, controller: str, engine: str, twin_params, **
         kd=gains.kd if gains else 0.0,
         torque_limit=torque_limit(kw.get("params")),
         **kw,
-    ).for_twin(twin_params)
+    )
 
 
 def runs(ctx: Context) -> list[Run]:
@@ -110,10 +110,10 @@ def runs(ctx: Context) -> list[Run]:
         for controller in CONTROLLERS:
             case = f"{NAME}/{variant}/{controller}"
             for form, kw in paired_forms(variant, engines_forms(ctx.engines)):
-                s = _base(f"{case}/{form}", variant, controller, twin_params=ctx.twin_params,
+                s = _base(f"{case}/{form}", variant, controller,
                           amplitude_deg=TRACK_AMPLITUDE_DEG, duration=40.0, sample_rate=50.0,
                           params=dict(ctx.robot), **kw)  # fmt: skip
-                out.append(Run(s, NAME, case))
+                out.append(Run(ctx.scenario(s), NAME, case))
     return out
 
 
@@ -141,13 +141,12 @@ class Chain:
             self.variant,
             self.controller,
             self.engine,
-            twin_params,
             reference="upright",
             duration=RECOVERY_S,
             sample_rate=20.0,
             params=dict(params or {}),
             **kw,
-        )
+        ).for_twin(twin_params)
 
     def next_value(self, first: bool) -> float:
         return self.top if first else 0.5 * (self.lo + self.hi)
@@ -284,7 +283,7 @@ def _checks(row: dict, rounds: int, tops: dict | None = None) -> list[Check]:
                 f"in its last bracket) + {THRESHOLD_REL:.0%} of the threshold for the engines' "
                 "difference (contact softness)",
                 {"standalone": a["threshold"], "mujoco": b["threshold"], "unit": unit},
-                subject=Subject(NAME, "mujoco", q, v, ctrl),
+                subject=Subject(NAME, "mujoco", q, variant=v, controller=ctrl),
             )
         )
     a, b = sa["peak_torque_nm"], mj["peak_torque_nm"]
@@ -302,7 +301,7 @@ def _checks(row: dict, rounds: int, tops: dict | None = None) -> list[Check]:
             if recorded
             else "a run of the pair gave no torque record",
             {"standalone": a, "mujoco": b, "unit": "N m"} if recorded else None,
-            subject=Subject(NAME, "mujoco", "peak_torque", v, ctrl),
+            subject=Subject(NAME, "mujoco", "peak_torque", variant=v, controller=ctrl),
         )
     )
     return out

@@ -107,8 +107,8 @@ def line_check(line: dict) -> list[Check]:
             tol,
             why + "; no yaw, so no zero-order-hold lag; measured: max |θ_y − θ_y,standalone| / A "
             "over 8 s",
-            subject=Subject("fig3_3", "mujoco", "trajectory", "ball_yaw", "pd", AMPLITUDE_DEG,
-                            PERIOD_S, case="fig3_3"),
+            subject=Subject(NAME, "mujoco", "trajectory", variant="ball_yaw", controller="pd",
+                            amplitude_deg=AMPLITUDE_DEG, period=PERIOD_S, case=NAME),
         )
     ]
 
@@ -116,17 +116,17 @@ def line_check(line: dict) -> list[Check]:
 def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
     line = fig3_3(ctx.engines, twin_params=ctx.twin_params, params=ctx.params)
     d = line.get("standalone_max_difference_rad")
-    claim = ctx.claim(
+    claims = [] if d is None else [ctx.claim(  # the claim is the standalone model's
         "The 3D model on a straight line gives the planar model's attitude",
         "§3.4, Fig 3.3",
-        "confirmed" if d is not None and d < REDUCTION_TOL_RAD else "contradicted",
+        "confirmed" if d < REDUCTION_TOL_RAD else "contradicted",
         f"max |θ_3D − φ_2D| = {d:.2e} rad at rtol 1e-5 (PD 1000/50, 8° line); "
         "tests: ≤ 1e-8 at tight tolerance",
         thesis_specific=False,
-    )
+    )]  # fmt: skip
     return Findings(
         checks=line_check(line),
-        claims=[claim],
+        claims=claims,
         metrics={"fig3_3": {k: v for k, v in line.items() if k.endswith("_rad")}},
         figures=[lambda add: _figure(line, add)],
     )

@@ -30,6 +30,7 @@ CONSTRAINT_CLAIM = 1e-10
 KEPT_VARIANT = "ball_yaw"
 #: the report's Rerun recording of the headline run
 RECORDING = "fig4_3.rrd"
+RECORDINGS = (RECORDING,)
 
 
 def runs(ctx: Context) -> list[Run]:
@@ -73,20 +74,20 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
          if k != "quaternion_norm"),
         default=None,
     )  # fmt: skip
-    claim = ctx.claim(
+    claims = [] if joint is None else [ctx.claim(  # the claim is the standalone model's
         "Constraint errors never grew beyond 1e-10",
         "§3.3",
-        "contradicted" if joint is not None and joint > CONSTRAINT_CLAIM else "confirmed",
+        "contradicted" if joint > CONSTRAINT_CLAIM else "confirmed",
         f"max constraint residual {joint:.2e} in the Fig 4.3 run at the thesis's rtol 1e-5 (scipy's RMS "
         "error norm; MATLAB's max norm is up to √26 stricter); ≤ 1e-10 at rtol 1e-7 (tests)",
         thesis_specific=False,
-    )
+    )]  # fmt: skip
     trajectories = kept(ctx, results)
     # the recording: the engines' own runs only (not the free-body form's)
     headline = {e: t for e, t in trajectories.get(KEPT_VARIANT, {}).items() if e in ctx.engines}
     return Findings(
         checks=pair_checks(mine, headline=True),
-        claims=[claim],
+        claims=claims,
         figures=[lambda add: _figures(trajectories, add)],
         recordings={RECORDING: lambda path: _record(headline, path)} if headline else {},
     )

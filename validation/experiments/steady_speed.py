@@ -18,7 +18,15 @@ import math
 from ballbot.model import BallbotParams
 from ballbot.model.params import DEFAULT_DAMPING
 
-from ..experiment import AddFigure, Context, Findings, Section, cell, circle_duration
+from ..experiment import (
+    AddFigure,
+    Context,
+    Findings,
+    Section,
+    cell,
+    circle_duration,
+    overrides_of,
+)
 from ..figures import MARKER, legend_below, new_figure, style
 from ..pairs import pair_checks
 from ..records import Check, Claim, Result, Results, Run
@@ -120,7 +128,7 @@ def speed_sensitivity(params: BallbotParams | None = None, duration: float = 60.
     from ..scenarios import run_scenario
 
     p = params or BallbotParams.thesis()
-    robot = {k: v for k, v in p.to_dict().items() if BallbotParams.thesis().to_dict()[k] != v}
+    robot = overrides_of(p)
 
     def run(overrides):
         s = Scenario(
@@ -194,7 +202,7 @@ def claims(ctx: Context, results: Results, speed: dict) -> list[Claim]:
             f"{(v - THESIS_SIMULATED_MPS) / THESIS_SIMULATED_MPS:+.1%} against the thesis's 1.832; "
             "see the D_v table",
         ))  # fmt: skip
-    early, late = (results.one(STARTUP, t_setup=t) for t, _ in STARTUP_RUNS)
+    early, late = (results.one(STARTUP, "standalone", t_setup=t) for t, _ in STARTUP_RUNS)
     s5 = early.steady_figures if early else None
     s15 = late.steady_figures if late else None
     if s5 and s15:

@@ -130,11 +130,11 @@ def claims(ctx: Context, results: Results) -> list[Claim]:
         (r.max_speed_mps or 0.0 for r in results.where((NAME, gains.NAME))), default=0.0
     )
     out.append(ctx.claim(
-        "The example runs reach ball speeds up to 3.5 m/s",
+        f"The example runs reach ball speeds up to {THESIS_TOP_SPEED_MPS:g} m/s",
         "§4.3.3",
         "confirmed" if top >= TOP_SPEED_CONFIRMED_MPS else "not reproducible",
         f"highest ball speed over the tracking runs and sweeps: {top:.3g} m/s (the thesis does not say "
-        "which run reached 3.5 m/s)",
+        f"which run reached {THESIS_TOP_SPEED_MPS:g} m/s)",
     ))  # fmt: skip
     return out
 
@@ -151,8 +151,8 @@ def worst_rows(checks: list[Check]) -> list[list[str]]:
     rows = []
     for (variant, form, q), c in sorted(worst.items()):
         s = c.subject
-        assert s is not None and s.amplitude_deg is not None and s.period_s is not None
-        rows.append([variant, form, q.replace("_", " "), f"A{s.amplitude_deg:g}/T{s.period_s:g}",
+        assert s is not None and s.amplitude_deg is not None and s.period is not None
+        rows.append([variant, form, q.replace("_", " "), f"A{s.amplitude_deg:g}/T{s.period:g}",
                      f"{c.details['signed']:+.3g}", f"{c.tolerance:.3g}",
                      "PASS" if c.passed else "**FAIL**"])  # fmt: skip
     return rows
@@ -290,7 +290,7 @@ def _difference_maps(checks: list[Check], add: AddFigure) -> None:
     for c in _differences(checks):
         s = c.subject
         assert s is not None and s.variant is not None
-        point = (float(s.amplitude_deg or 0.0), float(s.period_s or 0.0))
+        point = (float(s.amplitude_deg or 0.0), float(s.period or 0.0))
         cells_of.setdefault((s.variant, s.form), {}).setdefault(point, {})[s.quantity] = (
             c.details["signed"], c.tolerance)  # fmt: skip
     for (variant, form), cells in cells_of.items():
