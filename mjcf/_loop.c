@@ -12,7 +12,7 @@
 #endif
 #include "../model/_core.h"
 
-#define LOOP_ABI 1 /* bumped with any change of the map or loop spec (mjcf/plant.py checks it) */
+#define LOOP_ABI 2 /* bumped with any change of the map or loop spec (mjcf/plant.py checks it) */
 
 /* ---------------------------------------------------------------------------------------- */
 /* MuJoCo state map (mjcf/mapping.py) and the MuJoCo closed loop (mjcf/plant.py)            */

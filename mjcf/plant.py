@@ -59,7 +59,7 @@ except ImportError:  # pragma: no cover - a source tree without the built extens
     _loop = None  # type: ignore[assignment]
     _LOOP_BUILT = False
 
-LOOP_ABI = 1
+LOOP_ABI = 2
 MJ_SPEC_SIZE = MAP_SIZE + fast.CTRL_SIZE + fast.REF_SIZE + 2
 #: why the built loop cannot be used (fast.build_problem: another tree's, or built from other
 #: sources than these), or None

@@ -8,7 +8,7 @@
  * round-off; and the Python entry points of the model. */
 #include "_core.h"
 
-#define CORE_ABI 6 /* bumped with any change of a spec layout (fast.py checks it) */
+#define CORE_ABI 7 /* bumped with any change of a spec layout (fast.py checks it) */
 
 /* ---------------------------------------------------------------------------------------- */
 /* the standalone closed loop (simulation.py, scipy's RK45)                                  */

@@ -863,7 +863,7 @@ static const char *gen_controller_check(const double *p) {
     return NULL;
 }
 
-static const char *const GEN_CTRL_LAYOUTS[] = {"PDController(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1)#38309b56391594eb", "ID25Controller(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1,feedforward:1,thesis_damping:1,D_v:1,m_b:1,m_r:1,l:1,r:1,g:1,I_r:1,I_b:3)#4d7584d291201548", "ID3DController(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1,feedforward:1,model:12)#b6aa991919ec1144", "LinearFeedback(actuated_yaw:1,K:30,N:18,station:2)#f191fad3534333bd"};
+static const char *const GEN_CTRL_LAYOUTS[] = {"PDController(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1)#38309b56391594eb", "ID25Controller(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1,feedforward:1,thesis_damping:1,D_v:1,m_b:1,m_r:1,l:1,r:1,g:1,I_r:1,I_b:3)#4d7584d291201548", "ID3DController(kp:1,kd:1,kp_yaw:1,kd_yaw:1,actuated_yaw:1,swing:1,feedforward:1,model:21)#b6aa991919ec1144", "LinearFeedback(actuated_yaw:1,K:30,N:18,station:2)#f191fad3534333bd"};
 
 static const char *gen_reference_check(const double *p) {
     const char *e = NULL;

@@ -18,7 +18,13 @@ typedef struct {
 } Sol;
 
 /* SpatialModel.kinematics (model/equations.py) */
-static void kinematics(const Model *m, const double *x, Kin *k) { gen_kinematics(m, x, k); }
+static void kinematics(const Model *m, const double *x, Kin *k) {
+    gen_kinematics(m, x, k);
+    if (m->drive)
+        gen_drive_kinematics(m, x, k);
+    else
+        memset(k->Jdw, 0, sizeof k->Jdw);
+}
 
 /* Solve the model at kinematics k (model/equations.py's rows, reduced by tools/codegen.py).
  * Forward dynamics when target == NULL (input tau_b in B, z ignored for the IMD); inverse
@@ -37,11 +43,21 @@ static int model_solve(const Model *m, const Kin *k, const double *tau_b, const 
         tau3[1] = tau_b[1];
         tau3[2] = m->imd ? 0.0 : tau_b[2];
     }
-    if (m->imd)
+    /* with a drive, the solves with its inertia; without one, the thesis's own */
+    if (m->imd && m->drive)
+        rc = inverse ? gen_solve_imd_inverse_drive(m, k, target, U)
+                     : gen_solve_imd_drive(m, k, tau3, U);
+    else if (m->imd)
         rc = inverse ? gen_solve_imd_inverse(m, k, target, U) : gen_solve_imd(m, k, tau3, U);
+    else if (m->ball_yaw && m->drive)
+        rc = inverse ? gen_solve_ball_yaw_inverse_drive(m, k, target, U)
+                     : gen_solve_ball_yaw_drive(m, k, tau3, U);
     else if (m->ball_yaw)
         rc = inverse ? gen_solve_ball_yaw_inverse(m, k, target, U)
                      : gen_solve_ball_yaw(m, k, tau3, U);
+    else if (m->drive)
+        rc = inverse ? gen_solve_free_inverse_drive(m, k, target, U)
+                     : gen_solve_free_drive(m, k, tau3, U);
     else
         rc = inverse ? gen_solve_free_inverse(m, k, target, U) : gen_solve_free(m, k, tau3, U);
     if (rc != 0) return -1;
@@ -162,7 +178,7 @@ static int consistent_state(const Model *m, const double *q_b_in, const double *
 
 /* SpatialModel.energy (model/equations.py) */
 static double model_energy(const Model *m, const double *x, const Kin *k) {
-    return gen_energy(m, x, k);
+    return m->drive ? gen_energy_drive(m, x, k) : gen_energy(m, x, k);
 }
 
 /* SpatialModel.residuals, in RESIDUAL_NAMES order (model/equations.py) */

@@ -16,7 +16,8 @@ A new model term is a line here; a new parameter is an entry of :data:`MODEL_SPE
 ``Sol`` and its unpacking of U, and ``KEPT`` in tools/codegen.py where it stays in the reduced
 system). The algebra offers: ``+ − * /`` and ``@`` on vectors and matrices, ``v[i]``,
 ``a.vec(...)``, ``a.part(x, slice)`` (model/state.py's slices of the state), ``a.column(A, j)``,
-``a.diag(...)``, ``a.transpose``, ``a.cross``, ``a.dot``, ``a.norm``, ``a.normalize``,
+``a.diag(...)``, ``a.matrix3(...)`` (nine entries, row-major), ``a.transpose``, ``a.cross``,
+``a.dot``, ``a.norm``, ``a.normalize``,
 ``a.rotation``.
 """
 
@@ -64,23 +65,30 @@ ELIMINATION = (
 #: ``Model`` that unpacks it and MODEL_SIZE are generated from this list): name and size; the
 #: flags (``ball_yaw``, ``imd``) select the structure, the rest are the parameters the rows read
 MODEL_SPEC = (("m_b", 1), ("m_r", 1), ("l", 1), ("r", 1), ("g", 1), ("I_b", 3), ("I_r", 1),
-              ("damping", 1), ("ball_yaw", 1), ("imd", 1))  # fmt: skip
+              ("damping", 1), ("ball_yaw", 1), ("imd", 1), ("J_d", 9))  # fmt: skip
 FLAGS = ("ball_yaw", "imd")
+#: no drive: the thesis's ideal torque (J_d = 0)
+NO_DRIVE = (0.0,) * 9
 
 
-def parameters(params: Any, damping: float) -> dict[str, Any]:
-    """The parameters the rows read, by name, of a BallbotParams and the damping coefficient
-    in effect (0 for the unconstrained variant)."""
+def parameters(params: Any, damping: float, drive_inertia: Any = None) -> dict[str, Any]:
+    """The parameters the rows read, by name, of a BallbotParams, the damping coefficient in
+    effect (0 for the unconstrained variant) and the drive's inertia J_d (3 × 3 in B,
+    model/drive.py's (D.3); None: no drive, the thesis's ideal torque)."""
+    J_d = NO_DRIVE if drive_inertia is None else tuple(
+        float(v) for v in np.asarray(drive_inertia, dtype=float).reshape(9))  # fmt: skip
     return {
         "m_b": params.m_b, "m_r": params.m_r, "l": params.l, "r": params.r, "g": params.g,
         "I_b": tuple(float(i) for i in params.I_b), "I_r": params.I_r, "damping": float(damping),
+        "J_d": J_d,
     }  # fmt: skip
 
 
-def model_spec(params: Any, damping: float, structure: str) -> list[float]:
+def model_spec(params: Any, damping: float, structure: str,
+               drive_inertia: Any = None) -> list[float]:  # fmt: skip
     """The model spec of :data:`MODEL_SPEC`, flat."""
     values = {
-        **parameters(params, damping),
+        **parameters(params, damping, drive_inertia),
         "ball_yaw": float(structure in ("ball_yaw", "imd")),
         "imd": float(structure == "imd"),
     }
@@ -155,7 +163,22 @@ def kinematics(a: Any, p: Any, x: Any) -> dict[str, Any]:
         "I_bw": inertia_world(a, p, R_b),
         "L_b": L_b,
         "L_r": L_r,
+        "J_dw": R_b @ a.matrix3(*p["J_d"]) @ a.transpose(R_b),  # the drive's J_d in W
     }
+
+
+def drive_torque(a: Any, k: Any, wd_b: Any, wd_r: Any) -> Any:
+    """The drive's inertial torque (model/drive.py, docs/design.md §3.1): with H = J_d,W ω_rel
+    the wheels' spin momentum (ω_rel = ω_r − ω_b, J_d,W = R_b J_d R_bᵀ), Euler–Lagrange on
+    T_w = ½ ω_relᵀ J_d,W ω_rel gives d/dt(L_b − H) = τ − ω_r × H for the body and
+    d/dt(L_r + H) = τ + ω_r × H for the ball, so the body's row gains −D and the ball's +D,
+
+        D = Ḣ − ω_r × H = J_d,W (ω̇_r − ω̇_b − ω_b × ω_rel) − ω_rel × H.
+
+    Zero when J_d is (no drive: the thesis's rows)."""
+    J, w_b = k["J_dw"], k["w_b"]
+    w_rel = k["w_r"] - w_b
+    return J @ (wd_r - wd_b - a.cross(w_b, w_rel)) - a.cross(w_rel, J @ w_rel)
 
 
 def ball_rate(a: Any, r: Any, v_r: Any) -> Any:
@@ -226,13 +249,14 @@ def rows(
     Pd_b, Ld_b, wd_b = u["Pdot_b"], u["Ldot_b"], u["wdot_b"]
     Pd_r, Ld_r, wd_r = u["Pdot_r"], u["Ldot_r"], u["wdot_r"]
     F_b, F_r = u["F_b"], u["F_r"]
+    drive = drive_torque(a, k, wd_b, wd_r)  # the wheels' inertia (docs/design.md §3.1)
     eq = {
         "newton_b": Pd_b - F_b - m_b * g_w,  # (3.15)
         "newton_r": Pd_r - F_r + F_b - m_r * g_w,  # (3.16)
-        "euler_b": Ld_b + a.cross(d_b, F_b) - z_b * tau_bz - tau_w,  # (3.17), (3.50)
+        "euler_b": Ld_b + a.cross(d_b, F_b) - z_b * tau_bz - tau_w - drive,  # (3.17), (3.50)
         # (3.39), (3.42), (3.49); D acts on the ball's horizontal rate (erratum E3)
         "euler_r": Ld_r - a.cross(r_w, F_r) - e_z * tau_rz + z_b * tau_bz + tau_w
-        + D * a.vec(w_r[0], w_r[1], 0),
+        + D * a.vec(w_r[0], w_r[1], 0) + drive,
         "omega_b": k["I_bw"] @ wd_b - Ld_b + a.cross(w_b, L_b),  # (3.19)
         "omega_r": I_r * wd_r - Ld_r + a.cross(w_r, L_r),  # (3.20), isotropic ball
         "joint": Pd_b / m_b - Pd_r / m_r + a.cross(d_b, wd_b)
@@ -250,12 +274,15 @@ def rows(
 
 
 def kinetic_energy(a: Any, p: Any, k: Any) -> Any:
-    """½ (m_b |v_b|² + ω_b · L_b + m_r |v_r|² + ω_r · L_r) (J)."""
+    """½ (m_b |v_b|² + ω_b · L_b + m_r |v_r|² + ω_r · L_r + ω_rel · J_d,W ω_rel) (J), the last
+    the drive's wheels (zero without a drive)."""
+    w_rel = k["w_r"] - k["w_b"]
     return (
         p["m_b"] * a.dot(k["v_b"], k["v_b"])
         + a.dot(k["w_b"], k["L_b"])
         + p["m_r"] * a.dot(k["v_r"], k["v_r"])
         + a.dot(k["w_r"], k["L_r"])
+        + a.dot(w_rel, k["J_dw"] @ w_rel)
     ) / 2
 
 
@@ -401,6 +428,10 @@ class _Numeric:
     @staticmethod
     def diag(*items: float) -> np.ndarray:
         return np.diag(np.array(items, dtype=float))
+
+    @staticmethod
+    def matrix3(*items: float) -> np.ndarray:
+        return np.array(items, dtype=float).reshape(3, 3)
 
     @staticmethod
     def transpose(A: np.ndarray) -> np.ndarray:

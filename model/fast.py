@@ -52,6 +52,7 @@ class PackedModel(Protocol):
     params: BallbotParams
     damping: float
     structure: str
+    drive_inertia: np.ndarray
 
 
 class PackedOptions(Protocol):
@@ -87,7 +88,7 @@ ENV_VAR = "BALLBOT_IMPLEMENTATION"
 # Layout constants (must match _core.c; checked on import). The controllers' and references'
 # spec sizes are the generated core's (model/_laws.h, from model/laws.py's registry, which this
 # module does not import: see controller_spec).
-CORE_ABI = 6
+CORE_ABI = 7
 MODEL_SIZE = sum(size for _, size in equations.MODEL_SPEC)  # 12: model/equations.py's list
 CTRL_HEAD = laws.CONTROLLER_HEAD  # kind, torque limit (0: none), then the law's parameters
 REF_HEAD = laws.REFERENCE_HEAD  # kind, then the reference's parameters
@@ -181,7 +182,8 @@ def forced(implementation: str) -> Iterator[None]:
 def model_spec(model: PackedModel) -> np.ndarray:
     """Spec of a :class:`~ballbot.model.spatial.SpatialModel`."""
     return np.array(
-        equations.model_spec(model.params, model.damping, model.structure), dtype=float
+        equations.model_spec(model.params, model.damping, model.structure, model.drive_inertia),
+        dtype=float,
     )
 
 

@@ -132,7 +132,7 @@ def pack(cls: type, values: Mapping[str, Any]) -> list[float]:
     for p in cls.SPEC:  # type: ignore[attr-defined]
         v = values[p.name]
         if isinstance(p, ModelParam):
-            flat += equations.model_spec(v.params, v.damping, v.structure)
+            flat += equations.model_spec(v.params, v.damping, v.structure, v.drive_inertia)
         else:
             a = np.asarray(v, dtype=float).reshape(-1)
             if a.size != p.size:

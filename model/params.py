@@ -48,6 +48,8 @@ MAX_FILE_BYTES = 1_000_000
 
 #: the table of a parameter file that holds where its values come from (not parameters)
 PROVENANCE_KEY = "provenance"
+#: the table of a parameter file that describes its drive (model/drive.py; not parameters)
+DRIVE_KEY = "drive"
 
 _REPR = reprlib.Repr()
 _REPR.maxlist = _REPR.maxtuple = 6
@@ -277,15 +279,15 @@ def _parse_toml(text: str, source: str) -> dict[str, Any]:
 
 
 def _without_provenance(data: dict[str, Any], source: str) -> dict[str, Any]:
-    """``data`` without its ``[provenance]`` table (which must be a table if present)."""
-    if PROVENANCE_KEY not in data:
-        return data
-    if not isinstance(data[PROVENANCE_KEY], Mapping):
-        raise ParameterError(
-            f"{source}: {PROVENANCE_KEY} must be a table ([{PROVENANCE_KEY}]) of notes on where "
-            f"the values come from, got {_short(data[PROVENANCE_KEY])}"
-        )
-    return {k: v for k, v in data.items() if k != PROVENANCE_KEY}
+    """``data`` without its ``[provenance]`` and ``[drive]`` tables (each must be a table if
+    present): what is left are the parameters."""
+    for key, what in ((PROVENANCE_KEY, "notes on where the values come from"),
+                      (DRIVE_KEY, "the drive's geometry (model/drive.py)")):  # fmt: skip
+        if key in data and not isinstance(data[key], Mapping):
+            raise ParameterError(
+                f"{source}: {key} must be a table ([{key}]) of {what}, got {_short(data[key])}"
+            )
+    return {k: v for k, v in data.items() if k not in (PROVENANCE_KEY, DRIVE_KEY)}
 
 
 def _robots_folder() -> Traversable:
@@ -317,6 +319,22 @@ def provenance(name: str) -> dict[str, Any]:
     names) with a reason for each in ``reasons``."""
     data = _parse_toml(_robot_text(name), f"parameter set {name}")
     return dict(data.get(PROVENANCE_KEY, {}))
+
+
+def drive_table(spec: str | Path | None) -> tuple[dict[str, Any] | None, str]:
+    """The ``[drive]`` table of what ``--params SPEC`` names (a file, or a shipped set; None:
+    the thesis's set), or None when it records no drive; and the source's label."""
+    if spec is None:
+        spec = "thesis"
+    path = Path(spec)
+    if path.exists() or path.is_symlink():
+        BallbotParams.from_toml(path)  # the same checks of the file as its parameters get
+        data, label = _parse_toml(path.read_text(encoding="utf-8").removeprefix("\ufeff"),
+                                  str(path)), str(path)  # fmt: skip
+    else:
+        data, label = _parse_toml(_robot_text(str(spec)), f"parameter set {spec}"), str(spec)
+    table = data.get(DRIVE_KEY)
+    return (dict(table) if isinstance(table, Mapping) else None), label
 
 
 def resolve_params(spec: str | Path) -> tuple[BallbotParams, str]:

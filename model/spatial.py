@@ -49,6 +49,7 @@ from . import equations as EQ
 from . import fast, linear
 from . import quaternion as quat
 from . import state as S
+from .drive import Drive
 from .params import BallbotParams
 
 if TYPE_CHECKING:
@@ -131,6 +132,7 @@ class Kinematics:
     I_bw: np.ndarray  # body inertia about its COM in W
     L_b: np.ndarray
     L_r: np.ndarray
+    J_dw: np.ndarray  # the drive's inertia J_d in W (zero without a drive; model/drive.py)
 
 
 @dataclass(frozen=True)
@@ -183,13 +185,21 @@ class SpatialModel:
     """
 
     def __init__(
-        self, params: BallbotParams, variant: str = "ball_yaw", implementation: str = "auto"
+        self,
+        params: BallbotParams,
+        variant: str = "ball_yaw",
+        implementation: str = "auto",
+        drive: Drive | None = None,
     ) -> None:
         if variant not in VARIANTS:
             raise ValueError(f"unknown variant {variant!r}; choose one of {', '.join(VARIANTS)}")
         if not isinstance(params, BallbotParams):
             raise TypeError("params must be a BallbotParams")
+        if drive is not None and not isinstance(drive, Drive):
+            raise TypeError("drive must be a model.drive.Drive")
         self.params = params
+        #: the drive between body and ball (model/drive.py), or None: the thesis's ideal torque
+        self.drive = drive
         self.variant = variant
         self.has_damping = variant != "unconstrained"
         self.has_ball_yaw = variant in ("ball_yaw", "imd")
@@ -200,14 +210,19 @@ class SpatialModel:
         p = params
         #: the structure of M U = N (model/equations.py) and the parameters its rows read
         self.structure = EQ.STRUCTURE_OF[variant]
-        self._p = EQ.parameters(p, self.damping)
+        if drive is not None:
+            drive.check(p.r, self.n_inputs)  # it can produce the torques this variant actuates
+        #: the drive's inertia J_d in B (model/drive.py's (D.3)); zero without a drive
+        self.drive_inertia = np.zeros((3, 3)) if drive is None else drive.inertia(p.r)
+        self._p = EQ.parameters(p, self.damping, self.drive_inertia)
         self.implementation = implementation
         #: whether the compiled fast path evaluates this model
         self.compiled = fast.resolve(implementation)
         self.spec = fast.model_spec(self)
 
     def __repr__(self) -> str:
-        return f"SpatialModel(variant={self.variant!r}, params={self.params!r})"
+        drive = "" if self.drive is None else f", drive={self.drive.kind!r}"
+        return f"SpatialModel(variant={self.variant!r}, params={self.params!r}{drive})"
 
     # -- assembly --------------------------------------------------------------------------------
 

@@ -64,9 +64,14 @@ KIN_FIELDS = {  # model/equations.py's name -> (the field of Kin, its size)
     "I_bw": ("Iw", 9),
     "L_b": ("L_b", 3),
     "L_r": ("L_r", 3),
+    "J_dw": ("Jdw", 9),
 }
 #: the unknowns kept in the reduced system; the others are eliminated
 KEPT = ("wdot_b", "wdot_r", "tau_rz", "tau_bz", "tau_b")
+#: the kinematics the drive adds (model/drive.py): computed, and solved with, only when the
+#: model has a drive; without one the solves are the thesis's own (the drive's terms dropped
+#: symbolically, so the arithmetic is the same as before the drive existed)
+DRIVE_KIN = ("J_dw",)
 
 
 class Symbolic:
@@ -87,6 +92,10 @@ class Symbolic:
     @staticmethod
     def diag(*items):
         return sp.diag(*items)
+
+    @staticmethod
+    def matrix3(*items):
+        return sp.Matrix(3, 3, items)
 
     @staticmethod
     def transpose(A):
@@ -150,8 +159,17 @@ def _flat(value) -> list:
     return list(value) if isinstance(value, sp.MatrixBase) else [sp.sympify(value)]
 
 
-def derive(structure: str, inverse: bool):
-    """(A, b, kept symbols, U's expressions in them) of one structure's reduced system."""
+def _without_drive(rows: dict) -> dict:
+    """The rows with the drive's kinematics set to zero (a model without a drive)."""
+    k = _kin_symbols()
+    zero = {c: 0 for name in DRIVE_KIN for c in k[name]}
+    return {n: (v.subs(zero) if isinstance(v, sp.MatrixBase) else sp.sympify(v).subs(zero))
+            for n, v in rows.items()}  # fmt: skip
+
+
+def derive(structure: str, inverse: bool, drive: bool = True):
+    """(A, b, kept symbols, U's expressions in them) of one structure's reduced system, with the
+    drive's terms (``drive``) or without them."""
     layout = EQ.unknowns(structure, inverse)
     u, order = {}, []
     for name, size in layout:
@@ -161,6 +179,8 @@ def derive(structure: str, inverse: bool):
     given = [sp.Symbol(f"in[{i}]") for i in range(3)]
     k = _kin_symbols()
     named = EQ.rows(A, PARAMS, k, u, structure, inverse, given)
+    if not drive:
+        named = _without_drive(named)
     state = {s for m in k.values() for s in m} | set(given)
     back: dict[sp.Symbol, sp.Expr] = {}
     for row_name, unknown in EQ.ELIMINATION:  # each row solved for its unknown, in order
@@ -195,11 +215,12 @@ def _assignments(exprs, prefix):
     return [f"    const double {s} = {_c(e)};" for s, e in repl], reduced
 
 
-def solve_function(structure: str, inverse: bool) -> str:
-    Am, bm, kept, U = derive(structure, inverse)
+def solve_function(structure: str, inverse: bool, drive: bool = False) -> str:
+    Am, bm, kept, U = derive(structure, inverse, drive)
     n = len(kept)
-    name = f"gen_solve_{structure}{'_inverse' if inverse else ''}"
+    name = f"gen_solve_{structure}{'_inverse' if inverse else ''}{'_drive' if drive else ''}"
     what = "inverse dynamics: the targets of L̇_b" if inverse else "forward: τ_b in B"
+    what += ", with the drive's inertia" if drive else ""
     lines = [
         f"/* {structure}, {what}; U in model/equations.py's layout ({len(U)} entries) */",
         f"static int {name}(const Model *m, const Kin *k, const double *in, double *U) {{",
@@ -218,19 +239,25 @@ def solve_function(structure: str, inverse: bool) -> str:
     return "\n".join(lines)
 
 
-def kinematics_function() -> str:
+def kinematics_function(drive: bool = False) -> str:
+    """The kinematics of a state x without the drive's (``drive``: only the drive's, from the
+    rest of them: the Model has a drive)."""
     x = _state_symbols()
     kin = EQ.kinematics(A, PARAMS, x)
     exprs, targets = [], []
     for name, (field, size) in KIN_FIELDS.items():
+        if (name in DRIVE_KIN) != drive:
+            continue
         value = kin[name]
         cells = [value[i, j] for i in range(3) for j in range(3)] if size == 9 else list(value)
         exprs += cells
         targets += [f"k->{field}[{i}]" for i in range(size)]
     decl, reduced = _assignments(exprs, "t")
+    name, what = (("gen_drive_kinematics", "the drive's kinematics") if drive else
+                  ("gen_kinematics", "kinematics, but the drive's,"))  # fmt: skip
     lines = [
-        "/* model/equations.py's kinematics of a state x (26) */",
-        "static void gen_kinematics(const Model *m, const double *x, Kin *k) {",
+        f"/* model/equations.py's {what} of a state x (26) */",
+        f"static void {name}(const Model *m, const double *x, Kin *k) {{",
         *decl,
         *[f"    {t} = {_c(e)};" for t, e in zip(targets, reduced, strict=True)],
         "}",
@@ -238,12 +265,16 @@ def kinematics_function() -> str:
     return "\n".join(lines)
 
 
-def energy_function() -> str:
+def energy_function(drive: bool = False) -> str:
     x = _state_symbols()
-    decl, (value,) = _assignments([EQ.energy(A, PARAMS, _kin_symbols(), x)], "e")
+    energy = {"E": EQ.energy(A, PARAMS, _kin_symbols(), x)}
+    (value,) = (energy if drive else _without_drive(energy)).values()
+    decl, (value,) = _assignments([value], "e")
+    name = "gen_energy_drive" if drive else "gen_energy"
     return "\n".join([
-        "/* model/equations.py's energy of a state x at its kinematics k (J) */",
-        "static double gen_energy(const Model *m, const double *x, const Kin *k) {",
+        "/* model/equations.py's energy of a state x at its kinematics k (J)"
+        + (", the drive's wheels included */" if drive else " */"),
+        f"static double {name}(const Model *m, const double *x, const Kin *k) {{",
         *decl,
         f"    return {_c(value)};",
         "}",
@@ -414,12 +445,15 @@ def model_struct() -> str:
         "",
         "typedef struct {",
         f"    double {', '.join(fields)};",
-        f"    int {', '.join(EQ.FLAGS)}, n_in; /* n_in: the actuated torques (2 for the IMD) */",
+        f"    int {', '.join(EQ.FLAGS)}, n_in, drive; /* n_in: the actuated torques (2 for the "
+        "IMD); drive: J_d is not zero */",
         "} Model;",
         "",
         "static void model_parse(const double *p, Model *m) {",
         *parse,
         "    m->n_in = m->imd ? 2 : 3;",
+        "    m->drive = 0; /* a drive: any J_d entry not zero (model/drive.py) */",
+        "    for (int i = 0; i < 9; i++) m->drive |= m->J_d[i] != 0.0;",
         "}",
     ])  # fmt: skip
 
@@ -434,13 +468,16 @@ KIN = "\n".join([
 
 
 def generate() -> str:
-    parts = [HEAD, layout_defines(), model_struct(), KIN, kinematics_function(), energy_function(),
-             momenta_function(), positions_function(), velocities_function()]  # fmt: skip
+    parts = [HEAD, layout_defines(), model_struct(), KIN, kinematics_function(),
+             kinematics_function(drive=True), energy_function(), energy_function(drive=True),
+             momenta_function(),
+             positions_function(), velocities_function()]  # fmt: skip
     for structure in EQ.STRUCTURES:
         parts.append(residuals_function(structure))
         parts.append(projection_function(structure))
         for inverse in (False, True):
-            parts.append(solve_function(structure, inverse))
+            for drive in (False, True):
+                parts.append(solve_function(structure, inverse, drive))
     parts.append("#endif /* BALLBOT_GENERATED_H */")
     return "\n\n".join(parts) + "\n"
 

@@ -80,6 +80,7 @@ T_LQR = "tests/test_lqr.py"
 
 ENERGY = f"{T_SPATIAL}::test_energy_is_conserved_without_input_or_damping"
 POWER = f"{T_SPATIAL}::test_power_balance"
+DRIVE_POWER = "tests/test_drive.py::test_the_power_balance_holds_with_the_drive"
 CONSTRAINTS = f"{T_SPATIAL}::test_solved_accelerations_keep_velocity_constraints"
 NEWTON = f"{T_SPATIAL}::test_newton_on_the_whole_robot"
 PROJECTION = f"{T_SPATIAL}::test_consistent_state_and_projection"
@@ -146,21 +147,25 @@ CATALOGUE: list[Mutant] = [
        "- Ld_b + a.cross(w_b, L_b)", "- Ld_b - a.cross(w_b, L_b)",
        "the body's gyroscopic term ω × L with the wrong sign", [ENERGY, POWER], fast=True),
     _m("damping-on-ball-yaw", "model", "model/equations.py",
-       "+ D * a.vec(w_r[0], w_r[1], 0),", "+ D * a.vec(w_r[0], w_r[1], w_r[2]),",
+       "+ D * a.vec(w_r[0], w_r[1], 0) + drive,", "+ D * a.vec(w_r[0], w_r[1], w_r[2]) + drive,",
        "viscous damping also on the ball's yaw rate (the thesis damps rolling only)",
        [POWER], fast=True),
     _m("damping-on-body-rate", "model", "model/equations.py",
-       "+ D * a.vec(w_r[0], w_r[1], 0),", "+ D * a.vec(w_b[0], w_b[1], 0),",
+       "+ D * a.vec(w_r[0], w_r[1], 0) + drive,", "+ D * a.vec(w_b[0], w_b[1], 0) + drive,",
        "damping on the wrong velocity: the body's rate instead of the ball's", [POWER]),
     _m("damping-in-body-frame", "model", "model/equations.py",
-       "+ D * a.vec(w_r[0], w_r[1], 0),",
-       "+ D * (R_b @ (a.diag(1, 1, 0) @ (a.transpose(R_b) @ w_r))),",
+       "+ D * a.vec(w_r[0], w_r[1], 0) + drive,",
+       "+ D * (R_b @ (a.diag(1, 1, 0) @ (a.transpose(R_b) @ w_r))) + drive,",
        "the damper D_v diag(1, 1, 0) taken in the body's frame (R_b D R_bᵀ ω_r), not the world's",
        [DAMPER, POWER]),
     _m("damping-turned-with-body", "model", "model/equations.py",
-       "+ D * a.vec(w_r[0], w_r[1], 0),", "+ D * (R_b @ a.vec(w_r[0], w_r[1], 0)),",
+       "+ D * a.vec(w_r[0], w_r[1], 0) + drive,", "+ D * (R_b @ a.vec(w_r[0], w_r[1], 0)) + drive,",
        "the damper's torque turned with the body (R_b D ω_r), as an input torque in B would be",
        [DAMPER, POWER]),
+    _m("drive-torque-sign-on-body", "model", "model/equations.py",
+       "- tau_w - drive,", "- tau_w + drive,",
+       "the drive's inertial torque with the ball's sign on the body (an unbalanced momentum "
+       "exchange between body, ball and wheels)", [DRIVE_POWER]),
     _m("ball-inertia-off", "model", "model/equations.py",
        '"omega_r": I_r * wd_r', '"omega_r": 1.02 * I_r * wd_r',
        "the ball's moment of inertia 2 % off in Euler's equation only", [ENERGY, NEWTON],

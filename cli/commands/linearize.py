@@ -9,6 +9,7 @@ import argparse
 import numpy as np
 
 from ballbot.model import ParameterError, SpatialModel
+from ballbot.model.drive import KINDS, resolve_drive
 from ballbot.model.fileio import atomic_target, strict_json
 from ballbot.model.linear import LINEARIZED_VARIANTS
 from ballbot.validation.staging import claim_file
@@ -40,6 +41,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     add_param_flags(p)
     p.add_argument(
+        "--drive",
+        choices=("ideal", *KINDS),
+        default="ideal",
+        help="the drive between body and ball: ideal, the thesis's torque (default), or the "
+        "parameter set's omni or imd-rollers drive (its [drive] table; kugle has an omniwheel "
+        "one), whose wheels' inertia enters the model (docs/design.md §3.1)",
+    )
+    p.add_argument(
         "--json",
         type=output_path,
         default=None,
@@ -61,10 +70,21 @@ def run(args) -> int:
     require_own_file("--json", args.json, "a linearization record")  # proved by the manifest
     try:
         params = load_params(args)
-    except ParameterError as exc:
+        drive = resolve_drive(args.drive, args.params)
+        model = SpatialModel(params, args.variant, drive=drive)
+    except ParameterError as exc:  # a DriveError too
         raise UsageError(str(exc)) from None
-    lin = SpatialModel(params, args.variant).linearize()
+    lin = model.linearize()
     lines = [f"{args.variant}, about upright rest; {lin.method}"]
+    ideal_pole = None
+    if drive is not None:
+        J = model.drive_inertia
+        lines.append(
+            f"drive: {drive.kind}, {len(drive.contacts)} contacts ({len(drive.driven)} driven); "
+            f"its inertia J_d in B (kg m²): diag {np.diag(J).round(6).tolist()}"
+            + ("" if np.allclose(J, np.diag(np.diag(J))) else " (with products)")
+        )
+        ideal_pole = float(np.max(SpatialModel(params, args.variant).linearize().eigenvalues.real))
     lines += _matrix("A", lin.A, lin.coordinates, lin.coordinates)
     lines += _matrix("B", lin.B, lin.coordinates, lin.inputs)
     ev = ", ".join(
@@ -73,6 +93,10 @@ def run(args) -> int:
     lines.append(f"eigenvalues (1/s): {ev}")
     tc = lin.unstable_time_constant
     lines.append(f"unstable pole's time constant: {tc:.4g} s" if tc else "no unstable pole")
+    if ideal_pole is not None:
+        pole = float(np.max(lin.eigenvalues.real))
+        lines.append(f"unstable pole {pole:.5g} 1/s; without the drive's inertia {ideal_pole:.5g} "
+                     f"1/s ({(pole - ideal_pole) / ideal_pole:+.2%})")  # fmt: skip
     rank = lin.controllability_rank()
     lines.append(
         f"controllability rank: {rank} of {lin.A.shape[0]}"
@@ -85,6 +109,8 @@ def run(args) -> int:
                 **lin.as_dict(),
                 "parameters": params.to_dict(),
                 "parameter_set": args.params or "thesis",
+                "drive": None if drive is None else drive.describe(),
+                "unstable_pole_without_drive_inertia": ideal_pole,
             }
             tmp.write_text(strict_json(record))
         claim_file(args.json)  # ours now: a later run may replace it
