@@ -18,8 +18,12 @@ import pytest
 BALLBOT = [sys.executable, "-m", "ballbot.cli"]
 
 
-def _start(args, tmp_path, stderr=subprocess.PIPE):
+def _start(args, tmp_path, stderr=subprocess.PIPE, ready=None):
+    """The command in its own session; ``ready``: where it announces that its handlers are
+    installed and its run begins (BALLBOT_READY_FILE, cli/commands/common.py)."""
     env = {**os.environ}
+    if ready is not None:
+        env["BALLBOT_READY_FILE"] = str(ready)
     for var in ("XDG_CONFIG_HOME", "XDG_DATA_HOME", "XDG_CACHE_HOME"):  # Rerun's files stay here
         env[var] = str(tmp_path / var.lower())
     return subprocess.Popen(
@@ -48,6 +52,26 @@ def _wait_for(predicate, within: float) -> None:
     while not predicate():
         assert time.monotonic() < deadline, "timed out"
         time.sleep(0.1)
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time the process has used (/proc/PID/stat), in seconds."""
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _running(child, ready, computing: float = 0.5, within: float = 180.0) -> None:
+    """Wait until ``child`` has announced its run (the ready file) and then computed for
+    ``computing`` s of CPU: it is inside its loop, whatever the machine's load (CPU time, unlike
+    a sleep, only grows while it runs)."""
+    _wait_for(lambda: ready.exists() or child.poll() is not None, within)
+    assert child.poll() is None, child.stderr.read()
+    assert int(ready.read_text()) == child.pid
+    start = _cpu_seconds(child.pid)
+    _wait_for(lambda: child.poll() is not None or _cpu_seconds(child.pid) - start >= computing,
+              within)  # fmt: skip
+    assert child.poll() is None, child.stderr.read()
 
 
 @pytest.mark.parametrize("how", ["SIGTERM to the main process", "Ctrl-C to the process group"])
@@ -101,10 +125,9 @@ def test_sigterm_stops_a_served_run_and_its_rerun_server(tmp_path):
         _wait_for(
             lambda: lines.append(child.stderr.readline()) or "serving the run" in lines[-1], 120
         )
-        time.sleep(2.0)
         port = re.search(r"127\.0\.0\.1:(\d+)/", lines[-1]).group(1)
         marker = f"--web-viewer-port {port}"
-        assert _processes_with(marker), "no rerun server found"
+        _wait_for(lambda: _processes_with(marker), 60)  # the server it started is up
         child.send_signal(signal.SIGTERM)
         assert child.wait(timeout=15) == 130
         _wait_for(lambda: not _processes_with(marker), 5)  # the server went with the run
@@ -216,12 +239,11 @@ def test_the_compiled_loops_answer_a_signal_within_a_second(tmp_path):
     ]
     for sig, extra in cases:
         out = tmp_path / f"run-{sig.name}"
-        child = _start(
-            ["simulate", "--duration", "100000", "--quiet", "--out", str(out), *extra], tmp_path
-        )
+        ready = tmp_path / f"ready-{sig.name}"
+        child = _start(["simulate", "--duration", "100000", "--quiet", "--out", str(out), *extra],
+                       tmp_path, ready=ready)  # fmt: skip
         try:
-            time.sleep(6.0)  # past the imports (~2.5 s) and the set-up, inside the loop
-            assert child.poll() is None, child.stderr.read()
+            _running(child, ready)  # inside the compiled loop
             sent = time.monotonic()
             child.send_signal(sig)
             child.wait(timeout=30)
@@ -273,10 +295,11 @@ def test_sighup_stops_a_run_like_ctrl_c_and_a_bad_mujoco_gl_is_a_usage_error(tmp
     when it is imported, is one line and status 2, even for --help (which imports no MuJoCo:
     the console script checks it first)."""
     out = tmp_path / "run"
-    child = _start(["simulate", "--duration", "100000", "--quiet", "--out", str(out)], tmp_path)
+    ready = tmp_path / "ready"
+    child = _start(["simulate", "--duration", "100000", "--quiet", "--out", str(out)], tmp_path,
+                   ready=ready)  # fmt: skip
     try:
-        time.sleep(6.0)
-        assert child.poll() is None
+        _running(child, ready)
         child.send_signal(signal.SIGHUP)
         assert child.wait(timeout=10) == 130
         assert "Traceback" not in child.stderr.read() and not out.exists()

@@ -25,6 +25,7 @@ from ballbot.viz.stream import LiveSession, no_display, unreachable
 from .common import (
     EXIT_USAGE,
     UsageError,
+    announce_ready,
     load_params,
     require_folder,
     require_own_file,
@@ -195,6 +196,7 @@ def run(args) -> int:
             args.rrd, args.spawn, args.connect, args.serve, prefix=args.engine, recording_name=label
         )
         with session:
+            announce_ready()  # the handlers are in place (cli/app.py), the run begins
             traj = sim.run(
                 args.duration,
                 x0,

@@ -349,3 +349,26 @@ def _open_pool(args):
         return open_pool(args.jobs, args.scheduler)
     except SchedulerError as exc:
         raise UsageError(str(exc)) from None
+
+
+#: for a supervisor (a service manager, a test): the file a command creates, holding its pid,
+#: once its stop handlers are installed and its run has begun
+READY_FILE_VAR = "BALLBOT_READY_FILE"
+
+
+def announce_ready() -> None:
+    """Create ``$BALLBOT_READY_FILE`` (when set) with this process's pid: the command now
+    answers Ctrl-C, SIGTERM and SIGHUP with status 130 and is about to run. The file is created,
+    never replaced: a name that already exists (a file, a fifo, a device) is left as it is, with
+    a warning."""
+    path = os.environ.get(READY_FILE_VAR)
+    if not path:
+        return
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+    except OSError as exc:
+        print(f"ballbot: warning: {READY_FILE_VAR}={path}: not created ({exc.strerror})",
+              file=sys.stderr)  # fmt: skip
+        return
+    with os.fdopen(fd, "w") as fh:
+        fh.write(f"{os.getpid()}\n")
