@@ -154,12 +154,10 @@ class Drive:
                 f"torque components its variant actuates ({', '.join(_AXES[:n_inputs])})"
             )
         full = self.torque_matrix(r)
-        A = needed @ full
-        s = np.linalg.svd(A, compute_uv=False)
+        u, s, _ = np.linalg.svd(needed @ full)
         if s[-1] > RANK_TOL * np.linalg.norm(full, 2):  # relative to the drive's own scale
             return
-        _, _, vt = np.linalg.svd(A.T)
-        missing = vt[-1] if A.shape[0] else np.zeros(3)
+        missing = u[:, -1]  # the torque direction the motors reach least
         axes = np.array([c.axis for c in driven])
         why = []
         if np.all(np.abs(axes[:, 2]) < 1e-9):
@@ -174,7 +172,7 @@ class Drive:
             for i in range(len(driven)) for j in range(i + 1, len(driven))
         ) < 1e-9:
             why.append("two wheels touch the ball at the same point (coincident azimuths)")
-        torque = ", ".join(f"{v:+.3g}" for v in (missing[:n_inputs] if A.shape[0] else missing))
+        torque = ", ".join(f"{v:+.3g}" for v in missing)
         raise DriveError(
             f"this {self.kind} drive cannot produce every torque its variant actuates: no motor "
             f"torques give a body torque along ({torque}) of ({', '.join(_AXES[:n_inputs])})"

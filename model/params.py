@@ -204,23 +204,7 @@ class BallbotParams:
     @classmethod
     def from_toml(cls, path: str | Path) -> BallbotParams:
         """Read a TOML parameter file (keys = field names; missing ones take the thesis value)."""
-        path = Path(path)
-        try:
-            st = path.stat()
-            if not stat.S_ISREG(st.st_mode):  # a fifo would block, /dev/zero never end
-                raise ParameterError(f"parameter file {path} is not a regular file")
-            if st.st_size > MAX_FILE_BYTES:
-                raise ParameterError(
-                    f"parameter file {path} holds {st.st_size} bytes (at most {MAX_FILE_BYTES})"
-                )
-            text = path.read_text(encoding="utf-8").removeprefix("\ufeff")  # a BOM is no key
-        except OSError as exc:
-            raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
-        except UnicodeDecodeError as exc:
-            raise ParameterError(
-                f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason})"
-            ) from None
-        data = _parse_toml(text, str(path))
+        data = _file_data(Path(path))
         return cls.from_mapping(_without_provenance(data, str(path)), source=str(path))
 
     @classmethod
@@ -267,6 +251,26 @@ class BallbotParams:
 
 
 # -- file contents and shipped parameter sets ------------------------------------------------------
+
+
+def _file_data(path: Path) -> dict[str, Any]:
+    """The TOML of a parameter file: a regular UTF-8 file of at most MAX_FILE_BYTES."""
+    try:
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode):  # a fifo would block, /dev/zero never end
+            raise ParameterError(f"parameter file {path} is not a regular file")
+        if st.st_size > MAX_FILE_BYTES:
+            raise ParameterError(
+                f"parameter file {path} holds {st.st_size} bytes (at most {MAX_FILE_BYTES})"
+            )
+        text = path.read_text(encoding="utf-8").removeprefix("\ufeff")  # a BOM is no key
+    except OSError as exc:
+        raise ParameterError(f"cannot read parameter file {path}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ParameterError(
+            f"{path}: not a UTF-8 text file (byte {exc.start}: {exc.reason})"
+        ) from None
+    return _parse_toml(text, str(path))
 
 
 def _parse_toml(text: str, source: str) -> dict[str, Any]:
@@ -322,17 +326,17 @@ def provenance(name: str) -> dict[str, Any]:
 
 
 def drive_table(spec: str | Path | None) -> tuple[dict[str, Any] | None, str]:
-    """The ``[drive]`` table of what ``--params SPEC`` names (a file, or a shipped set; None:
-    the thesis's set), or None when it records no drive; and the source's label."""
-    if spec is None:
-        spec = "thesis"
+    """The ``[drive]`` table of what ``--params SPEC`` names (:func:`resolve_params`'s rule: an
+    existing path is a file, else a shipped set; None: the thesis's set), or None when it
+    records no drive; and the source's label. The file's parameters are checked as they are
+    for ``--params``."""
+    spec = "thesis" if spec is None else spec
     path = Path(spec)
     if path.exists() or path.is_symlink():
-        BallbotParams.from_toml(path)  # the same checks of the file as its parameters get
-        data, label = _parse_toml(path.read_text(encoding="utf-8").removeprefix("\ufeff"),
-                                  str(path)), str(path)  # fmt: skip
+        data, label = _file_data(path), str(path)
     else:
         data, label = _parse_toml(_robot_text(str(spec)), f"parameter set {spec}"), str(spec)
+    BallbotParams.from_mapping(_without_provenance(data, label), source=label)
     table = data.get(DRIVE_KEY)
     return (dict(table) if isinstance(table, Mapping) else None), label
 

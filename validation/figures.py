@@ -24,6 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .experiment import SECTIONS
 from .records import Check
 
 STYLE = {
@@ -112,8 +113,6 @@ class Gallery:
         self.made: list[tuple[str, str, str]] = []
 
     def add(self, name: str, caption: str, section: str, fig) -> None:
-        from .experiment import SECTIONS
-
         if section not in SECTIONS:  # it would be written and never shown
             raise ValueError(f"figure {name}: unknown report section {section!r}")
         if any(name == made for made, _, _ in self.made):

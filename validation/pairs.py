@@ -152,7 +152,7 @@ def pair_checks(results: Iterable[Result], headline: bool = False) -> list[Check
         for form, b_res in sorted(by_form.items()):
             if form == "standalone":
                 continue
-            out += _pair(_Pair(case, b_res, headline), a_res, b_res)
+            out += _pair(_Pair(case, b_res, headline), a_res)
     return out
 
 
@@ -174,7 +174,9 @@ class _Pair:
                        case=self.case, headline=self.headline)  # fmt: skip
 
 
-def _pair(p: _Pair, a_res: Result, b_res: Result) -> list[Check]:
+def _pair(p: _Pair, a_res: Result) -> list[Check]:
+    """The checks of ``p``'s form against the standalone run ``a_res``."""
+    b_res = p.b
     sc, form = b_res.scenario, b_res.form
     label = f"{p.case}: {form} vs standalone"
     ended = [

@@ -100,8 +100,9 @@ def _validate(out, level, engines, jobs, cache, command, twin, quiet, scheduler,
                   robot_name=params_name if robot else None, twin_params=dict(twin.params),
                   cache=cache, run_kw=run_kw)  # fmt: skip
     # the staged checks (stages 1-3, 5, and 6: the linearization about upright rest, three ways)
-    staged = run_checks(twin, quick=level == "quick") if "mujoco" in engines else []
+    staged = []
     if "mujoco" in engines:
+        staged = run_checks(twin, quick=level == "quick")
         staged += stage6_linearization(params=params, twin_params=twin.params)
     runs = E.runs(ctx)
     entries = run_all([r.scenario for r in runs], cache, label=f"validate ({level})", **run_kw)
