@@ -3010,4 +3010,22 @@ static int gen_solve_imd_inverse_drive(const Model *m, const Kin *k, const doubl
     return 0;
 }
 
+/* the solve of the model's structure (inverse: the targets of L̇_b in ``in``), with the
+ * drive's terms when it has a drive */
+static int gen_solve(const Model *m, const Kin *k, const double *in, int inverse, double *U) {
+    if (m->imd) {
+        if (m->drive)
+            return inverse ? gen_solve_imd_inverse_drive(m, k, in, U) : gen_solve_imd_drive(m, k, in, U);
+        return inverse ? gen_solve_imd_inverse(m, k, in, U) : gen_solve_imd(m, k, in, U);
+    }
+    if (m->ball_yaw) {
+        if (m->drive)
+            return inverse ? gen_solve_ball_yaw_inverse_drive(m, k, in, U) : gen_solve_ball_yaw_drive(m, k, in, U);
+        return inverse ? gen_solve_ball_yaw_inverse(m, k, in, U) : gen_solve_ball_yaw(m, k, in, U);
+    }
+    if (m->drive)
+        return inverse ? gen_solve_free_inverse_drive(m, k, in, U) : gen_solve_free_drive(m, k, in, U);
+    return inverse ? gen_solve_free_inverse(m, k, in, U) : gen_solve_free(m, k, in, U);
+}
+
 #endif /* BALLBOT_GENERATED_H */

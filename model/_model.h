@@ -37,30 +37,14 @@ static int model_solve(const Model *m, const Kin *k, const double *tau_b, const 
                        Sol *s) {
     double U[GEN_U_MAX];
     double tau3[3] = {0.0, 0.0, 0.0};
-    int inverse = target != NULL, rc;
+    int inverse = target != NULL;
     if (!inverse) {
         tau3[0] = tau_b[0];
         tau3[1] = tau_b[1];
         tau3[2] = m->imd ? 0.0 : tau_b[2];
     }
     /* with a drive, the solves with its inertia; without one, the thesis's own */
-    if (m->imd && m->drive)
-        rc = inverse ? gen_solve_imd_inverse_drive(m, k, target, U)
-                     : gen_solve_imd_drive(m, k, tau3, U);
-    else if (m->imd)
-        rc = inverse ? gen_solve_imd_inverse(m, k, target, U) : gen_solve_imd(m, k, tau3, U);
-    else if (m->ball_yaw && m->drive)
-        rc = inverse ? gen_solve_ball_yaw_inverse_drive(m, k, target, U)
-                     : gen_solve_ball_yaw_drive(m, k, tau3, U);
-    else if (m->ball_yaw)
-        rc = inverse ? gen_solve_ball_yaw_inverse(m, k, target, U)
-                     : gen_solve_ball_yaw(m, k, tau3, U);
-    else if (m->drive)
-        rc = inverse ? gen_solve_free_inverse_drive(m, k, target, U)
-                     : gen_solve_free_drive(m, k, tau3, U);
-    else
-        rc = inverse ? gen_solve_free_inverse(m, k, target, U) : gen_solve_free(m, k, tau3, U);
-    if (rc != 0) return -1;
+    if (gen_solve(m, k, inverse ? target : tau3, inverse, U) != 0) return -1;
     for (int i = 0; i < 3; i++) {
         s->Pdot_b[i] = U[GEN_U_Pdot_b + i];
         s->Ldot_b[i] = U[GEN_U_Ldot_b + i];

@@ -239,6 +239,34 @@ def solve_function(structure: str, inverse: bool, drive: bool = False) -> str:
     return "\n".join(lines)
 
 
+#: the Model's flag that selects each structure's solves (model/equations.py's STRUCTURES, each a
+#: superset of the one before: the first whose flag is set, from the end)
+STRUCTURE_FLAG = {"free": None, "ball_yaw": "ball_yaw", "imd": "imd"}
+
+
+def dispatch_function() -> str:
+    """``gen_solve``: the model's own solve, by its structure, inverse or forward, and with the
+    drive's terms or without them."""
+    lines = [
+        "/* the solve of the model's structure (inverse: the targets of L̇_b in ``in``), with the",
+        " * drive's terms when it has a drive */",
+        "static int gen_solve(const Model *m, const Kin *k, const double *in, int inverse, "
+        "double *U) {",
+    ]
+    for structure in reversed(EQ.STRUCTURES):
+        name, flag = f"gen_solve_{structure}", STRUCTURE_FLAG[structure]
+        indent = "        " if flag else "    "
+        body = [
+            f"{indent}if (m->drive)",
+            f"{indent}    return inverse ? {name}_inverse_drive(m, k, in, U) : "
+            f"{name}_drive(m, k, in, U);",
+            f"{indent}return inverse ? {name}_inverse(m, k, in, U) : {name}(m, k, in, U);",
+        ]
+        lines += [f"    if (m->{flag}) {{", *body, "    }"] if flag else body
+    lines.append("}")
+    return "\n".join(lines)
+
+
 def kinematics_function(drive: bool = False) -> str:
     """The kinematics of a state x without the drive's (``drive``: only the drive's, from the
     rest of them: the Model has a drive)."""
@@ -478,6 +506,7 @@ def generate() -> str:
         for inverse in (False, True):
             for drive in (False, True):
                 parts.append(solve_function(structure, inverse, drive))
+    parts.append(dispatch_function())
     parts.append("#endif /* BALLBOT_GENERATED_H */")
     return "\n\n".join(parts) + "\n"
 
