@@ -11,8 +11,9 @@ can read the names of ``names.py`` without importing MuJoCo (``ballbot --help``)
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from ballbot.model.lazy import exports
 
 if TYPE_CHECKING:  # the same names for the type checker (`X as X`: re-exported)
     from .builder import FILE_IMD as FILE_IMD
@@ -63,14 +64,4 @@ _HOME = {
 __all__ = sorted(_HOME)
 
 
-def __getattr__(name: str) -> Any:
-    home = _HOME.get(name)
-    if home is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(home, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_HOME})
+__getattr__, __dir__ = exports(__name__, _HOME, globals())
