@@ -219,9 +219,10 @@ CATALOGUE: list[Mutant] = [
     _m("c-unpacks-ldot-r-from-wdot-r", "model-c", "model/_model.h",
        "s->Ldot_r[i] = U[GEN_U_Ldot_r + i];", "s->Ldot_r[i] = U[GEN_U_wdot_r + i];",
        "the C model reads L̇_r from the wrong entries of U", [ENERGY, POWER]),
-    _m("c-ball-yaw-solved-as-free", "model-c", "model/_model.h",
-       "    else if (m->ball_yaw)\n        rc = inverse", "    else if (0)\n        rc = inverse",
-       "the C model solves the ball-yaw variant without constraint 3", [CONSTRAINTS, ENERGY]),
+    _m("c-ball-yaw-solved-as-free", "model-c", "model/_generated.h",
+       "    if (m->ball_yaw) {\n        if (m->drive)", "    if (0) {\n        if (m->drive)",
+       "the C model solves the ball-yaw variant without constraint 3 (its dispatch, gen_solve)",
+       [CONSTRAINTS, ENERGY]),
     # -- controllers and references (one text for both paths: model/laws.py) ---------------
     _m("pd-damping-sign", "controller", "model/controllers.py",
        "tau_xy = c.kp * e + c.kd * e_dot", "tau_xy = c.kp * e - c.kd * e_dot",
