@@ -465,6 +465,65 @@ def _with_shipped_defaults(xml: str, shipped: Path) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+#: (element tag, attribute) -> the compiled model's array it was written from (by the element's
+#: id; ``jnt``: the joint's qpos/dof address): what :func:`full_precision` writes back
+_PRECISE: dict[tuple[str, str], tuple[str, str]] = {
+    ("body", "pos"): ("body", "body_pos"), ("body", "quat"): ("body", "body_quat"),
+    ("inertial", "pos"): ("body", "body_ipos"), ("inertial", "quat"): ("body", "body_iquat"),
+    ("inertial", "mass"): ("body", "body_mass"),
+    ("inertial", "diaginertia"): ("body", "body_inertia"),
+    ("joint", "pos"): ("joint", "jnt_pos"), ("joint", "axis"): ("joint", "jnt_axis"),
+    ("joint", "stiffness"): ("joint", "jnt_stiffness"),
+    ("joint", "springref"): ("qpos", "qpos_spring"), ("joint", "damping"): ("dof", "dof_damping"),
+    ("joint", "armature"): ("dof", "dof_armature"),
+    ("geom", "size"): ("geom", "geom_size"), ("geom", "pos"): ("geom", "geom_pos"),
+    ("geom", "quat"): ("geom", "geom_quat"),
+    ("general", "gear"): ("actuator", "actuator_gear"),
+    ("general", "ctrlrange"): ("actuator", "actuator_ctrlrange"),
+    ("pair", "friction"): ("pair", "pair_friction"), ("pair", "solref"): ("pair", "pair_solref"),
+    ("pair", "solimp"): ("pair", "pair_solimp"),
+}  # fmt: skip
+
+
+def full_precision(xml: str, model: mujoco.MjModel) -> str:
+    """``MjSpec.to_xml`` output with its numbers at full precision.
+
+    ``to_xml`` writes six significant digits (0.42125075588961003 as 0.421251, a gear of 13/3
+    as 4.33333), which moves a drive's balanced inertial off the body's COM. Each named
+    element's attributes of :data:`_PRECISE` are written again from ``model``, the compiled
+    spec, with the shortest repr that reads back to the same double."""
+    root = ET.fromstring(xml)
+    kinds = {"body": mujoco.mjtObj.mjOBJ_BODY, "joint": mujoco.mjtObj.mjOBJ_JOINT,
+             "geom": mujoco.mjtObj.mjOBJ_GEOM, "general": mujoco.mjtObj.mjOBJ_ACTUATOR,
+             "pair": mujoco.mjtObj.mjOBJ_PAIR}  # fmt: skip
+
+    def rewrite(element: ET.Element, tag: str, i: int) -> None:
+        for (t, attr), (index, array) in _PRECISE.items():
+            if t != tag or attr not in element.attrib:
+                continue
+            n = len(element.attrib[attr].split())
+            j = i
+            if index == "qpos":
+                j = int(model.jnt_qposadr[i])
+            elif index == "dof":
+                j = int(model.jnt_dofadr[i])
+            values = np.atleast_1d(getattr(model, array)[j]).reshape(-1)[:n]
+            element.set(attr, " ".join(repr(float(v)) for v in values))
+
+    for element in root.iter():
+        tag = element.tag if element.tag != "motor" else "general"
+        if tag not in kinds or "name" not in element.attrib:
+            continue
+        i = mujoco.mj_name2id(model, kinds[tag], element.attrib["name"])
+        if i < 0:
+            continue
+        rewrite(element, tag, i)
+        if tag == "body":
+            for inertial in element.findall("inertial"):
+                rewrite(inertial, "inertial", i)
+    return ET.tostring(root, encoding="unicode")
+
+
 def _without_globals(xml: str) -> str:
     """``MjSpec.to_xml`` output without its ``<compiler>`` element (the angles it writes are
     quaternions, so the unit setting is not needed, and it would change an including scene)."""

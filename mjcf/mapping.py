@@ -18,7 +18,7 @@ and the thesis's upright rest state maps onto MuJoCo's contact equilibrium.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import mujoco
 import numpy as np
@@ -28,6 +28,9 @@ from ballbot.model import state as S
 
 from . import names as N
 from .builder import form_of, static_equilibrium
+
+if TYPE_CHECKING:
+    from ballbot.model.drive import Drive
 
 #: the state map's spec (:func:`map_spec`), in order: each field's name, size and C type.
 #: tools/codegen.py writes ``mjcf/_loop.c``'s ``Map``, its unpacking and the fields' offsets from
@@ -93,13 +96,20 @@ class Layout:
         anchor = model.jnt_pos[jr]  # robot_rot anchor in the robot frame
         if np.max(np.abs(model.body_pos[robot] + anchor)) > 1e-12:
             raise ValueError("robot_rot must be located at the ball centre")
-        if np.max(np.abs(model.body_ipos[ball])) > 0 or np.max(np.abs(model.body_ipos[robot])) > 0:
-            raise ValueError("ball and robot bodies must have their origin at their COM")
+        parts = descendants(model, robot)
 
         def inertia(body: int) -> np.ndarray:
             R = quat.to_matrix(model.body_iquat[body])
             I: np.ndarray = R @ np.diag(model.body_inertia[body]) @ R.T
             return I
+
+        m_b, I_b = float(model.body_mass[robot]), inertia(robot)
+        com = model.body_ipos[robot]
+        if parts:  # a drive's wheels (mjcf/drive.py): the body is their rigid composite
+            m_b, com, I_b = composite_at_qpos0(model, [robot, *parts], robot)
+        if np.max(np.abs(model.body_ipos[ball])) > 0 or np.max(np.abs(com)) > 1e-9:
+            raise ValueError("ball and robot bodies must have their origin at their COM (the "
+                             "robot's with the parts it carries)")  # fmt: skip
 
         return cls(
             slide_qpos=np.array([model.jnt_qposadr[j] for j in slides]),
@@ -111,14 +121,50 @@ class Layout:
             robot_dof=int(model.jnt_dofadr[jr]),
             ball_origin=model.body_pos[ball].copy(),
             lever_b=-anchor.copy(),
-            m_b=float(model.body_mass[robot]),
-            I_b=inertia(robot),
+            m_b=m_b,
+            I_b=I_b,
             m_r=float(model.body_mass[ball]),
             I_r=inertia(ball),
             ball_body=ball,
             robot_body=robot,
             ball_geom=_id(model, mujoco.mjtObj.mjOBJ_GEOM, N.BALL_GEOM),
         )
+
+
+def descendants(model: mujoco.MjModel, ancestor: int) -> list[int]:
+    """The bodies below ``ancestor`` in the kinematic tree."""
+    out = []
+    for body in range(model.nbody):
+        b = body
+        while b > 0:
+            b = int(model.body_parentid[b])
+            if b == ancestor:
+                out.append(body)
+                break
+    return out
+
+
+def composite_at_qpos0(
+    model: mujoco.MjModel, bodies: list[int], frame_body: int
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """(mass, COM, inertia about the COM) of ``bodies`` locked at qpos0, in ``frame_body``'s
+    frame (its origin and axes)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    R0 = data.xmat[frame_body].reshape(3, 3)
+    origin = data.xpos[frame_body]
+    mass, first = 0.0, np.zeros(3)
+    for b in bodies:
+        mass += float(model.body_mass[b])
+        first += float(model.body_mass[b]) * (R0.T @ (data.xipos[b] - origin))
+    com = first / mass
+    I = np.zeros((3, 3))
+    for b in bodies:
+        m = float(model.body_mass[b])
+        R = R0.T @ data.ximat[b].reshape(3, 3)
+        d = R0.T @ (data.xipos[b] - origin) - com
+        I += R @ np.diag(model.body_inertia[b]) @ R.T + m * (d @ d * np.eye(3) - np.outer(d, d))
+    return mass, com, I
 
 
 @dataclass(frozen=True)
@@ -133,9 +179,16 @@ class Velocities:
     relative_rate_b: np.ndarray  # (ω_b − ω_r) in B: robot_rot's qvel
 
 
-def state_map(model: mujoco.MjModel) -> StateMap | FreeBodyMap:
-    """The state map for a compiled ballbot model of either form."""
-    return FreeBodyMap(model) if form_of(model) == "freebody" else StateMap(model)
+def state_map(model: mujoco.MjModel, drive: Drive | None = None) -> StateMap | FreeBodyMap:
+    """The state map for a compiled ballbot model of either form; ``drive``: the drive a
+    drive-level model (mjcf/drive.py) was built with, whose motors :meth:`_Common.ctrl` drives."""
+    if form_of(model) == "freebody":
+        if drive is not None:
+            raise ValueError("the drive-level twin is of the tree form")
+        return FreeBodyMap(model)
+    smap = StateMap(model)
+    smap.drive = drive
+    return smap
 
 
 class _Common:
@@ -189,9 +242,16 @@ class _Common:
         _, torque, _ = self._contact_wrench(data, self.imd_geom)
         return float(data.xmat[self.robot_body].reshape(3, 3)[:, 2] @ torque)
 
+    #: the drive of a drive-level model (its motors take the wheels' torques), None: ideal
+    drive: Drive | None = None
+
     def ctrl(self, tau_b: np.ndarray) -> np.ndarray:
-        """``data.ctrl`` for the body-frame torque ``tau_b`` (3,), by actuator name."""
+        """``data.ctrl`` for the body-frame torque ``tau_b`` (3,), by actuator name: the three
+        (IMD: two) ideal motors, or a drive's motor torques (Drive.motor_torques, the inverse
+        of D.2; MuJoCo clamps them to their ctrlrange: saturation at the motors)."""
         u = np.zeros(self.model.nu)
+        if self.drive is not None:
+            return self._drive_ctrl(tau_b, u)
         for i, a in enumerate(self._motors):
             if a >= 0:
                 u[a] = tau_b[i]
@@ -199,6 +259,19 @@ class _Common:
                 raise ValueError(
                     f"{N.MOTORS[i]} is not actuated in this model (IMD: tau_z must be 0)"
                 )
+        return u
+
+
+    def _drive_ctrl(self, tau_b: np.ndarray, u: np.ndarray) -> np.ndarray:
+        drive = cast("Drive", self.drive)
+        n_inputs = 3 if self.imd_geom < 0 else 2
+        if n_inputs == 2 and tau_b[2] != 0.0:
+            raise ValueError("tau_z is not actuated in this model (IMD: tau_z must be 0)")
+        r = float(self.model.geom_size[self.ball_geom][0])
+        motors = drive.motor_torques(tau_b, r, n_inputs)
+        driven = [i for i, c in enumerate(drive.contacts) if c.driven]
+        for i, value in zip(driven, motors, strict=True):
+            u[_id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, N.WHEEL_MOTOR.format(i))] = value
         return u
 
 

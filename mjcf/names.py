@@ -70,3 +70,17 @@ OPTION_SETS = ("scene", "defaults", "mjx")
 MJX_FILES = {"ball_yaw": "scene_mjx.xml", "imd": "scene_imd_mjx.xml"}
 MJX_SCENES = tuple(f.removesuffix(".xml") for f in MJX_FILES.values())
 BALL_PAIR = "ballbot_floor_ball"  # MJX scenes: the ball–floor contact as an explicit pair
+
+# drive-level files (mjcf/drive.py): a wheel per drive contact i, its rollers j, its motor
+WHEEL_BODY = "ballbot_wheel{}"
+MOUNT_JOINT = "ballbot_wheel{}_mount"  # the suspension's radial slide
+WHEEL_JOINT = "wheel{}"  # the wheel's hinge: its rate is φ̇_i of model/drive.py (D.1)
+WHEEL_MOTOR = "motor{}"  # on the driven wheels' hinges, gear G_i, ctrlrange the motor limit
+WHEEL_VISUAL = "ballbot_wheel{}_visual"
+ROLLER = "ballbot_roller{}_{}"  # body, hinge, geom and contact pair of roller j on wheel i
+ENCODER = "wheel{}_angle"  # jointpos sensor of each wheel's hinge
+#: drive kind -> (robot file, scene file)
+DRIVE_FILES = {
+    "omni": ("ballbot_omni.xml", "scene_omni.xml"),
+    "imd-rollers": ("ballbot_imd_rollers.xml", "scene_imd_rollers.xml"),
+}

@@ -82,6 +82,7 @@ def compiled_loop(implementation: str) -> bool:
     return mj_step_address() is not None
 
 if TYPE_CHECKING:
+    from ballbot.model.drive import Drive
     from ballbot.model.references import ReferenceSample
 
     from .mapping import FreeBodyMap, StateMap
@@ -196,35 +197,51 @@ class MuJoCoSimulator:
         controller: Controller,
         reference: Callable[[float], ReferenceSample],
         options: MuJoCoOptions | None = None,
+        drive: Drive | None = None,
     ) -> None:
+        """``drive``: run the drive-level twin of ``drive`` (mjcf/drive.py; the controller's
+        τ_b becomes the motors' torques, saturated at their ctrlrange) instead of the ideal
+        torques."""
         self.options = options or MuJoCoOptions()
         opt = self.options
         self.params = params
         self.variant = variant
-        self.model = build_model(
-            params,
-            variant,
-            opt.timestep,
-            opt.integrator,
-            opt.imd,
-            form=opt.form,
-            option_set=opt.option_set,
-        )
+        self.drive = drive
+        if drive is None:
+            self.model = build_model(
+                params,
+                variant,
+                opt.timestep,
+                opt.integrator,
+                opt.imd,
+                form=opt.form,
+                option_set=opt.option_set,
+            )
+        else:
+            from .drive import build_drive_model, variant_of
+
+            if variant_of(drive) != variant or opt.form != "tree" or opt.imd not in (None, "pair"):
+                raise ValueError(
+                    f"the {drive.kind} drive's twin is the tree form of the {variant_of(drive)} "
+                    f"variant with its IMD pair, not {variant} ({opt.form}, imd {opt.imd})"
+                )
+            self.model = build_drive_model(params, drive, timestep=opt.timestep,
+                                           integrator=opt.integrator, option_set=opt.option_set)  # fmt: skip
         self.data = mujoco.MjData(self.model)
         self._scratch = mujoco.MjData(self.model)  # quality at sampled states
-        self.map = state_map(self.model)
+        self.map = state_map(self.model, drive)
         self.quality_names = QUALITY_NAMES + (("joint_gap",) if opt.form == "freebody" else ())
         self.controller = controller
         self.reference = reference
         # thesis-side bookkeeping (energy, initial states) with the same parameters
-        self.thesis = SpatialModel(params, variant)
+        self.thesis = SpatialModel(params, variant, drive=drive)
         #: when True, :meth:`run` keeps what an open-loop replay of the run needs:
         #: ``replay = (initial full-physics state, initial warm start, ctrl per step)``
         self.log_controls = False
         self.replay: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         #: the compiled loop's spec, None when the Python loop runs
         self.spec = None
-        if compiled_loop(opt.implementation):
+        if compiled_loop(opt.implementation) and drive is None:  # the C loop's map: ideal motors
             self.spec = mj_spec(
                 self.map, controller, reference, opt.fall_tilt_deg, self.model.opt.timestep
             )
@@ -260,6 +277,8 @@ class MuJoCoSimulator:
     def static_metadata(self) -> dict[str, Any]:
         """What is known before the run: engine, variant, parameters, the model's visual geoms."""
         meta = run_metadata(self.engine, self.variant, self.controller, self.reference, self.params)
+        if self.drive is not None:
+            meta["drive"] = self.drive.describe()
         return {**meta, "geometry": visual_geoms(self.model)}
 
     def run(

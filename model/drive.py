@@ -117,11 +117,20 @@ class Drive:
 
     kind: str
     contacts: tuple[Contact, ...]
+    #: each motor's torque limit (N m, at the motor: the wheel gets G times it); None: unlimited
+    motor_limit: float | None = None
+    #: each wheel's (or roller's) own mass (kg), which rides with the body (in m_b, I_b); the
+    #: drive-level MJCF places it (None: its default)
+    wheel_mass: float | None = None
 
     def __post_init__(self) -> None:
         if not self.contacts:
             raise DriveError("a drive needs at least one contact")
         object.__setattr__(self, "contacts", tuple(self.contacts))
+        if self.motor_limit is not None:
+            object.__setattr__(self, "motor_limit", _positive(self.motor_limit, "a motor's torque limit"))
+        if self.wheel_mass is not None:
+            object.__setattr__(self, "wheel_mass", _positive(self.wheel_mass, "a wheel's mass"))
 
     @property
     def driven(self) -> tuple[Contact, ...]:
@@ -198,6 +207,8 @@ class Drive:
     def describe(self) -> dict[str, Any]:
         return {
             "kind": self.kind,
+            "motor_limit": self.motor_limit,
+            "wheel_mass": self.wheel_mass,
             "contacts": [
                 {"normal": list(c.normal), "direction": list(c.direction), "radius": c.radius,
                  "inertia": c.inertia, "gear": c.gear, "driven": c.driven}
@@ -210,7 +221,8 @@ _AXES = ("τ_x", "τ_y", "τ_z")
 
 
 def omni(zenith_deg: float, wheel_radius: float, inertia: float = 0.0, gear: float = 1.0,
-         azimuths_deg: Sequence[float] = (0.0, 120.0, 240.0)) -> Drive:  # fmt: skip
+         azimuths_deg: Sequence[float] = (0.0, 120.0, 240.0), motor_torque_limit: float | None = None,
+         wheel_mass: float | None = None) -> Drive:  # fmt: skip
     """Omniwheels on the upper hemisphere: wheel i touches the ball at zenith angle α (from body
     z) and azimuth γ_i, n_i = (sin α cos γ_i, sin α sin γ_i, cos α), and drives it along the
     horizontal tangent t_i = (−sin γ_i, cos γ_i, 0) (Kugle's geometry; its α = 45°, γ_i = 0°,
@@ -224,11 +236,12 @@ def omni(zenith_deg: float, wheel_radius: float, inertia: float = 0.0, gear: flo
         n = (math.sin(alpha) * math.cos(gamma), math.sin(alpha) * math.sin(gamma), math.cos(alpha))
         t = (-math.sin(gamma), math.cos(gamma), 0.0)
         contacts.append(Contact(n, t, wheel_radius, inertia, gear))
-    return Drive("omni", tuple(contacts))
+    return Drive("omni", tuple(contacts), motor_torque_limit, wheel_mass)
 
 
 def imd_rollers(zenith_deg: float, roller_radius: float, inertia: float = 0.0,
-                gear: float = 1.0) -> Drive:  # fmt: skip
+                gear: float = 1.0, motor_torque_limit: float | None = None,
+                wheel_mass: float | None = None) -> Drive:  # fmt: skip
     """The inverse mouse-ball drive's rollers: two driven rollers and two idlers opposite them,
     at zenith angle α. The roller that drives the ball about body x touches it at azimuth 90°
     (n = (0, sin α, cos α)), its axle along x, so it drives along t = x × n; the one for body y
@@ -245,7 +258,7 @@ def imd_rollers(zenith_deg: float, roller_radius: float, inertia: float = 0.0,
     ):
         t = np.cross(axle, normal)
         out.append(Contact(normal, tuple(t), roller_radius, inertia, gear, driven))
-    return Drive("imd-rollers", tuple(out))
+    return Drive("imd-rollers", tuple(out), motor_torque_limit, wheel_mass)
 
 
 def _angle(value: float, what: str) -> float:
@@ -257,8 +270,10 @@ def _angle(value: float, what: str) -> float:
 
 #: the keys of a parameter set's ``[drive]`` table, by kind
 TABLE_KEYS = {
-    "omni": ("kind", "zenith_deg", "azimuths_deg", "wheel_radius", "inertia", "gear"),
-    "imd-rollers": ("kind", "zenith_deg", "roller_radius", "inertia", "gear"),
+    "omni": ("kind", "zenith_deg", "azimuths_deg", "wheel_radius", "inertia", "gear",
+             "motor_torque_limit", "wheel_mass"),
+    "imd-rollers": ("kind", "zenith_deg", "roller_radius", "inertia", "gear",
+                    "motor_torque_limit", "wheel_mass"),
 }
 
 

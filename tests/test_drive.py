@@ -194,7 +194,10 @@ def test_a_malformed_contact_is_refused():
 
 def test_the_kugle_set_records_its_drive():
     drive = resolve_drive("omni", "kugle")
-    assert drive == KUGLE
+    # the geometry and inertia of the model; the motors' limit and the wheel's mass, which only
+    # the drive-level MJCF uses, from Constants_Kugle.m too
+    assert drive.contacts == KUGLE.contacts
+    assert (drive.motor_limit, drive.wheel_mass) == (pytest.approx(30.5e-3 * 15), 0.270)
     assert resolve_drive("ideal", "kugle") is None
     with pytest.raises(DriveError, match="record no drive"):
         resolve_drive("omni", "thesis")

@@ -13,6 +13,7 @@ from ballbot.mjcf import MJCF_VARIANTS, MuJoCoOptions, MuJoCoSimulator, TwinErro
 from ballbot.model import ParameterError, SpatialModel
 from ballbot.model.analysis import steady_metrics_for
 from ballbot.model.controllers import DEFAULT_GAINS, Gains, make_controller
+from ballbot.model.drive import resolve_drive
 from ballbot.model.fileio import strict_json
 from ballbot.model.references import make_reference
 from ballbot.model.simulation import SimulationOptions, StandaloneSimulator, starting_state
@@ -101,7 +102,8 @@ def make_simulator(args, params, model, controller, reference):
                 return MJXSimulator(params, args.variant, controller, reference, options)
             except ImportError as exc:  # the 'mjx' extra is not installed
                 raise UsageError(str(exc)) from None
-        return MuJoCoSimulator(params, args.variant, controller, reference, options)
+        return MuJoCoSimulator(params, args.variant, controller, reference, options,
+                               drive=model.drive)  # fmt: skip
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 
@@ -134,7 +136,19 @@ def run(args) -> int:
         kd_yaw=Gains.kd_yaw if args.kd_yaw is None else args.kd_yaw,
     )
     try:
-        model = SpatialModel(params, args.variant)
+        drive = resolve_drive(args.drive, args.params)
+    except ParameterError as exc:  # a DriveError: no such drive, or one that cannot work
+        raise UsageError(str(exc)) from None
+    if drive is not None:
+        if args.engine == "mjx":
+            raise UsageError(f"--drive {drive.kind} runs on --engine standalone or mujoco, not mjx")
+        if args.torque_limit is not None:
+            raise UsageError(
+                f"--torque-limit clips the ideal body torques; with --drive {drive.kind} the "
+                "motors saturate at the parameter set's motor_torque_limit"
+            )
+    try:
+        model = SpatialModel(params, args.variant, drive=drive)
         controller = make_controller(
             args.controller,
             model,

@@ -12,6 +12,7 @@ import math
 
 from ballbot.mjcf.names import FORMS, IMD_FORMS, INTEGRATOR_NAMES, OPTION_SETS
 from ballbot.model.controllers import CONTROLLERS, DEFAULT_GAINS, TILT_RATES, Gains
+from ballbot.model.drive import KINDS as DRIVE_KINDS
 from ballbot.model.references import REFERENCES
 from ballbot.model.spatial import VARIANTS
 
@@ -286,6 +287,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "file's): pair (ballbot_imd.xml's contact pair, hard), frictionloss (a hard dof "
         "constraint set from Python, tree form) or damper (soft: ballbot_freebody_imd.xml's, "
         "kv = 3; on the tree form the kv = 5 damper of the 0.3.0 file)",
+    )
+    sim.add_argument(
+        "--drive",
+        choices=("ideal", *DRIVE_KINDS),
+        default="ideal",
+        help="the drive between body and ball: ideal (default; the thesis's torques) or the "
+        "parameter set's omni or imd-rollers drive ([drive] table; kugle: omni, cmu: imd-rollers). "
+        "Standalone: the model gains the drive's inertia. MuJoCo: the drive-level twin, wheels "
+        "with passive rollers; the controller's τ_b becomes the motors' torques, which saturate "
+        "at the set's motor_torque_limit",
     )
     sim.add_argument(
         "--form",

@@ -1,0 +1,152 @@
+"""The drive-level MJCF twin (mjcf/drive.py): omniwheels and the IMD's rollers with passive
+rollers on stock MuJoCo. Physics first (the body is the parameter set's, the rest state is at
+rest, the wheels roll on the ball as the drive's map says), then the shipped files are what the
+exporter writes, then the command line runs every controller on the drive."""
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from ballbot.mjcf import names as N
+from ballbot.mjcf.drive import build_drive_model, export_drive, preload, variant_of
+from ballbot.mjcf.mapping import state_map
+from ballbot.model import BallbotParams
+from ballbot.model.drive import resolve_drive
+
+MJCF = Path(__file__).resolve().parents[1] / "mjcf"
+#: the command line, as a user runs it (the installed entry point)
+CLI = [sys.executable, "-c", "from ballbot.cli.entry import main; import sys; sys.exit(main())"]
+SETS = {"omni": "kugle", "imd-rollers": "cmu"}
+
+
+@pytest.fixture(scope="module", params=sorted(SETS))
+def twin(request):
+    kind = request.param
+    params = BallbotParams.named(SETS[kind])
+    drive = resolve_drive(kind, SETS[kind])
+    return params, drive, build_drive_model(params, drive)
+
+
+def test_the_body_with_its_wheels_is_the_parameter_sets(twin):
+    """Wheels and rollers locked, the robot's tree is m_b with its COM at l above the ball
+    centre and I_b about it (what the state map reads), to round-off."""
+    params, _, model = twin
+    layout = state_map(model).layout
+    assert layout.m_b == pytest.approx(params.m_b, rel=1e-12)
+    assert np.allclose(layout.I_b, np.diag(params.I_b), atol=1e-9 * max(params.I_b))
+    assert np.allclose(layout.lever_b, [0.0, 0.0, params.l], atol=1e-12)
+
+
+def test_the_home_keyframe_is_at_rest(twin):
+    """Upright at rest the wheels sit on the ball at their preload: every acceleration is below
+    1e-2 (measured 5e-4 for kugle's; an unseated wheel gives ~10² and a missing ipos 10²)."""
+    params, drive, model = twin
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    mujoco.mj_forward(model, data)
+    assert np.max(np.abs(data.qacc)) < 1e-2
+    force = np.zeros(6)
+    on_rollers = []
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if model.geom(c.geom2).name.startswith("ballbot_roller"):
+            mujoco.mj_contactForce(model, data, i, force)
+            on_rollers.append(force[0])
+    assert len(on_rollers) == len(drive.contacts)  # one roller of each wheel touches
+    # the spring's preload plus the weight of the wheel and its rollers along its slide
+    wheel = model.body(N.WHEEL_BODY.format(0)).id
+    carried = (
+        model.body_subtreemass[wheel] * params.g * np.array([c.normal[2] for c in drive.contacts])
+    )
+    assert np.allclose(on_rollers, preload(params, drive) + carried, rtol=1e-3)
+
+
+def test_the_wheels_roll_on_the_ball_as_the_drive_map_says(twin):
+    """Motor torques for a body torque, 0.2 s from rest: each wheel's rate is S_i ω_rel (D.1) to
+    1 % of the largest, and the motors give the body torque in the drive map's direction.
+    Measured: kugle's omniwheels within 0.1 %; cmu's rollers 0.55 % (driven) and 0.28 %
+    (idler): the contact's penetration on a 25 mm roller (the rolling radius is ~p/2 short)
+    and the soft friction's creep under load. A wrong hinge direction is off by 200 %, a
+    roller that slips freely by tens of %."""
+    params, drive, model = twin
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    tau_b = np.array([1.0, -0.6, 0.4 if variant_of(drive) == "ball_yaw" else 0.0])
+    smap = state_map(model, drive)
+    data.ctrl[:] = smap.ctrl(tau_b)
+    for _ in range(200):
+        mujoco.mj_step(model, data)
+    k = smap.velocities(data.qpos, data.qvel)
+    w_rel = -k.relative_rate_b  # the ball's rotation relative to the body, in B
+    rates = np.array([data.qvel[model.joint(N.WHEEL_JOINT.format(i)).dofadr[0]]
+                      for i in range(len(drive.contacts))])  # fmt: skip
+    expected = drive.wheel_rates(w_rel, params.r)
+    assert np.max(np.abs(rates - expected)) < 1e-2 * np.max(np.abs(expected))
+    assert np.max(np.abs(expected)) > 0.1  # it did move
+    # the ball turns against the body torque: −τ_b on the ball (D.2)
+    assert float(w_rel[:2] @ tau_b[:2]) < 0.0
+
+
+@pytest.mark.parametrize("kind", sorted(SETS))
+def test_the_shipped_files_are_what_the_exporter_writes(kind, tmp_path):
+    """mjcf/ballbot_omni.xml (kugle) and ballbot_imd_rollers.xml (cmu) and their scenes are
+    ``ballbot mjcf --drive KIND --params SET``'s output, byte for byte."""
+    params = BallbotParams.named(SETS[kind])
+    written = export_drive(params, resolve_drive(kind, SETS[kind]), tmp_path)
+    assert [p.name for p in written] == list(N.DRIVE_FILES[kind])
+    for path in written:
+        assert path.read_text() == (MJCF / path.name).read_text(), path.name
+
+
+def test_a_plain_mujoco_user_loads_the_scene_and_reads_its_encoders():
+    """No ballbot import needed: the scene compiles, has a motor per driven wheel with the
+    parameter set's ctrlrange, and an angle sensor per wheel."""
+    model = mujoco.MjModel.from_xml_path(str(MJCF / "scene_omni.xml"))
+    names = [model.actuator(i).name for i in range(model.nu)]
+    assert names == ["motor0", "motor1", "motor2"]
+    assert np.allclose(model.actuator_ctrlrange, [[-0.4575, 0.4575]] * 3)
+    assert np.allclose(model.actuator_gear[:, 0], 13.0 / 3.0, rtol=1e-15)
+    sensors = [model.sensor(i).name for i in range(model.nsensor)]
+    assert {"wheel0_angle", "wheel1_angle", "wheel2_angle"} <= set(sensors)
+
+
+@pytest.mark.parametrize("controller", ("pd", "id25", "id3d", "lqr"))
+def test_every_controller_balances_on_the_omni_drive(controller, tmp_path):
+    """``ballbot simulate --engine mujoco --drive omni --params kugle`` with each controller:
+    2 s upright from a 2° tilt, the run ends ok and the tilt comes back under 2°."""
+    out = tmp_path / "run"
+    done = subprocess.run(
+        [*CLI, "simulate", "--engine", "mujoco", "--drive", "omni",
+         "--params", "kugle", "--controller", controller, "--reference", "upright",
+         "--initial-tilt", "2", "--duration", "2", "--out", str(out)],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    traj = np.load(out / "trajectory.npz")
+    q = traj["q_b"][-1]
+    tilt = math.degrees(math.acos(min(1.0, 1.0 - 2.0 * (q[1] ** 2 + q[2] ** 2))))
+    assert tilt < 2.0
+
+
+def test_a_drive_the_command_cannot_build_is_refused(tmp_path):
+    for args, why in (
+        (["mjcf", "--drive", "omni", "--out", str(tmp_path / "a")], "record no drive"),
+        (["mjcf", "--drive", "omni", "--params", "kugle", "--variant", "imd", "--out",
+          str(tmp_path / "b")], "drives the ball_yaw variant"),
+        (["simulate", "--engine", "mujoco", "--drive", "omni", "--params", "kugle",
+          "--torque-limit", "5", "--duration", "1", "--out", str(tmp_path / "c")],
+         "motors saturate"),
+    ):  # fmt: skip
+        done = subprocess.run([*CLI, *args], capture_output=True,
+                              text=True, timeout=120)  # fmt: skip
+        assert done.returncode == 2 and why in done.stderr, (args, done.stderr)
+        assert "Traceback" not in done.stderr
+        assert not any(tmp_path.iterdir())
