@@ -35,7 +35,9 @@ stated substitute; docs/mjcf.md).
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -222,6 +224,10 @@ def _balance_inertial(spec: mujoco.MjSpec, params: BallbotParams) -> None:
     body.explicitinertial = True
 
 
+def _flip(f: Callable[[float, int], float], i: int, s: float) -> float:
+    return f(s, i)
+
+
 def _seat_wheels(spec: mujoco.MjSpec, drive: Drive) -> None:
     """Move each wheel to its rest on the ball (the roller's static penetration under the
     preload), so that qpos0 and the ``home`` keyframe start at rest: the mount's springref then
@@ -239,7 +245,7 @@ def _seat_wheels(spec: mujoco.MjSpec, drive: Drive) -> None:
         return -float(data.qacc[mounts[i].dofadr[0]])
 
     for i in range(len(drive.contacts)):
-        depth = _bisect(lambda s, i=i: qacc(s, i), hi=SQUEEZE, tol=1e-12)
+        depth = _bisect(functools.partial(_flip, qacc, i), hi=SQUEEZE, tol=1e-12)
         wheel, joint = spec.body(N.WHEEL_BODY.format(i)), spec.joint(N.MOUNT_JOINT.format(i))
         axis = data.xmat[model.body(N.WHEEL_BODY.format(i)).id].reshape(3, 3)[:, 0]
         robot = data.xmat[model.body(N.ROBOT_BODY).id].reshape(3, 3)

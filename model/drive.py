@@ -128,7 +128,9 @@ class Drive:
             raise DriveError("a drive needs at least one contact")
         object.__setattr__(self, "contacts", tuple(self.contacts))
         if self.motor_limit is not None:
-            object.__setattr__(self, "motor_limit", _positive(self.motor_limit, "a motor's torque limit"))
+            object.__setattr__(
+                self, "motor_limit", _positive(self.motor_limit, "a motor's torque limit")
+            )
         if self.wheel_mass is not None:
             object.__setattr__(self, "wheel_mass", _positive(self.wheel_mass, "a wheel's mass"))
 
@@ -176,10 +178,15 @@ class Drive:
             why.append("the wheels' axes are all parallel (a zenith angle of 90°, the wheels on "
                        "the equator, drives only yaw; or the wheels are lined up)")  # fmt: skip
         normals = np.array([c.normal for c in driven])
-        if len(driven) > 1 and min(
-            float(np.linalg.norm(normals[i] - normals[j]))
-            for i in range(len(driven)) for j in range(i + 1, len(driven))
-        ) < 1e-9:
+        if (
+            len(driven) > 1
+            and min(
+                float(np.linalg.norm(normals[i] - normals[j]))
+                for i in range(len(driven))
+                for j in range(i + 1, len(driven))
+            )
+            < 1e-9
+        ):
             why.append("two wheels touch the ball at the same point (coincident azimuths)")
         torque = ", ".join(f"{v:+.3g}" for v in missing)
         raise DriveError(
@@ -188,13 +195,17 @@ class Drive:
             + (": " + "; ".join(why) if why else "")
         )
 
-    def motor_torques(self, tau_b: Sequence[float], r: float, n_inputs: int = 3) -> np.ndarray:
+    def motor_torques(
+        self, tau_b: Sequence[float] | np.ndarray, r: float, n_inputs: int = 3
+    ) -> np.ndarray:
         """The motor torques τ_m that give the body torque ``tau_b`` (its first ``n_inputs``
         components; for the IMD the drive's body-z torque is left to the IMD constraint): the
         exact inverse of (D.2) for as many driven wheels as components, the least-squares one
         (the smallest motor torques) for more."""
         A = self.torque_matrix(r)[:n_inputs]
-        return np.asarray(np.linalg.pinv(A) @ np.asarray(tau_b, dtype=float)[:n_inputs], dtype=float)
+        return np.asarray(
+            np.linalg.pinv(A) @ np.asarray(tau_b, dtype=float)[:n_inputs], dtype=float
+        )
 
     def body_torque(self, tau_m: Sequence[float], r: float) -> np.ndarray:
         """τ_b of motor torques (D.2), all three components."""
@@ -270,10 +281,25 @@ def _angle(value: float, what: str) -> float:
 
 #: the keys of a parameter set's ``[drive]`` table, by kind
 TABLE_KEYS = {
-    "omni": ("kind", "zenith_deg", "azimuths_deg", "wheel_radius", "inertia", "gear",
-             "motor_torque_limit", "wheel_mass"),
-    "imd-rollers": ("kind", "zenith_deg", "roller_radius", "inertia", "gear",
-                    "motor_torque_limit", "wheel_mass"),
+    "omni": (
+        "kind",
+        "zenith_deg",
+        "azimuths_deg",
+        "wheel_radius",
+        "inertia",
+        "gear",
+        "motor_torque_limit",
+        "wheel_mass",
+    ),
+    "imd-rollers": (
+        "kind",
+        "zenith_deg",
+        "roller_radius",
+        "inertia",
+        "gear",
+        "motor_torque_limit",
+        "wheel_mass",
+    ),
 }
 
 
