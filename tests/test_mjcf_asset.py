@@ -149,8 +149,9 @@ def _random_controls_and_a_fall(model):
     assert np.max(np.abs(data.qvel)) < 1e-3
     ball_id = _ids(model, "ball")[0]
     # the robot's whole tree (ball, body, a drive's wheels and rollers)
-    ours = {g for g in range(model.ngeom)
-            if model.body_rootid[model.geom_bodyid[g]] == model.body_rootid[ball_id]}  # fmt: skip
+    # (the free-body files' ball and robot are two roots)
+    roots = {model.body_rootid[ball_id], model.body_rootid[robot_id]}
+    ours = {g for g in range(model.ngeom) if model.body_rootid[model.geom_bodyid[g]] in roots}
     # contacts with the scene (the IMD pair's and a drive's rollers' contacts, between two robot
     # geoms, are no rest)
     touching = [c for c in data.contact[: data.ncon]
