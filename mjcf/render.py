@@ -42,6 +42,10 @@ WIDTH, HEIGHT = 640, 480
 LOOKAT = (0.0, 0.0, 0.72)
 DISTANCE, AZIMUTH, ELEVATION = 3.0, 135.0, -12.0
 EXTRA_VIEWS = ("collision", "fallen")
+#: the drive-level scenes (mjcf/drive.py), and a close view of each drive with the body's
+#: visuals translucent: the wheels, their rollers and where they touch the ball
+DRIVE_VIEWS = tuple(Path(scene).stem for _, scene in N.DRIVE_FILES.values())
+CLOSE_VIEWS = {f"{name}_wheels": name for name in DRIVE_VIEWS}
 
 
 class RenderError(RuntimeError):
@@ -51,7 +55,7 @@ class RenderError(RuntimeError):
 def view_names() -> list[str]:
     """Names of the pictures :func:`render_views` writes (without ``.png``)."""
     scenes = [Path(scene).stem for _, scene in N.FILES.values()]
-    return [*scenes, *N.MJX_SCENES, *EXTRA_VIEWS]
+    return [*scenes, *N.MJX_SCENES, *EXTRA_VIEWS, *DRIVE_VIEWS, *CLOSE_VIEWS]
 
 
 def _scene_path(name: str) -> Path:
@@ -93,7 +97,7 @@ def render_views(
 
     written = []
     for name in names or view_names():
-        scene = "scene" if name in EXTRA_VIEWS else name
+        scene = "scene" if name in EXTRA_VIEWS else CLOSE_VIEWS.get(name, name)
         model = mujoco.MjModel.from_xml_path(str(_scene_path(scene)))
         data = mujoco.MjData(model)
         option = mujoco.MjvOption()
@@ -105,6 +109,13 @@ def render_views(
         else:
             mujoco.mj_resetDataKeyframe(model, data, model.key(N.HOME_KEY).id)
             mujoco.mj_forward(model, data)
+        if name in CLOSE_VIEWS:  # the ball's top, from above and aside; the body see-through
+            ball = data.xpos[model.body(N.BALL_BODY).id]
+            radius = float(model.geom_size[model.geom(N.BALL_GEOM).id][0])
+            cam = _camera(mujoco, lookat=(ball[0], ball[1], ball[2] + 0.6 * radius),
+                          distance=7.0 * radius, azimuth=150.0, elevation=-30.0)  # fmt: skip
+            for g in (model.geom(N.BODY_VISUAL).id, model.geom(N.STRUT_VISUAL).id):
+                model.geom_rgba[g, 3] = 0.2
         if name == "collision":  # collision capsules (group 3) over translucent visuals
             option.geomgroup[3] = 1
             for g in range(model.ngeom):

@@ -68,28 +68,34 @@ def test_the_home_keyframe_is_at_rest(twin):
 
 
 def test_the_wheels_roll_on_the_ball_as_the_drive_map_says(twin):
-    """Motor torques for a body torque, 0.2 s from rest: each wheel's rate is S_i ω_rel (D.1) to
-    1 % of the largest, and the motors give the body torque in the drive map's direction.
-    Measured: kugle's omniwheels within 0.1 %; cmu's rollers 0.55 % (driven) and 0.28 %
-    (idler): the contact's penetration on a 25 mm roller (the rolling radius is ~p/2 short)
-    and the soft friction's creep under load. A wrong hinge direction is off by 200 %, a
-    roller that slips freely by tens of %."""
+    """Motor torques for a body torque, 0.4 s from rest (the wheels pass two roller
+    transitions). Over the run each wheel turns by ∫ S_i ω_rel dt (D.1) to 0.3 % of its angle
+    (measured: 0.125 % kugle, 0.093 % cmu: the slip of the transitions), and at each step its
+    rate is S_i ω_rel to 5 % (measured peaks 2.8 % and 2.1 %, at the transitions; ~0 between
+    them). A wrong hinge direction is off by 200 %, a freely slipping roller by tens of %. And
+    the ball turns against the body torque, −τ_b on the ball (D.2)."""
     params, drive, model = twin
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, 0)
     tau_b = np.array([1.0, -0.6, 0.4 if variant_of(drive) == "ball_yaw" else 0.0])
     smap = state_map(model, drive)
     data.ctrl[:] = smap.ctrl(tau_b)
-    for _ in range(200):
+    hinges = [model.joint(N.WHEEL_JOINT.format(i)) for i in range(len(drive.contacts))]
+    angle0 = np.array([data.qpos[h.qposadr[0]] for h in hinges])
+    dt = model.opt.timestep
+    integral, peak = np.zeros(len(hinges)), 0.0
+    for _ in range(400):
+        w_before = -smap.velocities(data.qpos, data.qvel).relative_rate_b
         mujoco.mj_step(model, data)
-    k = smap.velocities(data.qpos, data.qvel)
-    w_rel = -k.relative_rate_b  # the ball's rotation relative to the body, in B
-    rates = np.array([data.qvel[model.joint(N.WHEEL_JOINT.format(i)).dofadr[0]]
-                      for i in range(len(drive.contacts))])  # fmt: skip
-    expected = drive.wheel_rates(w_rel, params.r)
-    assert np.max(np.abs(rates - expected)) < 1e-2 * np.max(np.abs(expected))
-    assert np.max(np.abs(expected)) > 0.1  # it did move
-    # the ball turns against the body torque: −τ_b on the ball (D.2)
+        w_rel = -smap.velocities(data.qpos, data.qvel).relative_rate_b
+        integral += 0.5 * dt * drive.wheel_rates(w_before + w_rel, params.r)  # trapezoid
+        rates = np.array([data.qvel[h.dofadr[0]] for h in hinges])
+        expected = drive.wheel_rates(w_rel, params.r)
+        peak = max(peak, float(np.max(np.abs(rates - expected)) / np.max(np.abs(expected))))
+    turned = np.array([data.qpos[h.qposadr[0]] for h in hinges]) - angle0
+    assert np.max(np.abs(turned)) > 0.5  # rad: past two roller transitions (30° apart)
+    assert np.max(np.abs(turned - integral)) < 3e-3 * np.max(np.abs(turned))
+    assert peak < 5e-2
     assert float(w_rel[:2] @ tau_b[:2]) < 0.0
 
 

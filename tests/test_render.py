@@ -19,6 +19,16 @@ def test_render_draws_the_scene_offscreen(tmp_path):
     assert set(view_names()) >= {"scene", "scene_imd", "collision", "fallen"}
 
 
+def test_the_drive_scenes_show_their_wheels(tmp_path):
+    """The omni scene's close view draws the wheels and rollers (dark grey) over the ball: it
+    differs from the same scene seen whole, and it has roller-coloured pixels."""
+    close, whole = render_scenes(tmp_path, ["scene_omni_wheels", "scene_omni"], 160, 120)
+    a, b = matplotlib.image.imread(close)[..., :3], matplotlib.image.imread(whole)[..., :3]
+    assert a.shape == b.shape and np.abs(a - b).mean() > 0.02
+    grey = (np.ptp(a, axis=-1) < 0.04) & (a.mean(axis=-1) < 0.35)  # the rollers' 0.15–0.3 grey
+    assert grey.mean() > 0.005
+
+
 def test_render_command_refuses_bad_input_without_writing(tmp_path, capsys, monkeypatch):
     out = tmp_path / "pics"
     with pytest.raises(SystemExit) as info:
