@@ -63,7 +63,7 @@
         <site name="ballbot_imu" />
         <body name="ballbot_wheel0" pos="-1.244032789252871e-23 0.09251641037777561 -0.5974835896222243" quat="-0.27059805007309845 -0.6532814824381882 0.27059805007309845 0.6532814824381883">
           <inertial pos="0.0 0.0 0.0" mass="0.3" diaginertia="1.6875e-05 1.6875e-05 3.375e-05" />
-          <joint name="ballbot_wheel0_mount" type="slide" stiffness="4479.656392998629" springref="0.03999992529832525" damping="73.31839927056751" axis="1.0 0.0 0.0" />
+          <joint name="ballbot_wheel0_mount" type="slide" stiffness="4479.656392998629" springref="0.03999992529832525" damping="80.31628232132029" axis="1.0 0.0 0.0" />
           <joint name="wheel0" armature="0.0019478750000000002" />
           <geom name="ballbot_wheel0_visual" size="0.013750000000000002 0.0026249999999999997" type="cylinder" contype="0" conaffinity="0" group="2" rgba="0.75 0.75 0.78 1" />
           <body name="ballbot_roller0_0" pos="0.0175 0.0 0.0" quat="0.7071067811865476 -0.7071067811865475 -0.0 0.0">
@@ -129,7 +129,7 @@
         </body>
         <body name="ballbot_wheel1" pos="0.09251641038189151 -4.146452846749458e-24 -0.5974835896181084" quat="-0.2705980500730985 -0.2705980500730985 -0.6532814824381882 0.6532814824381883">
           <inertial pos="0.0 0.0 0.0" mass="0.3" diaginertia="1.6875e-05 1.6875e-05 3.375e-05" />
-          <joint name="ballbot_wheel1_mount" type="slide" stiffness="4479.656392998629" springref="0.03999992530414602" damping="73.31839927056751" axis="1.0 0.0 0.0" />
+          <joint name="ballbot_wheel1_mount" type="slide" stiffness="4479.656392998629" springref="0.03999992530414602" damping="80.31628232132029" axis="1.0 0.0 0.0" />
           <joint name="wheel1" armature="0.0019478750000000002" />
           <geom name="ballbot_wheel1_visual" size="0.013750000000000002 0.0026249999999999997" type="cylinder" contype="0" conaffinity="0" group="2" rgba="0.75 0.75 0.78 1" />
           <body name="ballbot_roller1_0" pos="0.0175 0.0 0.0" quat="0.7071067811865476 -0.7071067811865475 -0.0 0.0">
@@ -195,7 +195,7 @@
         </body>
         <body name="ballbot_wheel2" pos="-1.244032789252871e-23 -0.09251641037777561 -0.5974835896222243" quat="0.27059805007309845 -0.6532814824381882 -0.27059805007309845 0.6532814824381883">
           <inertial pos="0.0 0.0 0.0" mass="0.3" diaginertia="1.6875e-05 1.6875e-05 3.375e-05" />
-          <joint name="ballbot_wheel2_mount" type="slide" stiffness="4479.656392998629" springref="0.03999992529832525" damping="73.31839927056751" axis="1.0 0.0 0.0" />
+          <joint name="ballbot_wheel2_mount" type="slide" stiffness="4479.656392998629" springref="0.03999992529832525" damping="80.31628232132029" axis="1.0 0.0 0.0" />
           <joint name="wheel2" armature="0.0019478750000000002" />
           <geom name="ballbot_wheel2_visual" size="0.013750000000000002 0.0026249999999999997" type="cylinder" contype="0" conaffinity="0" group="2" rgba="0.75 0.75 0.78 1" />
           <body name="ballbot_roller2_0" pos="0.0175 0.0 0.0" quat="0.7071067811865476 -0.7071067811865475 -0.0 0.0">
@@ -261,7 +261,7 @@
         </body>
         <body name="ballbot_wheel3" pos="-0.09251641038189151 -4.146452846749458e-24 -0.5974835896181084" quat="0.6532814824381883 0.6532814824381882 0.2705980500730985 -0.2705980500730985">
           <inertial pos="0.0 0.0 0.0" mass="0.3" diaginertia="1.6875e-05 1.6875e-05 3.375e-05" />
-          <joint name="ballbot_wheel3_mount" type="slide" stiffness="4479.656392998629" springref="0.03999992530414602" damping="73.31839927056751" axis="1.0 0.0 0.0" />
+          <joint name="ballbot_wheel3_mount" type="slide" stiffness="4479.656392998629" springref="0.03999992530414602" damping="80.31628232132029" axis="1.0 0.0 0.0" />
           <joint name="wheel3" armature="0.0019478750000000002" />
           <geom name="ballbot_wheel3_visual" size="0.013750000000000002 0.0026249999999999997" type="cylinder" contype="0" conaffinity="0" group="2" rgba="0.75 0.75 0.78 1" />
           <body name="ballbot_roller3_0" pos="0.0175 0.0 0.0" quat="0.7071067811865476 -0.7071067811865475 -0.0 0.0">

@@ -58,7 +58,7 @@
         <site name="ballbot_imu" />
         <body name="ballbot_wheel0" pos="0.12657208573168047 0.0 -0.2946786701579296" quat="0.3826834323650898 -0.0 0.9238795325112867 0.0">
           <inertial pos="0.0 0.0 0.0" mass="0.27" diaginertia="6.075e-05 6.075e-05 0.0001215" />
-          <joint name="ballbot_wheel0_mount" type="slide" stiffness="1869.4993483847188" springref="0.039999960259592626" damping="44.933943698005145" axis="1.0 0.0 0.0" />
+          <joint name="ballbot_wheel0_mount" type="slide" stiffness="1869.4993483847188" springref="0.039999960259592626" damping="49.676343865745885" axis="1.0 0.0 0.0" />
           <joint name="wheel0" armature="0.0029996" />
           <geom name="ballbot_wheel0_visual" size="0.027500000000000004 0.0052499999999999995" type="cylinder" contype="0" conaffinity="0" group="2" rgba="0.75 0.75 0.78 1" />
           <body name="ballbot_roller0_0" pos="0.035 0.0 0.0" quat="0.7071067811865476 -0.7071067811865475 -0.0 0.0">
@@ -124,7 +124,7 @@
         </body>
         <body name="ballbot_wheel1" pos="-0.06328604278681486 0.10961464151674126 -0.2946786703159802" quat="-0.19134171618254497 0.8001031451912655 -0.46193976625564354 -0.33141357403559185">
           <inertial pos="0.0 0.0 0.0" mass="0.27" diaginertia="6.075e-05 6.075e-05 0.0001215" />
-          <joint name="ballbot_wheel1_mount" type="slide" stiffness="1869.4993483847188" springref="0.039999960036075206" damping="44.933943698005145" axis="1.0 0.0 0.0" />
+          <joint name="ballbot_wheel1_mount" type="slide" stiffness="1869.4993483847188" springref="0.039999960036075206" damping="49.676343865745885" axis="1.0 0.0 0.0" />
           <joint name="wheel1" armature="0.0029996" />
           <geom name="ballbot_wheel1_visual" size="0.027500000000000004 0.0052499999999999995" type="cylinder" contype="0" conaffinity="0" group="2" rgba="0.75 0.75 0.78 1" />
           <body name="ballbot_roller1_0" pos="0.035 0.0 0.0" quat="0.7071067811865476 -0.7071067811865475 -0.0 0.0">
@@ -190,7 +190,7 @@
         </body>
         <body name="ballbot_wheel2" pos="-0.06328604284032169 -0.1096146416094176 -0.2946786702089668" quat="0.19134171618254484 0.8001031451912656 0.4619397662556432 -0.33141357403559185">
           <inertial pos="0.0 0.0 0.0" mass="0.27" diaginertia="6.075e-05 6.075e-05 0.0001215" />
-          <joint name="ballbot_wheel2_mount" type="slide" stiffness="1869.4993483847188" springref="0.039999960187415126" damping="44.933943698005145" axis="1.0 0.0 0.0" />
+          <joint name="ballbot_wheel2_mount" type="slide" stiffness="1869.4993483847188" springref="0.039999960187415126" damping="49.676343865745885" axis="1.0 0.0 0.0" />
           <joint name="wheel2" armature="0.0029996" />
           <geom name="ballbot_wheel2_visual" size="0.027500000000000004 0.0052499999999999995" type="cylinder" contype="0" conaffinity="0" group="2" rgba="0.75 0.75 0.78 1" />
           <body name="ballbot_roller2_0" pos="0.035 0.0 0.0" quat="0.7071067811865476 -0.7071067811865475 -0.0 0.0">

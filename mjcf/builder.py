@@ -534,8 +534,10 @@ def _without_globals(xml: str) -> str:
     return ET.tostring(root, encoding="unicode") + "\n"
 
 
-def _scene_for(shipped: Path, home: np.ndarray, g: float) -> str:
-    """The shipped scene file's text with the ``home`` keyframe's qpos and the gravity set."""
+def _scene_for(shipped: Path, home: np.ndarray, g: float,
+               options: dict[str, str] | None = None) -> str:  # fmt: skip
+    """The shipped scene file's text with the ``home`` keyframe's qpos, the gravity and any
+    further ``<option>`` attributes set."""
     root = ET.parse(shipped, ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))).getroot()
     for key in root.iter("key"):
         if key.get("name") == N.HOME_KEY:
@@ -543,6 +545,8 @@ def _scene_for(shipped: Path, home: np.ndarray, g: float) -> str:
     if g != 9.81:
         option = cast(ET.Element, root.find("option"))  # every shipped scene sets its options
         option.set("gravity", f"0 0 {-g:.10g}")
+    for name, value in (options or {}).items():
+        cast(ET.Element, root.find("option")).set(name, value)
     return ET.tostring(root, encoding="unicode") + "\n"
 
 

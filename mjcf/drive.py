@@ -77,6 +77,16 @@ ROLLER_DAMPING = 1e-5
 WHEEL_MASS = 0.27
 #: how far the suspension's spring is compressed at its preload (m): stiffness = preload / this
 SQUEEZE = 0.04
+#: the suspension's damping ratio (critical; 3 was tried against the coarse-step chatter of
+#: mjcf/README.md and changed nothing)
+SUSPENSION_DAMPING = 1.0
+#: the convex collider's tolerance in the drive scenes (MuJoCo's default: 1e-6). A roller is an
+#: ellipsoid, which MuJoCo collides with the ball by its general convex routine; at the default
+#: tolerance its contact point and normal do not follow motions below ~1e-5 m, and the robot's
+#: small-signal dynamics are wrong: the balance pole of kugle's omni twin is 3.90 /s there, of
+#: cmu's IMD twin 2.92 /s, against 5.25 and 4.13 of the standalone model with the drive (docs/
+#: mjcf.md, "The drive-level twin"). At 1e-10 both agree to 0.5 % (validation/drives_linear.py)
+CCD_TOLERANCE = 1e-10
 FRICTION = 1.5  # sliding friction of a roller on the ball (elliptic cone, condim 3)
 #: the roller contacts' solref and solimp: the ball's own (mjcf/ballbot.xml, ballbot_collision)
 ROLLER_SOLREF = (0.002, 1.0)
@@ -148,7 +158,8 @@ def add_drive(
                                 axis=[1.0, 0.0, 0.0])  # fmt: skip
         mount.stiffness = [k, 0.0, 0.0]
         mount.springref = SQUEEZE
-        mount.damping = [2.0 * math.sqrt(k * wheel_mass), 0.0, 0.0]  # critical
+        carried = wheel_mass + ROLLERS * ROLLER_MASS  # what moves on the slide
+        mount.damping = [2.0 * SUSPENSION_DAMPING * math.sqrt(k * carried), 0.0, 0.0]
         hinge = wheel.add_joint(default=cls, name=N.WHEEL_JOINT.format(i), type=mujoco.mjtJoint.mjJNT_HINGE,
                                 axis=[0.0, 0.0, 1.0])  # fmt: skip
         armature = c.inertia - own - ROLLERS * ROLLER_MASS * rc**2
@@ -270,6 +281,8 @@ def build_drive_spec(
     that the file a user includes rests where the scene's keyframe does."""
     drive.check(params.r, 3 if variant_of(drive) == "ball_yaw" else 2)
     spec = build_spec(params, variant_of(drive), True, timestep, integrator, "tree", option_set)
+    if option_set == "scene":
+        spec.option.ccd_tolerance = CCD_TOLERANCE
     add_drive(spec, params, drive)
     _seat_wheels(spec, drive)
     _balance_inertial(spec, params)
@@ -316,7 +329,8 @@ def export_drive(params: BallbotParams, drive: Drive, out: str | Path, **kw: Any
     robot_path.write_text(_header(params, variant).replace(
         "<!-- Ballbot MJCF, variant", f"<!-- Ballbot MJCF with its {drive.kind} drive, variant", 1)
         + _without_globals(robot_xml))  # fmt: skip
-    scene = _scene_for(xml_path(variant, scene=True), home, params.g).replace(
+    scene = _scene_for(xml_path(variant, scene=True), home, params.g,
+                       {"ccd_tolerance": f"{CCD_TOLERANCE:g}"}).replace(
         f'file="{N.FILES[(variant, "tree")][0]}"', f'file="{robot_name}"'
     )
     scene_path = out / scene_name

@@ -7,7 +7,7 @@
        1 ms tracks the thesis model to ~5e-5 in steady speed (Fig 4.3; the IMD held by the robot
        file's contact pair). What other options do (MuJoCo's
        defaults, which MjSpec.attach keeps) is tabulated in README.md. -->
-  <option timestep="0.001" integrator="RK4" cone="elliptic" impratio="100" solver="Newton" iterations="100" tolerance="1e-12" noslip_iterations="20" noslip_tolerance="1e-12" />
+  <option timestep="0.001" integrator="RK4" cone="elliptic" impratio="100" solver="Newton" iterations="100" tolerance="1e-12" noslip_iterations="20" noslip_tolerance="1e-12" ccd_tolerance="1e-10" />
 
   <statistic center="0 0 0.6" extent="1.8" />
 

@@ -6,7 +6,7 @@
        elliptic friction cone, a large impratio and noslip iterations make them near-hard. RK4 at
        1 ms tracks the thesis model to ~2e-4 in steady speed. What other options do (MuJoCo's
        defaults, which MjSpec.attach keeps) is tabulated in README.md. -->
-  <option timestep="0.001" integrator="RK4" cone="elliptic" impratio="100" solver="Newton" iterations="100" tolerance="1e-12" noslip_iterations="20" noslip_tolerance="1e-12" gravity="0 0 -9.82" />
+  <option timestep="0.001" integrator="RK4" cone="elliptic" impratio="100" solver="Newton" iterations="100" tolerance="1e-12" noslip_iterations="20" noslip_tolerance="1e-12" gravity="0 0 -9.82" ccd_tolerance="1e-10" />
 
   <statistic center="0 0 0.6" extent="1.8" />
 

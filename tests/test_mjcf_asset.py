@@ -97,13 +97,28 @@ def run(model, kind: str, seconds: float = 5.0, seed: int = 0):
     rng = np.random.default_rng(seed)
     hold = max(1, round(0.01 / model.opt.timestep))
     lift, speed = 0.0, 0.0
-    for i in range(round(seconds / model.opt.timestep)):
+    dt = model.opt.timestep
+    # a fall runs on past ``seconds`` (to SETTLE_MAX_S) until every speed has stayed below REST
+    # for SETTLE_S: a fallen drive-level robot can lie balanced on an edge and tip over slowly
+    # (measured: omni at Euler 2 ms creeps for 11 s, its wheels' speeds growing from 3e-3 rad/s,
+    # before it comes to rest on a sixth contact), which is physics, not chatter
+    steps = round((SETTLE_MAX_S if kind == "fall" else seconds) / dt)
+    still = 0
+    for i in range(steps):
         if kind == "random" and i % hold == 0:
             data.ctrl[:] = rng.uniform(-5.0, 5.0, size=model.nu)
         mujoco.mj_step(model, data)
         lift = max(lift, data.xpos[ball][2] - z0)
         speed = max(speed, float(np.max(np.linalg.norm(data.cvel[[ball, robot], 3:], axis=1))))
+        still = still + 1 if np.max(np.abs(data.qvel)) < REST else 0
+        if kind == "fall" and (i + 1) * dt >= seconds and still * dt >= SETTLE_S:
+            break
     return data, lift, speed
+
+
+REST = 1e-3  # rad/s or m/s: what "lies still" means for every speed of the fallen robot
+SETTLE_S = 1.0
+SETTLE_MAX_S = 20.0
 
 
 # The drive-level files hold these tests at RK4 to 5 ms, and at Euler and implicitfast to 2 ms
@@ -123,10 +138,10 @@ CASES = [c for c in itertools.product(ROBOTS, SETTINGS, INTEGRATORS, TIMESTEPS)
 
 @pytest.mark.parametrize(("robot", "setting", "integrator", "dt"), CASES)
 def test_random_controls_and_a_passive_fall(robot, setting, integrator, dt):
-    """5 s of random controls and an 8 s passive fall: no warning, NaN or launch. After the fall
-    the robot lies on its body (tilt ≈ 90°), all its speeds are below 1e-3, and no robot geom is
-    deeper in the floor than its contact margin (the body's 1 mm; measured at rest: at most
-    1.9e-6 m of it used)."""
+    """5 s of random controls and a passive fall (8 s, and on until still): no warning, NaN or
+    launch. After the fall the robot lies on its body (tilt ≈ 90°), all its speeds are below
+    1e-3, and no robot geom is deeper in the floor than its contact margin (the body's 1 mm;
+    measured at rest: at most 1.9e-6 m of it used)."""
     _random_controls_and_a_fall(model_for(robot, setting, integrator, dt))
 
 
@@ -146,7 +161,7 @@ def _random_controls_and_a_fall(model):
     robot_id = _ids(model, "robot")[0]
     tilt = math.degrees(math.acos(np.clip(data.xmat[robot_id][8], -1.0, 1.0)))
     assert 80.0 < tilt < 100.0
-    assert np.max(np.abs(data.qvel)) < 1e-3
+    assert np.max(np.abs(data.qvel)) < REST
     ball_id = _ids(model, "ball")[0]
     # the robot's whole tree (ball, body, a drive's wheels and rollers)
     # (the free-body files' ball and robot are two roots)

@@ -16,7 +16,7 @@ import pytest
 from ballbot.mjcf import names as N
 from ballbot.mjcf.drive import build_drive_model, export_drive, preload, variant_of
 from ballbot.mjcf.mapping import state_map
-from ballbot.model import BallbotParams
+from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model.drive import resolve_drive
 
 MJCF = Path(__file__).resolve().parents[1] / "mjcf"
@@ -156,3 +156,79 @@ def test_a_drive_the_command_cannot_build_is_refused(tmp_path):
         assert done.returncode == 2 and why in done.stderr, (args, done.stderr)
         assert "Traceback" not in done.stderr
         assert not any(tmp_path.iterdir())
+
+
+def test_the_report_runs_each_drive_on_both_engines_and_the_ideal_robot():
+    """validation/experiments/drives.py: not at the quick level; at the default level each
+    shipped drive on the standalone model with the drive, on the drive-level twin, and the
+    ideal robot standalone, with the set's own [drive] table (not the context's robot)."""
+    from ballbot.model.params import drive_table
+    from ballbot.validation.experiment import Context
+    from ballbot.validation.experiments import drives
+
+    def ctx(level):
+        return Context(level=level, engines=("standalone", "mujoco"),
+                       params=BallbotParams.thesis())  # fmt: skip
+
+    assert drives.runs(ctx("quick")) == []
+    runs = drives.runs(ctx("default"))
+    assert [(r.scenario.engine, bool(r.scenario.drive)) for r in runs] == [
+        ("standalone", True), ("mujoco", True), ("standalone", False)] * len(drives.CASES)  # fmt: skip
+    for r, (name, kind, _) in zip(runs[::3], drives.CASES, strict=True):
+        assert r.scenario.drive == drive_table(name)[0] and r.scenario.drive["kind"] == kind
+        assert r.scenario.ballbot_params == BallbotParams.named(name)
+
+
+def test_a_drive_changes_a_scenarios_key_and_no_drive_keeps_it():
+    """The ideal scenarios keep the cache keys they had before drives existed; a drive (and
+    each of its numbers) is part of the key."""
+    from ballbot.model.params import drive_table
+    from ballbot.validation.scenarios import Scenario, make_simulator
+
+    table = drive_table("kugle")[0]
+    plain = Scenario("a")
+    assert plain.key() == Scenario("a", drive={}).key()
+    with_drive = Scenario("a", drive=table)
+    assert with_drive.key() != plain.key()
+    assert Scenario("a", drive={**table, "inertia": 0.0}).key() != with_drive.key()
+    sim = make_simulator(with_drive.with_(params={}, engine="standalone"))
+    assert np.max(np.abs(sim.model.drive_inertia)) > 0
+
+
+def test_the_drive_twins_balance_poles_are_the_standalone_models_with_the_drive():
+    """mjd_transitionFD of each drive-level twin's whole state: its balance pole is the
+    standalone model's with the drive to 1 % (validation/experiments/drives.py's tolerance;
+    measured 0.15 % and 0.04 %), and moved from the ideal robot's by more than that (the drive's
+    inertia: 3.6 % and 6.6 %). At MuJoCo's default ccd_tolerance the rollers' contacts do not
+    follow small motions and the pole is 26 % and 29 % low: the scenes' ccd_tolerance matters."""
+    from ballbot.validation.linearization import drive_balance_poles
+
+    for kind, name in SETS.items():
+        params, drive = BallbotParams.named(name), resolve_drive(kind, name)
+        variant = variant_of(drive)
+        want = np.max(SpatialModel(params, variant, drive=drive).linearize().eigenvalues.real)
+        ideal = np.max(SpatialModel(params, variant).linearize().eigenvalues.real)
+        got = drive_balance_poles(params, drive)[-1]
+        assert abs(got / want - 1.0) < 1e-2, (kind, got, want)
+        assert abs(ideal / want - 1.0) > 3e-2
+        frozen = drive_balance_poles(params, drive, 1e-6, ccd_tolerance=1e-6)[-1]
+        assert frozen / want - 1.0 < -0.2, (kind, frozen, want)
+        scene = mujoco.MjModel.from_xml_path(str(MJCF / N.DRIVE_FILES[kind][1]))
+        assert scene.opt.ccd_tolerance == 1e-10
+
+
+def test_the_roller_transitions_are_measured():
+    """validation/ripple.py on a short window of kugle's circle: the ripple is small against
+    the signals it rides on, a roller slips by little, and no roller sinks into the ball by
+    more than a millimetre (measured over a whole period: 0.14 mm)."""
+    from ballbot.validation.ripple import roller_transitions
+
+    found = roller_transitions(BallbotParams.named("kugle"), resolve_drive("omni", "kugle"),
+                               5.0, 5.0, settle=4.0, window=1.0)  # fmt: skip
+    assert found["status"] == "ok"
+    f = found["figures"]
+    assert f["steps"] == 1000 and f["mean_wheel_rate_radps"] > 1.0
+    assert f["rate_ripple_rms_radps"] < 0.02 * f["rate_rms_radps"]
+    assert 0.0 < f["slip_relative"] < 0.1
+    assert 0.0 < f["penetration_max_m"] < 1e-3
+    assert json.dumps(f, allow_nan=False)

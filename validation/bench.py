@@ -9,7 +9,11 @@ Measures
    controller and variant, and for MuJoCo the cost of a closed-loop step (everything: mapping,
    controller, Python, recording) over a bare ``mj_step`` of the same model measured in this
    run; the id3d loop once more on the straightforward path, for the speed-up;
-3. sweep throughput: runs per minute of the default report's sweep scenarios, on all cores, for
+3. the drive-level scenes (mjcf/drive.py): the real-time factor of each shipped drive scene with
+   the thesis 3D inverse-dynamics controller in the loop on a circle, by its bare ``mj_step``
+   on the run's own states (one core), against the ideal twin of the same parameter set in the
+   same run;
+4. sweep throughput: runs per minute of the default report's sweep scenarios, on all cores, for
    a sample of the grid (or a whole grid: ``grid="default"`` or ``"full"``, the thesis grids at
    1° × 1 s on both engines), and the time the whole grid takes or would take at that rate.
 """
@@ -191,6 +195,51 @@ def closed_loop(duration: float = 60.0, python_too: bool = True) -> list[dict]:
     return rows
 
 
+def drive_scenes(duration: float = 20.0) -> list[dict]:
+    """Real-time factor of each drive-level scene and of the ideal twin of the same parameters,
+    closed loop (id3d on a circle), by the bare ``mj_step`` cost on each run's own states."""
+    import math
+
+    from ballbot.mjcf.drive import variant_of
+    from ballbot.mjcf.plant import MuJoCoOptions, MuJoCoSimulator
+    from ballbot.model import SpatialModel
+    from ballbot.model.controllers import make_controller
+    from ballbot.model.drive import resolve_drive
+    from ballbot.model.references import make_reference
+
+    from .experiments.drives import CASES, PERIOD_S
+
+    rows = []
+    for name, kind, amplitude in CASES:  # the report's drive-level cases
+        params = BallbotParams.named(name)
+        drive = resolve_drive(kind, name)
+        assert drive is not None  # every case names a drive kind
+        variant = variant_of(drive)
+        row: dict = {"params": name, "drive": kind, "variant": variant, "controller": "id3d",
+                     "amplitude_deg": amplitude, "period_s": PERIOD_S, "duration_s": duration}  # fmt: skip
+        for label, with_drive in (("drive", drive), ("ideal", None)):
+            controller = make_controller(
+                "id3d", SpatialModel(params, variant), DEFAULT_GAINS["id3d"]
+            )
+            reference = make_reference("circle", math.radians(amplitude), PERIOD_S, 1.0)
+            sim = MuJoCoSimulator(params, variant, controller, reference, MuJoCoOptions(),
+                                  drive=with_drive)  # fmt: skip
+            sim.log_controls = True
+            traj = sim.run(duration)
+            steps = traj.metadata["n_steps"]
+            bare = replay_mj_step_us(sim, steps)
+            row[f"{label}_status"] = traj.status
+            row[f"{label}_nv"] = int(sim.model.nv)
+            row[f"{label}_bare_mj_step_us"] = bare
+            row[f"{label}_real_time_factor"] = 1e6 * sim.model.opt.timestep / bare
+        row["drive_over_ideal_mj_step"] = (
+            row["drive_bare_mj_step_us"] / row["ideal_bare_mj_step_us"]
+        )
+        row["target_real_time_factor"] = 10.0
+        rows.append(row)
+    return rows
+
+
 def sweep_throughput(sample: int = 4, jobs: int | None = None, grid: str = "sample") -> dict:
     """Runs per minute of sweep scenarios (both engines): ``sample`` runs per engine drawn from
     the default grid, or a whole grid (``"default"``, or ``"full"``: the thesis grids at 1° × 1 s
@@ -239,6 +288,7 @@ def bench(quick: bool = False, jobs: int | None = None, grid: str = "sample") ->
         "compiled_available": fast.available(),
         "step_cost": step_costs(number=300 if quick else 2000, repeats=3 if quick else 5),
         "closed_loop": closed_loop(10.0 if quick else 60.0, python_too=not quick),
+        "drive_scenes": drive_scenes(2.0 if quick else 20.0),
         "sweep": sweep_throughput(sample=1 if quick else 4, jobs=jobs, grid=grid),
     }
     out["wall_s"] = time.perf_counter() - t0
@@ -266,6 +316,17 @@ def table(result: dict) -> str:
             f"  {r['engine']:10s} {r['variant']:8s} {r['controller']:4s} {r['implementation']:8s} "
             f"real-time factor {r['real_time_factor']:7.1f}×{extra}"
         )
+    drives = result.get("drive_scenes", [])
+    if drives:
+        lines.append(f"drive-level scenes (id3d on a circle, {drives[0]['duration_s']:g} s, bare "
+                     "mj_step on the run's states, one core):")  # fmt: skip
+        for r in drives:
+            lines.append(
+                f"  {r['params']:6s} {r['drive']:12s} real-time factor "
+                f"{r['drive_real_time_factor']:6.1f}× (target ≥ 10; nv {r['drive_nv']}, "
+                f"{r['drive_bare_mj_step_us']:.0f} µs)   ideal twin {r['ideal_real_time_factor']:6.1f}× "
+                f"({r['ideal_bare_mj_step_us']:.1f} µs)   ratio {r['drive_over_ideal_mj_step']:.1f}"
+            )
     s = result["sweep"]
     what = (
         f"{s['sampled_runs']} sampled" if s["grid"] == "sample" else f"the whole {s['grid']} grid"

@@ -40,7 +40,7 @@ LEVELS = ("quick", "default", "full")
 NOT_APPLICABLE = "not applicable"
 #: the report's sections, in order; an experiment's ``Section`` names one of them
 SECTIONS = ("attention", "checks", "pairs", "sweeps", "claims", "controllers", "speed", "forms",
-            "scenarios")  # fmt: skip
+            "drives", "drive_poles", "drive_ripple", "scenarios")  # fmt: skip
 
 
 def circle_duration(level: str) -> float:

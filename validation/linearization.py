@@ -185,3 +185,47 @@ def stage6_linearization(params: BallbotParams | None = None,
             _eig_worst(A3, lin.A), LINEAR_MJ_TOL, "as for A", details,
         ))  # fmt: skip
     return out
+
+
+# -- the drive-level twins (mjcf/drive.py) -----------------------------------------------------
+
+#: mjd_transitionFD's step on a drive-level twin. Its rollers are ellipsoids, collided by
+#: MuJoCo's general convex routine, whose contact point is resolved to ~1e-6 of a step: steps
+#: of 1e-6 (the ideal twin's) differentiate that noise. Measured at ccd_tolerance 1e-10, the
+#: balance pole over steps 1e-4, 3e-4, 1e-3: kugle's omni 5.2518, 5.2471, 5.2489 /s; cmu's IMD
+#: 4.1118, 4.1347, 4.1293 /s (standalone with the drive: 5.2550, 4.1329)
+DRIVE_FD_EPS = 3e-4
+DRIVE_FD_SPREAD = (1e-4, 3e-4, 1e-3)
+#: the balance poles are of √(g/l)'s size; the drive's own modes (suspension, roller contacts,
+#: and at Euler's steps their numerical instability) are above this (/s) and left out
+BALANCE_POLE_MAX = 100.0
+
+
+def drive_balance_poles(params: BallbotParams, drive, eps: float = DRIVE_FD_EPS,
+                        ccd_tolerance: float | None = None) -> np.ndarray:  # fmt: skip
+    """The two balance (unstable, real) poles of the drive-level twin about its ``home`` rest,
+    in /s, ascending: the eigenvalues of ``mjd_transitionFD``'s one-step map of MuJoCo's whole
+    state (the wheels, rollers and suspension included), s = log λ / dt, extrapolated dt → 0
+    from Euler's steps MJ_TIMESTEPS as :func:`mujoco_linearization` is. A drive-level twin has
+    no chart onto the thesis's coordinates (its wheels and rollers are held by friction, not
+    by joints), so its poles, not its matrices, are compared. ``ccd_tolerance``: the convex
+    collider's (None: the scene's, ``mjcf.drive.CCD_TOLERANCE``)."""
+    from ballbot.mjcf.drive import build_drive_model
+
+    found = []
+    for dt in MJ_TIMESTEPS:
+        model = build_drive_model(params, drive, integrator="Euler", timestep=dt)
+        if ccd_tolerance is not None:
+            model.opt.ccd_tolerance = ccd_tolerance
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, 0)
+        mujoco.mj_forward(model, data)
+        n = 2 * model.nv + model.na
+        A_d = np.zeros((n, n))
+        mujoco.mjd_transitionFD(model, data, eps, True, A_d, None, None, None)
+        s = np.log(np.linalg.eigvals(A_d).astype(complex)) / dt
+        real = np.sort(s.real[(np.abs(s.imag) < 1e-6) & (s.real > 0) & (s.real < BALANCE_POLE_MAX)])
+        if len(real) < 2:
+            raise RuntimeError(f"the drive-level twin at dt {dt:g} has {len(real)} balance poles")
+        found.append(real[-2:])
+    return 2.0 * found[1] - found[0]

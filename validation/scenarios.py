@@ -45,6 +45,7 @@ import numpy as np
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model.analysis import steady_metrics_for
 from ballbot.model.controllers import Gains, make_controller
+from ballbot.model.drive import from_table
 from ballbot.model.fileio import DamagedFile, NotAFileError, atomic_target, read_regular
 from ballbot.model.lifeline import (
     STOP_SIGNALS,
@@ -103,12 +104,18 @@ class Scenario:
     torque_limit: float = 0.0  # N m per component of τ_b; 0: none
     initial_tilt_deg: float = 0.0  # start tilted about world x (simulation.initial_state)
     push_ns: float = 0.0  # start with this horizontal impulse (N s) along x at the body's COM
+    #: the drive between body and ball, as a parameter set's ``[drive]`` table (model/drive.py;
+    #: {}: the thesis's ideal torques): the standalone model gains its inertia, MuJoCo runs the
+    #: drive-level twin (mjcf/drive.py)
+    drive: dict = field(default_factory=dict)
 
     def key(self) -> str:
         """Hash of everything that determines the result (the name excluded)."""
         d = asdict(self)
         d.pop("name")
         d.pop("keep_trajectory")
+        if not d["drive"]:  # the ideal runs keep the keys they had before drives existed
+            d.pop("drive")
         if self.engine != "standalone":  # an edited XML file or another MuJoCo gives others
             d["twin"] = _twin_digest()
         blob = json.dumps({"v": CACHE_VERSION, **d}, sort_keys=True).encode()
@@ -144,7 +151,8 @@ def _twin_digest() -> str:
 
 def make_simulator(s: Scenario):
     params = s.ballbot_params
-    model = SpatialModel(params, s.variant)
+    drive = from_table(s.drive, s.name) if s.drive else None
+    model = SpatialModel(params, s.variant, drive=drive)
     gains = Gains(s.kp, s.kd, s.kp_yaw, s.kd_yaw)
     controller = make_controller(
         s.controller,
@@ -177,10 +185,13 @@ def make_simulator(s: Scenario):
             sample_rate=s.sample_rate,
         )
         if s.engine == "mjx":
+            if drive is not None:
+                raise ValueError(f"{s.name}: MJX has no drive-level twin")
             from ballbot.mjcf.mjx import MJXSimulator
 
             return MJXSimulator(params, s.variant, controller, reference, twin_options)
-        return MuJoCoSimulator(params, s.variant, controller, reference, twin_options)
+        return MuJoCoSimulator(params, s.variant, controller, reference, twin_options,
+                               drive=drive)  # fmt: skip
     raise ValueError(f"unknown engine {s.engine!r}")
 
 

@@ -8,16 +8,17 @@ and figures:
 - :mod:`.sweeps`: yaw rate, radius and speed over amplitude and period (Figs 4.12–4.14);
 - :mod:`.steady_speed`: the steady speed, its sensitivity and the start-up time (§4.3.5);
 - :mod:`.forms`: the MuJoCo formulations side by side (from Fig 4.3's runs and stage 2);
-- :mod:`.controllers`: the controllers side by side (tracking, pushes, initial tilts).
+- :mod:`.controllers`: the controllers side by side (tracking, pushes, initial tilts);
+- :mod:`.drives`: the drive-level twins against the standalone model with the drive (issue 25).
 """
 
 from __future__ import annotations
 
 from ..experiment import Context
 from ..records import Run
-from . import controllers, fig3_3, fig4_3, forms, gains, steady_speed, sweeps
+from . import controllers, drives, fig3_3, fig4_3, forms, gains, steady_speed, sweeps
 
-EXPERIMENTS = (fig3_3, fig4_3, gains, sweeps, steady_speed, forms, controllers)
+EXPERIMENTS = (fig3_3, fig4_3, gains, sweeps, steady_speed, forms, controllers, drives)
 
 
 def runs(ctx: Context) -> list[Run]:

@@ -1,0 +1,277 @@
+"""Drive-level twins (issue 25): the robot as it is driven, on MuJoCo and standalone.
+
+Each shipped drive (kugle's omniwheels, cmu's IMD rollers) runs a steady circle under the
+thesis's 3D inverse-dynamics controller twice: on the drive-level MJCF twin (mjcf/drive.py:
+wheels with passive rollers, torque through friction, motors saturating at the set's limit) and
+on the standalone model with the same drive's inertia (model/drive.py). The steady speed, radius
+and yaw rate of the two are compared, as every other pair is. The ideal standalone run of the
+same robot shows the size of the effect the twin must resolve: the drive's inertia.
+
+Not at the quick level: the drive-level twin steps ~9–13× slower than the ideal one (``ballbot
+bench``, "drive-level scenes") and runs in the Python loop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ballbot.mjcf.names import DRIVE_FILES
+from ballbot.model import BallbotParams, SpatialModel
+from ballbot.model.drive import resolve_drive
+from ballbot.model.params import drive_table
+
+from .. import linearization as LIN
+from ..experiment import AddFigure, Context, Findings, Section, cell, circle_duration, overrides_of
+from ..figures import legend_below, new_figure
+from ..records import Check, Results, Run, Subject, check, not_compared
+from ..ripple import roller_transitions
+from ..scenarios import Scenario
+
+NAME = "drives"
+#: (parameter set, drive kind, circle amplitude in degrees); T = PERIOD_S. kugle's 5°: its motors
+#: (1.98 N m at the wheel) hold a 5° circle; cmu's 10°, the thesis's Fig 4.3 amplitude
+CASES = (("kugle", "omni", 5.0), ("cmu", "imd-rollers", 10.0))
+PERIOD_S = 5.0
+#: the drive-level twin against the standalone model with the drive: the target of the issue.
+#: What may differ: the roller transitions' slip (0.1 % of a wheel's turn over two transitions,
+#: tests/test_mjcf_drive.py) and ripple (to 3 % of the wheel's rate at a transition), which
+#: average over the steady window, and the contacts' softness (1e-4, as the ideal pairs').
+#: Measured at 40 s: 0.05 % (kugle) and 0.17–0.31 % (cmu)
+TOLERANCE = 5e-3
+#: a ball-yaw robot's yaw rate is zero by symmetry: compared in absolute terms (rad/s)
+YAW_FLOOR = 1e-3
+QUANTITIES = (("speed", "speed_mps"), ("radius", "radius_fit_m"), ("yaw_rate", "yaw_rate_radps"))
+FORMS = ("standalone", "mujoco", "standalone-ideal")
+#: the drive-level twin's balance poles (mjd_transitionFD, validation/linearization.py) against
+#: the standalone model's with the drive. What may differ: the finite-difference step's
+#: resolution of the rollers' convex contacts (over steps 1e-4…1e-3 the poles move by up to
+#: 0.5 %, measured) and the suspension's and contacts' compliance. The drive's inertia itself
+#: moves the pole by 3.6 % (kugle) and 6.6 % (cmu): this tolerance resolves it
+POLE_TOLERANCE = 1e-2
+#: MuJoCo's default convex-collider tolerance, with the ideal twin's step (1e-6): what a scene
+#: without the drive scenes' ccd_tolerance gets (shown, not checked)
+DEFAULT_CCD = 1e-6
+
+
+def _scenario(name: str, kind: str, amplitude: float, engine: str, ideal: bool,
+              duration: float) -> Scenario:  # fmt: skip
+    table, _ = drive_table(name)
+    params = BallbotParams.named(name)
+    variant = "ball_yaw" if kind == "omni" else "imd"
+    label = "standalone-ideal" if ideal else engine
+    return Scenario(f"{NAME}/{name}-{kind}/{label}", engine=engine, variant=variant,
+                    controller="id3d", amplitude_deg=amplitude, period=PERIOD_S,
+                    duration=duration, params=overrides_of(params),
+                    drive={} if ideal else dict(table or {}))  # fmt: skip
+
+
+def runs(ctx: Context) -> list[Run]:
+    if ctx.level == "quick" or "mujoco" not in ctx.engines:
+        return []
+    out = []
+    for name, kind, amplitude in CASES:
+        case = f"{NAME}/{name}-{kind}"
+        for engine, ideal in (("standalone", False), ("mujoco", False), ("standalone", True)):
+            s = _scenario(name, kind, amplitude, engine, ideal, circle_duration(ctx.level))
+            out.append(Run(s, NAME, case))  # its own robot: not the context's
+    return out
+
+
+def _label(r) -> str:
+    return "standalone-ideal" if not r.scenario.drive else r.scenario.engine
+
+
+def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
+    checks, rows, numbers = [], [], []
+    for name, kind, amplitude in CASES:
+        case = f"{NAME}/{name}-{kind}"
+        found = {_label(r): r for r in results.where(NAME) if r.run.case == case}
+        if not found:
+            continue
+        base, twin = found.get("standalone"), found.get("mujoco")
+        variant = "ball_yaw" if kind == "omni" else "imd"
+        for quantity, attr in QUANTITIES:
+            subject = Subject(NAME, "mujoco", quantity, variant=variant, controller="id3d",
+                              amplitude_deg=amplitude, period=PERIOD_S, case=case)  # fmt: skip
+            cid = f"pair/{case}/mujoco/{quantity}"
+            label = (f"{DRIVE_FILES[kind][1]} ({name}): {quantity} vs the standalone model "
+                     "with the drive")  # fmt: skip
+            a = base.steady_figures if base else None
+            b = twin.steady_figures if twin else None
+            if a is None or b is None or not (a.steady and b.steady):
+                checks.append(not_compared(cid, 4, label, "a run ended early or is not steady",
+                                           subject))  # fmt: skip
+                continue
+            va, vb = getattr(a, attr), getattr(b, attr)
+            if quantity == "yaw_rate" and variant == "ball_yaw":
+                measured, tol = abs(vb - va), YAW_FLOOR
+                why = "zero by symmetry, compared in absolute terms (rad/s)"
+            else:
+                measured, tol = abs(vb / va - 1.0), TOLERANCE
+                why = (
+                    "the issue's target for a drive-level twin; the roller transitions' slip "
+                    "(0.1 % of a wheel's turn) and ripple average over the steady window"
+                )
+            checks.append(check(cid, 4, label, measured, tol, why, subject=subject))
+        ref = base.steady_figures if base else None
+        for label in FORMS:
+            r = found.get(label)
+            s = r.steady_figures if r else None
+            rel = (None if s is None or ref is None or label == "standalone"
+                   else s.speed_mps / ref.speed_mps - 1.0)  # fmt: skip
+            numbers.append({"params": name, "drive": kind, "amplitude_deg": amplitude,
+                            "period_s": PERIOD_S, "form": label,
+                            "status": r.status if r else None,
+                            "speed_mps": s.speed_mps if s else None,
+                            "radius_m": s.radius_fit_m if s else None,
+                            "yaw_rate_radps": s.yaw_rate_radps if s else None})  # fmt: skip
+            rows.append([f"{name} {kind}, A {amplitude:g}°, T {PERIOD_S:g} s", label,
+                         cell(s.speed_mps if s else None), cell(s.radius_fit_m if s else None),
+                         cell(s.yaw_rate_radps if s else None),
+                         "–" if rel is None else f"{100 * rel:+.3f} %",
+                         cell(r.scenario.duration if r else None)])  # fmt: skip
+    if not rows:
+        return Findings()
+    poles, pole_rows = [], []
+    ripples, ripple_rows, series = [], [], {}
+    for name, kind, amplitude in CASES:
+        case = f"{NAME}/{name}-{kind}"
+        if not any(r.run.case == case for r in results.where(NAME)):
+            continue
+        entry, check_ = _poles(name, kind, case)
+        poles.append(entry)
+        checks.append(check_)
+        pole_rows.append([f"{name} {kind}", *(cell(entry[k]) for k in (
+            "standalone_ideal", "standalone_drive", "mujoco", "mujoco_default_ccd")),
+            f"{100 * entry['relative']:+.3f} %", f"{100 * entry['spread']:.2f} %"])  # fmt: skip
+        probe = roller_transitions(BallbotParams.named(name), _drive(name, kind), amplitude,
+                                   PERIOD_S)  # fmt: skip
+        f = probe["figures"]
+        ripples.append({"params": name, "drive": kind, "status": probe["status"], "figures": f})
+        if f is None:
+            ripple_rows.append([f"{name} {kind}", probe["status"], *["–"] * 7])
+            continue
+        series[f"{name} {kind}"] = probe["series"]
+        ripple_rows.append([
+            f"{name} {kind}",
+            f"{cell(f['torque_ripple_rms_Nm'])} of {cell(f['torque_rms_Nm'])}",
+            f"{cell(f['rate_ripple_rms_radps'])} of {cell(f['rate_rms_radps'])}",
+            f"{cell(f['speed_ripple_rms_mps'])} of {cell(f['speed_rms_mps'])}",
+            f"{cell(f['torque_ripple_frequency_hz'])} / {cell(f['rate_ripple_frequency_hz'])} "
+            f"({cell(f['roller_passing_hz'])})",
+            f"{cell(100 * f['rate_locked_share'])} %",
+            f"{cell(f['slip_rms_mps'])} rms, {cell(f['slip_max_mps'])} max "
+            f"({cell(100 * f['slip_relative'])} %)",
+            f"{cell(1e3 * f['penetration_max_m'])}",
+        ])  # fmt: skip
+    # fmt: off
+    return Findings(
+        checks=checks,
+        metrics={NAME: {"tolerance": TOLERANCE, "rows": numbers,
+                        "pole_tolerance": POLE_TOLERANCE, "poles": poles,
+                        "ripple": ripples}},
+        figures=[lambda add: _ripple_figure(series, add)] if series else [],
+        sections=[Section(
+            "drive_poles",
+            "Drive-level twins: the balance poles",
+            ["case", "standalone, ideal (/s)", "standalone with the drive", "MuJoCo twin",
+             "MuJoCo twin, default ccd_tolerance", "twin vs standalone with the drive",
+             "spread over FD steps"],
+            pole_rows,
+            "The unstable (balance) poles about upright rest, the larger of the two: "
+            "mjd_transitionFD of the drive-level twin's whole state (wheels, rollers and "
+            f"suspension; FD step {LIN.DRIVE_FD_EPS:g}, Euler's steps extrapolated to dt → 0), "
+            "against SpatialModel.linearize with the drive. The drive scenes set "
+            "ccd_tolerance 1e-10: at MuJoCo's default 1e-6 the rollers' convex contacts do not "
+            "follow motions below ~1e-5 m and the small-signal dynamics are wrong (the column "
+            "'default ccd_tolerance', at the ideal twin's FD step 1e-6; checked not, shown).",
+        ), Section(
+            "drive_ripple",
+            "Drive-level twins: the roller transitions",
+            ["case", "motor torque ripple, rms (N m)", "wheel rate ripple, rms (rad/s)",
+             "ball speed ripple, rms (m/s)",
+             "ripple frequency, torque / rate (Hz) (roller passing at the mean rate)",
+             "rate ripple locked to the roller phase", "slip at the roller contacts (m/s)",
+             "worst penetration (mm)"],
+            ripple_rows,
+            "One circle period (the drives table's case) after 15 s, every step: the ripple is "
+            "what remains of a signal after a 0.3 s smoothing (validation/ripple.py); 'locked' "
+            "is its share that repeats with the roller phase (the wheel angle modulo 30°); the "
+            "slip is the tangential speed of a roller's contact point relative to the ball's "
+            "(against the ball surface's speed there). Measured, not checked.",
+        ), Section(
+            "drives",
+            "Drive-level twins: the robot as it is driven",
+            ["case", "form", "speed (m/s)", "radius, fitted (m)", "yaw rate (rad/s)",
+             "speed vs standalone with the drive", "run (s)"],
+            rows,
+            "The drive-level MJCF twins (mjcf/ballbot_omni.xml for kugle, "
+            "mjcf/ballbot_imd_rollers.xml for cmu: wheels with passive rollers, torque through "
+            "friction) against the standalone model with the same drive's inertia, id3d on a "
+            "steady circle; 'standalone-ideal' is the thesis's ideal torque on the same robot, "
+            "the size of the drive's effect. Their checks are the rows drives/… of the pairs table.",
+        )],
+    )
+    # fmt: on
+
+
+def _drive(name: str, kind: str):
+    drive = resolve_drive(kind, name)
+    assert drive is not None  # every case names a drive kind
+    return drive
+
+
+def _poles(name: str, kind: str, case: str) -> tuple[dict, Check]:
+    """The balance poles of a case, standalone and on the twin, and the twin's check."""
+    params, drive = BallbotParams.named(name), _drive(name, kind)
+    variant = "ball_yaw" if kind == "omni" else "imd"
+
+    def top(model: SpatialModel) -> float:
+        ev = model.linearize().eigenvalues
+        return float(np.max(ev.real))
+
+    ideal = top(SpatialModel(params, variant))
+    want = top(SpatialModel(params, variant, drive=drive))
+    cid = f"pair/{case}/mujoco/balance_pole"
+    label = f"{DRIVE_FILES[kind][1]} ({name}): balance pole vs the standalone model with the drive"
+    subject = Subject(NAME, "mujoco", "balance_pole", variant=variant, case=case)
+    try:
+        got = {eps: float(LIN.drive_balance_poles(params, drive, eps)[-1])
+               for eps in LIN.DRIVE_FD_SPREAD}  # fmt: skip
+        default = float(LIN.drive_balance_poles(params, drive, 1e-6, DEFAULT_CCD)[-1])
+    except RuntimeError as e:
+        entry = {"params": name, "drive": kind, "standalone_ideal": ideal,
+                 "standalone_drive": want, "mujoco": None, "mujoco_default_ccd": None,
+                 "relative": None, "spread": None}  # fmt: skip
+        return entry, not_compared(cid, 6, label, str(e), subject)
+    mj = got[LIN.DRIVE_FD_EPS]
+    spread = max(abs(v / want - 1.0) for v in got.values())
+    entry = {"params": name, "drive": kind, "standalone_ideal": ideal, "standalone_drive": want,
+             "mujoco": mj, "mujoco_default_ccd": default, "relative": mj / want - 1.0,
+             "spread": spread, "fd_steps": {f"{k:g}": v for k, v in got.items()}}  # fmt: skip
+    why = ("the FD step's resolution of the rollers' convex contacts (0.5 % over steps "
+           "1e-4…1e-3) and the drive's compliance; the drive's inertia moves the pole 3.6–6.6 %")
+    return entry, check(cid, 6, label, abs(mj / want - 1.0), POLE_TOLERANCE, why, subject=subject)
+
+
+def _ripple_figure(series: dict, add: AddFigure) -> None:
+    fig, axes = new_figure(3, len(series), width=5.0, height=3.0)
+    for row, (case, s) in zip(axes, series.items(), strict=True):
+        t = s["t"]
+        sel = t < t[0] + 1.0  # one second of the window
+        a, b, c = row
+        for i in range(s["torque_ripple"].shape[1]):
+            a.plot(t[sel], s["torque_ripple"][sel, i], lw=0.7, label=f"motor {i}")
+        for i in range(s["rate_ripple"].shape[1]):
+            b.plot(t[sel], s["rate_ripple"][sel, i], lw=0.7, label=f"wheel {i}")
+            phase = (np.arange(s["rate_signature"].shape[1]) + 0.5) / s["rate_signature"].shape[1]
+            c.plot(30.0 * phase, s["rate_signature"][i], marker=".", lw=0.8)
+        a.set(xlabel="time (s)", ylabel="torque ripple (N m)", title=f"{case}: motor torques")
+        b.set(xlabel="time (s)", ylabel="rate ripple (rad/s)", title=f"{case}: wheel rates")
+        c.set(xlabel="roller phase (deg of the wheel)", ylabel="mean rate ripple (rad/s)",
+              title=f"{case}: locked to the roller phase")  # fmt: skip
+    legend_below(fig)
+    add("drive_ripple.png",
+        "The roller transitions of the drive-level twins: the ripple of the motor torques and "
+        "the wheel rates over one second of a steady circle, and the rate ripple averaged by "
+        "roller phase.", "drive_ripple", fig)  # fmt: skip

@@ -1,0 +1,199 @@
+"""The roller transitions of a drive-level twin, measured (issue 25; docs/mjcf.md).
+
+A drive-level twin (mjcf/drive.py) carries each wheel's torque to the ball through one of its
+ROLLERS passive rollers at a time. As a wheel turns, the contact passes from one roller to the
+next, every 360°/ROLLERS of the wheel's angle, and the wheel's effective radius, the contact's
+direction and its stiffness change there: the drive's ripple. This module runs the twin on a
+steady circle under id3d, records every step of one circle period after the circle has settled,
+and measures:
+
+- the ripple of each motor's torque and of each wheel's rate: what remains after the circle's
+  own motion (a smoothing over TREND_S) is taken out; its RMS, its peak, and the part of it
+  locked to the roller phase (the residual averaged in PHASE_BINS bins of the wheel angle
+  modulo a roller's pitch), which is the roller transitions' signature, and its dominant
+  frequency in time;
+- the slip at the roller contacts: the tangential speed of the roller's contact point relative
+  to the ball's (from both bodies' point Jacobians), against the ball surface's speed there;
+- the worst penetration of a roller into the ball.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from scipy.signal import savgol_filter
+
+from ballbot.mjcf import names as N
+from ballbot.mjcf.drive import ROLLERS, variant_of
+from ballbot.mjcf.plant import MuJoCoOptions, MuJoCoSimulator
+from ballbot.model import BallbotParams, SpatialModel
+from ballbot.model.controllers import DEFAULT_GAINS, make_controller
+from ballbot.model.drive import Drive
+from ballbot.model.references import make_reference
+
+#: the trend's window (s): what varies slower is the circle's own motion, the rest is ripple
+TREND_S = 0.3
+#: bins of the roller phase (the wheel angle modulo 360°/ROLLERS) for the locked signature
+PHASE_BINS = 24
+#: the window starts here (s): the circle (t_setup 1 s, as ``ballbot bench``'s) has left its
+#: transient behind by then; the window is the next period
+SETTLE_S = 15.0
+
+
+@dataclass
+class _Log:
+    times: list[float] = field(default_factory=list)
+    torque: list[np.ndarray] = field(default_factory=list)  # motor torques (N m)
+    angle: list[np.ndarray] = field(default_factory=list)  # wheel angles (rad)
+    rate: list[np.ndarray] = field(default_factory=list)  # wheel rates (rad/s)
+    speed: list[float] = field(default_factory=list)  # the ball's horizontal speed (m/s)
+    slip: list[float] = field(default_factory=list)  # every roller contact's slip speed (m/s)
+    surface: list[float] = field(default_factory=list)  # the ball surface's speed there (m/s)
+    depth: list[float] = field(default_factory=list)  # every roller contact's penetration (m)
+
+
+class _Probe(MuJoCoSimulator):
+    """The drive-level twin's closed loop, recording after each step from ``t0`` on."""
+
+    def __init__(self, *args, t0: float, **kw) -> None:
+        super().__init__(*args, **kw)
+        m = self.model
+        self.t0 = t0
+        self.log = _Log()
+        self.wheels = [m.joint(N.WHEEL_JOINT.format(i)) for i in range(self._n_wheels())]
+        self.ball = m.body(N.BALL_BODY).id
+        self.ball_geom = m.geom(N.BALL_GEOM).id
+        self.rollers = {m.geom(g).id for g in _roller_names(m)}
+        self._jp = np.zeros((3, m.nv))
+        self._jq = np.zeros((3, m.nv))
+        self._v6 = np.zeros(6)
+
+    def _n_wheels(self) -> int:
+        return len(self.drive.contacts) if self.drive is not None else 0
+
+    def _step(self) -> None:
+        super()._step()
+        m, d = self.model, self.data
+        if d.time < self.t0:
+            return
+        mujoco.mj_forward(m, d)  # contacts and Jacobians at the new state
+        log = self.log
+        log.times.append(d.time)
+        log.torque.append(d.actuator_force.copy())
+        log.angle.append(np.array([d.qpos[w.qposadr[0]] for w in self.wheels]))
+        log.rate.append(np.array([d.qvel[w.dofadr[0]] for w in self.wheels]))
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, self.ball, self._v6, 0)
+        log.speed.append(float(np.linalg.norm(self._v6[3:5])))  # the ball centre's, horizontal
+        for c in d.contact[: d.ncon]:
+            pair = {int(c.geom1), int(c.geom2)}
+            if self.ball_geom not in pair or not pair & self.rollers:
+                continue
+            roller = (pair - {self.ball_geom}).pop()
+            n = np.asarray(c.frame[:3])
+            mujoco.mj_jac(m, d, self._jp, None, c.pos, m.geom_bodyid[roller])
+            mujoco.mj_jac(m, d, self._jq, None, c.pos, self.ball)
+            v_roller, v_ball = self._jp @ d.qvel, self._jq @ d.qvel
+            rel = v_roller - v_ball
+            log.slip.append(float(np.linalg.norm(rel - (rel @ n) * n)))
+            # the ball surface's own speed at the contact, relative to the robot's frame
+            log.surface.append(float(np.linalg.norm(v_ball - v_ball @ n * n)))
+            log.depth.append(float(-c.dist))
+
+
+def _roller_names(model: mujoco.MjModel) -> list[str]:
+    prefix = N.ROLLER.split("{")[0]
+    return [model.geom(g).name for g in range(model.ngeom) if model.geom(g).name.startswith(prefix)]
+
+
+def _detrend(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``y`` minus its trend: a cubic Savitzky–Golay smoothing over TREND_S, many roller
+    passings long at the wheels' mean rates (the circle's own motion is far slower)."""
+    dt = float(np.median(np.diff(t)))
+    window = 2 * (round(TREND_S / dt) // 2) + 1
+    return np.asarray(y - savgol_filter(y, window, 3, mode="interp"))
+
+
+def _ripple(t, y, phase) -> dict:
+    """RMS, peak and roller-locked part of the ripple of the signals ``y`` (samples × wheels)."""
+    res = np.column_stack([_detrend(t, y[:, i]) for i in range(y.shape[1])])
+    bins = np.minimum((phase * PHASE_BINS).astype(int), PHASE_BINS - 1)
+    signature = np.array([[float(np.mean(res[bins[:, i] == b, i])) if np.any(bins[:, i] == b)
+                           else 0.0 for b in range(PHASE_BINS)] for i in range(y.shape[1])])  # fmt: skip
+    locked = np.take_along_axis(signature.T, bins, axis=0)  # the signature at each sample
+    total = float(np.sum(res**2))
+    dt = float(np.median(np.diff(t)))
+    spectrum = np.abs(np.fft.rfft(res, axis=0)) ** 2
+    freqs = np.fft.rfftfreq(len(t), dt)
+    keep = freqs > 1.0 / TREND_S
+    peak = float(freqs[keep][np.argmax(np.sum(spectrum[keep], axis=1))]) if np.any(keep) else 0.0
+    return {
+        "rms": float(np.sqrt(np.mean(res**2))),
+        "peak": float(np.max(np.abs(res))),
+        "signal_rms": float(np.sqrt(np.mean(y**2))),
+        "locked_peak_to_peak": float(np.max(np.ptp(signature, axis=1))),
+        "locked_share": float(np.sum(locked**2)) / total if total > 0 else 0.0,
+        "dominant_frequency_hz": peak,
+        "residual": res,
+        "signature": signature,
+    }
+
+
+def roller_transitions(params: BallbotParams, drive: Drive, amplitude_deg: float,
+                       period: float, settle: float = SETTLE_S,
+                       window: float | None = None) -> dict:  # fmt: skip
+    """Run the drive-level twin of ``drive`` on id3d's circle (``amplitude_deg``, ``period``)
+    to ``settle`` + ``window`` (default: one period) and measure its roller transitions
+    (module docstring). Returns
+    JSON-ready figures under "figures" and the series of a plot under "series"."""
+    variant = variant_of(drive)
+    controller = make_controller("id3d", SpatialModel(params, variant), DEFAULT_GAINS["id3d"])
+    reference = make_reference("circle", math.radians(amplitude_deg), period, 1.0)
+    probe = _Probe(params, variant, controller, reference, MuJoCoOptions(), drive=drive,
+                   t0=settle)  # fmt: skip
+    traj = probe.run(settle + (period if window is None else window))
+    log = probe.log
+    if traj.status != "ok" or len(log.times) < 2:
+        return {"status": traj.status, "reason": traj.metadata.get("reason", ""), "figures": None}
+    t = np.asarray(log.times)
+    angle = np.asarray(log.angle)
+    pitch = 2.0 * math.pi / ROLLERS
+    phase = np.mod(angle - angle[0], pitch) / pitch  # 0..1 within a roller's pitch
+    driven = [i for i, c in enumerate(drive.contacts) if c.driven]  # the motors' wheels
+    torque = _ripple(t, np.asarray(log.torque), phase[:, driven])
+    rate = _ripple(t, np.asarray(log.rate), phase)
+    speed = _ripple(t, np.asarray(log.speed)[:, None], phase[:, :1])
+    mean_rate = float(np.mean(np.abs(np.asarray(log.rate))))
+    slip, surface = np.asarray(log.slip), np.asarray(log.surface)
+    figures = {
+        "window_s": [float(t[0]), float(t[-1])],
+        "steps": len(t),
+        "rollers_per_wheel": ROLLERS,
+        "mean_wheel_rate_radps": mean_rate,
+        "roller_passing_hz": ROLLERS * mean_rate / (2.0 * math.pi),
+        "torque_ripple_rms_Nm": torque["rms"],
+        "torque_ripple_peak_Nm": torque["peak"],
+        "torque_rms_Nm": torque["signal_rms"],
+        "torque_locked_peak_to_peak_Nm": torque["locked_peak_to_peak"],
+        "torque_locked_share": torque["locked_share"],
+        "torque_ripple_frequency_hz": torque["dominant_frequency_hz"],
+        "rate_ripple_rms_radps": rate["rms"],
+        "rate_ripple_peak_radps": rate["peak"],
+        "rate_rms_radps": rate["signal_rms"],
+        "rate_locked_peak_to_peak_radps": rate["locked_peak_to_peak"],
+        "rate_locked_share": rate["locked_share"],
+        "rate_ripple_frequency_hz": rate["dominant_frequency_hz"],
+        "speed_ripple_rms_mps": speed["rms"],
+        "speed_rms_mps": speed["signal_rms"],
+        "slip_rms_mps": float(np.sqrt(np.mean(slip**2))),
+        "slip_max_mps": float(np.max(slip)),
+        "surface_speed_rms_mps": float(np.sqrt(np.mean(surface**2))),
+        "slip_relative": float(np.sqrt(np.mean(slip**2)) / max(np.sqrt(np.mean(surface**2)), 1e-12)),
+        "penetration_max_m": float(np.max(log.depth)),
+    }
+    series = {"t": t, "torque": np.asarray(log.torque), "torque_ripple": torque["residual"],
+              "rate_ripple": rate["residual"], "torque_signature": torque["signature"],
+              "rate_signature": rate["signature"]}  # fmt: skip
+    return {"status": "ok", "reason": "", "figures": figures, "series": series}
