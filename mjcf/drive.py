@@ -84,8 +84,9 @@ SUSPENSION_DAMPING = 1.0
 #: ellipsoid, which MuJoCo collides with the ball by its general convex routine; at the default
 #: tolerance its contact point and normal do not follow motions below ~1e-5 m, and the robot's
 #: small-signal dynamics are wrong: the balance pole of kugle's omni twin is 3.90 /s there, of
-#: cmu's IMD twin 2.92 /s, against 5.25 and 4.13 of the standalone model with the drive (docs/
-#: mjcf.md, "The drive-level twin"). At 1e-10 both agree to 0.5 % (validation/drives_linear.py)
+#: cmu's IMD twin 2.93 /s, against 5.27 and 4.14 of the standalone model with the drive (docs/
+#: mjcf.md, "The drive-level twin"). At 1e-10 both agree to 0.15 % (validation/linearization.py,
+#: drive_balance_poles)
 CCD_TOLERANCE = 1e-10
 FRICTION = 1.5  # sliding friction of a roller on the ball (elliptic cone, condim 3)
 #: the roller contacts' solref and solimp: the ball's own (mjcf/ballbot.xml, ballbot_collision)
@@ -127,10 +128,13 @@ def add_drive(
     spec: mujoco.MjSpec,
     params: BallbotParams,
     drive: Drive,
+    rollers: int = ROLLERS,
 ) -> None:
     """Replace the ideal motors of a tree-form ``spec`` (built for ``params``) by ``drive``'s
-    wheels, rollers and motors (module docstring). The wheels sit at zero penetration; the
-    builder moves them to their rest (:func:`build_drive_spec`)."""
+    wheels, ``rollers`` rollers on each, and motors (module docstring). The wheels sit at zero
+    penetration; the builder moves them to their rest (:func:`build_drive_spec`)."""
+    if rollers < 3:
+        raise ValueError(f"a wheel needs at least 3 rollers around its rim, not {rollers}")
     for name in N.MOTORS:
         if (a := spec.actuator(name)) is not None:
             spec.delete(a)
@@ -158,23 +162,23 @@ def add_drive(
                                 axis=[1.0, 0.0, 0.0])  # fmt: skip
         mount.stiffness = [k, 0.0, 0.0]
         mount.springref = SQUEEZE
-        carried = wheel_mass + ROLLERS * ROLLER_MASS  # what moves on the slide
+        carried = wheel_mass + rollers * ROLLER_MASS  # what moves on the slide
         mount.damping = [2.0 * SUSPENSION_DAMPING * math.sqrt(k * carried), 0.0, 0.0]
         hinge = wheel.add_joint(default=cls, name=N.WHEEL_JOINT.format(i), type=mujoco.mjtJoint.mjJNT_HINGE,
                                 axis=[0.0, 0.0, 1.0])  # fmt: skip
-        armature = c.inertia - own - ROLLERS * ROLLER_MASS * rc**2
+        armature = c.inertia - own - rollers * ROLLER_MASS * rc**2
         if armature < 0.0:
             raise TwinError(
                 f"the drive's wheel inertia {c.inertia:g} kg m² is less than its own wheel's "
-                f"{own + ROLLERS * ROLLER_MASS * rc**2:.3g} (mass {wheel_mass:g} kg at radius "
+                f"{own + rollers * ROLLER_MASS * rc**2:.3g} (mass {wheel_mass:g} kg at radius "
                 f"{rho:g} m); give the drive's inertia or a lighter wheel"
             )
         hinge.armature = armature
         wheel.add_geom(default=cls, name=N.WHEEL_VISUAL.format(i), type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                        size=[0.55 * rho, 0.35 * b, 0.0], contype=0, conaffinity=0, group=2,
                        rgba=[0.75, 0.75, 0.78, 1.0])  # fmt: skip
-        for j in range(ROLLERS):
-            phi = 2.0 * math.pi * j / ROLLERS
+        for j in range(rollers):
+            phi = 2.0 * math.pi * j / rollers
             radial = np.array([math.cos(phi), math.sin(phi), 0.0])
             axle = np.array([-math.sin(phi), math.cos(phi), 0.0])
             name = N.ROLLER.format(i, j)
@@ -272,6 +276,7 @@ def build_drive_spec(
     timestep: float | None = None,
     integrator: str | None = None,
     option_set: str = "scene",
+    rollers: int = ROLLERS,
 ) -> mujoco.MjSpec:
     """The drive-level twin as an ``MjSpec`` (module docstring): the tree-form ideal file of
     the drive's variant, edited to ``params``, with ``drive`` in place of its motors.
@@ -283,13 +288,13 @@ def build_drive_spec(
     spec = build_spec(params, variant_of(drive), True, timestep, integrator, "tree", option_set)
     if option_set == "scene":
         spec.option.ccd_tolerance = CCD_TOLERANCE
-    add_drive(spec, params, drive)
+    add_drive(spec, params, drive, rollers)
     _seat_wheels(spec, drive)
     _balance_inertial(spec, params)
     if scene:
         return spec
     robot = build_spec(params, variant_of(drive), False, timestep, integrator, "tree", option_set)
-    add_drive(robot, params, drive)
+    add_drive(robot, params, drive, rollers)
     for i in range(len(drive.contacts)):
         robot.body(N.WHEEL_BODY.format(i)).pos = spec.body(N.WHEEL_BODY.format(i)).pos
         robot.joint(N.MOUNT_JOINT.format(i)).springref = spec.joint(

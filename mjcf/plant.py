@@ -198,10 +198,11 @@ class MuJoCoSimulator:
         reference: Callable[[float], ReferenceSample],
         options: MuJoCoOptions | None = None,
         drive: Drive | None = None,
+        drive_build: dict[str, Any] | None = None,
     ) -> None:
         """``drive``: run the drive-level twin of ``drive`` (mjcf/drive.py; the controller's
         τ_b becomes the motors' torques, saturated at their ctrlrange) instead of the ideal
-        torques."""
+        torques; ``drive_build``: further keywords of its builder (``rollers``)."""
         self.options = options or MuJoCoOptions()
         opt = self.options
         self.params = params
@@ -226,7 +227,8 @@ class MuJoCoSimulator:
                     f"variant with its IMD pair, not {variant} ({opt.form}, imd {opt.imd})"
                 )
             self.model = build_drive_model(params, drive, timestep=opt.timestep,
-                                           integrator=opt.integrator, option_set=opt.option_set)  # fmt: skip
+                                           integrator=opt.integrator, option_set=opt.option_set,
+                                           **(drive_build or {}))  # fmt: skip
         self.data = mujoco.MjData(self.model)
         self._scratch = mujoco.MjData(self.model)  # quality at sampled states
         self.map = state_map(self.model, drive)

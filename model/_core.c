@@ -8,17 +8,25 @@
  * round-off; and the Python entry points of the model. */
 #include "_core.h"
 
-#define CORE_ABI 7 /* bumped with any change of a spec layout (fast.py checks it) */
+#define CORE_ABI 8 /* bumped with any change of a spec layout (fast.py checks it) */
 
 /* ---------------------------------------------------------------------------------------- */
 /* the standalone closed loop (simulation.py, scipy's RK45)                                  */
 
-/* sim spec: plant model | controller | reference | rtol atol max_step cos_fall */
-#define SIM_SIZE (MODEL_SIZE + CTRL_SIZE + REF_SIZE + 4)
+/* sim spec: plant model | controller | reference | motors | rtol atol max_step cos_fall
+ *
+ * motors: a drive's motor saturation (Drive.saturate, model/drive.py; docs/design.md, "The
+ * drive", Saturation): its limit (0: none), n_in (the torque components actuated), n_m (the
+ * driven wheels, at most MOTORS_MAX), M (MOTORS_MAX × 3, row-major: the motor torques of τ_b,
+ * Drive.motor_torques) and A (3 × MOTORS_MAX: τ_b of the motor torques, D.2), zero-padded */
+#define MOTORS_MAX 4
+#define MOTOR_SIZE (3 + 6 * MOTORS_MAX)
+#define SIM_SIZE (MODEL_SIZE + CTRL_SIZE + REF_SIZE + MOTOR_SIZE + 4)
 
 typedef struct {
     Model plant;
     double ctrl[CTRL_SIZE], ref[REF_SIZE]; /* the controller's and the reference's specs */
+    double motor[MOTOR_SIZE];
     double rtol, atol, max_step, cos_fall;
     long nfev;
     double fail_t;
@@ -28,7 +36,8 @@ static void sim_parse(const double *p, Sim *s) {
     model_parse(p, &s->plant);
     memcpy(s->ctrl, p + MODEL_SIZE, sizeof s->ctrl);
     memcpy(s->ref, p + MODEL_SIZE + CTRL_SIZE, sizeof s->ref);
-    const double *o = p + MODEL_SIZE + CTRL_SIZE + REF_SIZE;
+    memcpy(s->motor, p + MODEL_SIZE + CTRL_SIZE + REF_SIZE, sizeof s->motor);
+    const double *o = p + MODEL_SIZE + CTRL_SIZE + REF_SIZE + MOTOR_SIZE;
     s->rtol = o[0];
     s->atol = o[1];
     s->max_step = o[2];
@@ -39,8 +48,34 @@ static void sim_parse(const double *p, Sim *s) {
 
 
 
+/* Drive.saturate: τ_b as the motors deliver it. Where no motor's torque M τ exceeds the limit,
+ * τ_b itself; else the motor torques clipped to ±limit and mapped back, τ = A m. A NaN passes
+ * (to be reported as a non-finite torque). */
+static void motor_saturate(const double *d, double *tau) {
+    const double limit = d[0];
+    if (!(limit > 0.0)) return;
+    const int n_in = (int)d[1], n_m = (int)d[2];
+    const double *M = d + 3, *A = d + 3 + 3 * MOTORS_MAX;
+    double m[MOTORS_MAX];
+    int over = 0;
+    for (int i = 0; i < n_m; i++) {
+        double s = 0.0;
+        for (int j = 0; j < n_in; j++) s += M[3 * i + j] * tau[j];
+        m[i] = s;
+        if (fabs(s) > limit) over = 1;
+    }
+    if (!over) return;
+    for (int i = 0; i < n_m; i++) m[i] = fmin(fmax(m[i], -limit), limit);
+    for (int j = 0; j < n_in; j++) {
+        double s = 0.0;
+        for (int i = 0; i < n_m; i++) s += A[MOTORS_MAX * j + i] * m[i];
+        tau[j] = s;
+    }
+}
+
 /* StandaloneSimulator.control: kinematics k of plant state x, the reference at t and the
- * controller's torque for the measurement. ST_OK, ST_MODEL or ST_CTRL (non-finite torque). */
+ * controller's torque for the measurement, through the drive's motors. ST_OK, ST_MODEL or
+ * ST_CTRL (non-finite torque). */
 static int standalone_control(const Sim *S, double t, const double *x, Kin *k, RefSample *ref,
                               double *tau) {
     kinematics(&S->plant, x, k);
@@ -48,6 +83,7 @@ static int standalone_control(const Sim *S, double t, const double *x, Kin *k, R
     meas_set(&me, t, k->q_b, k->w_b, x + 13, k->v_r);
     gen_reference(S->ref, t, ref);
     if (control(S->ctrl, &me, ref, tau) != ERR_NONE) return ST_MODEL;
+    motor_saturate(S->motor, tau);
     for (int i = 0; i < 3; i++)
         if (!isfinite(tau[i])) return ST_CTRL;
     return ST_OK;
@@ -350,7 +386,15 @@ static const char *sim_check(const double *p) {
     if (!e) e = gen_controller_check(p + MODEL_SIZE);
     if (!e) e = gen_reference_check(p + MODEL_SIZE + CTRL_SIZE);
     if (e) return e;
-    const double *o = p + MODEL_SIZE + CTRL_SIZE + REF_SIZE;
+    const double *d = p + MODEL_SIZE + CTRL_SIZE + REF_SIZE;
+    if (!(isfinite(d[0]) && d[0] >= 0.0)) return "sim spec: the motor limit must be finite and >= 0";
+    if (d[0] > 0.0) {
+        if (!((d[1] == 2.0 || d[1] == 3.0) && d[2] >= 1.0 && d[2] <= MOTORS_MAX && d[2] == (int)d[2]))
+            return "sim spec: the motors need 2 or 3 inputs and 1 to 4 driven wheels";
+        for (int i = 3; i < MOTOR_SIZE; i++)
+            if (!isfinite(d[i])) return "sim spec: the motor maps must be finite";
+    }
+    const double *o = d + MOTOR_SIZE;
     if (!(isfinite(o[0]) && o[0] > 0 && isfinite(o[1]) && o[1] > 0))
         return "sim spec: rtol and atol must be positive and finite";
     if (!(o[2] > 0)) return "sim spec: max_step must be positive";

@@ -202,10 +202,30 @@ class Drive:
         components; for the IMD the drive's body-z torque is left to the IMD constraint): the
         exact inverse of (D.2) for as many driven wheels as components, the least-squares one
         (the smallest motor torques) for more."""
-        A = self.torque_matrix(r)[:n_inputs]
         return np.asarray(
-            np.linalg.pinv(A) @ np.asarray(tau_b, dtype=float)[:n_inputs], dtype=float
+            self.motor_map(r, n_inputs) @ np.asarray(tau_b, dtype=float)[:n_inputs], dtype=float
         )
+
+    def motor_map(self, r: float, n_inputs: int = 3) -> np.ndarray:
+        """M (n_driven × ``n_inputs``): :meth:`motor_torques` is τ_m = M τ_b[:n_inputs], M the
+        pseudo-inverse of (D.2)'s first ``n_inputs`` rows."""
+        return np.asarray(np.linalg.pinv(self.torque_matrix(r)[:n_inputs]), dtype=float)
+
+    def saturate(
+        self, tau_b: Sequence[float] | np.ndarray, r: float, n_inputs: int = 3
+    ) -> np.ndarray:
+        """``tau_b`` as the motors deliver it: its motor torques (:meth:`motor_torques`) clipped
+        to ±``motor_limit`` and mapped back (D.2), in its first ``n_inputs`` components. Where
+        no motor saturates (or there is no limit), ``tau_b`` itself, bit for bit."""
+        tau = np.array(tau_b, dtype=float)
+        if self.motor_limit is None:
+            return tau
+        motors = self.motor_torques(tau, r, n_inputs)
+        if np.all(np.abs(motors) <= self.motor_limit):
+            return tau
+        clipped = np.clip(motors, -self.motor_limit, self.motor_limit)
+        tau[:n_inputs] = self.body_torque(clipped, r)[:n_inputs]
+        return tau
 
     def body_torque(self, tau_m: Sequence[float], r: float) -> np.ndarray:
         """τ_b of motor torques (D.2), all three components."""

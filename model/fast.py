@@ -88,7 +88,7 @@ ENV_VAR = "BALLBOT_IMPLEMENTATION"
 # Layout constants (must match _core.c; checked on import). The controllers' and references'
 # spec sizes are the generated core's (model/_laws.h, from model/laws.py's registry, which this
 # module does not import: see controller_spec).
-CORE_ABI = 7
+CORE_ABI = 8
 MODEL_SIZE = sum(size for _, size in equations.MODEL_SPEC)  # 12: model/equations.py's list
 CTRL_HEAD = laws.CONTROLLER_HEAD  # kind, torque limit (0: none), then the law's parameters
 REF_HEAD = laws.REFERENCE_HEAD  # kind, then the reference's parameters
@@ -119,7 +119,10 @@ if _BUILT:
     CTRL_SIZE, REF_SIZE = compiled.abi()[2:4]
 else:  # pragma: no cover - without a build no spec is packed
     CTRL_SIZE = REF_SIZE = 0
-SIM_SIZE = MODEL_SIZE + CTRL_SIZE + REF_SIZE + 4
+#: the drive's motor saturation in a sim spec (:func:`motor_spec`; _core.c's layout)
+MOTORS_MAX = 4
+MOTOR_SIZE = 3 + 6 * MOTORS_MAX
+SIM_SIZE = MODEL_SIZE + CTRL_SIZE + REF_SIZE + MOTOR_SIZE + 4
 #: why the built extension cannot be used (:func:`build_problem`), or None. A stale build is not
 #: an import error: tools/codegen.py, which regenerates what the build is made from, imports
 #: this package; every request for the compiled path raises with this reason.
@@ -252,12 +255,36 @@ def sim_spec(
     model: PackedModel, controller: object, reference: object, options: PackedOptions
 ) -> np.ndarray | None:
     """Spec of a standalone closed loop, or None when some part has no compiled counterpart."""
-    c, r = controller_spec(controller), reference_spec(reference)
-    if c is None or r is None or options.method != "RK45":
+    c, r, m = controller_spec(controller), reference_spec(reference), motor_spec(model)
+    if c is None or r is None or m is None or options.method != "RK45":
         return None
     cos_fall = math.cos(math.radians(options.fall_tilt_deg))
     tail = [options.rtol, options.atol, options.max_step, cos_fall]
-    return np.concatenate([model_spec(model), c, r, np.array(tail, dtype=float)])
+    return np.concatenate([model_spec(model), c, r, m, np.array(tail, dtype=float)])
+
+
+def motor_spec(model: object) -> np.ndarray | None:
+    """The sim spec's motor block (_core.c): the plant's drive's motor limit and its maps
+    M = Drive.motor_torques's (n_m × n_in) and A = Drive.torque_matrix (3 × n_m), zero-padded;
+    all zeros without a drive or a limit; None for a drive of more than MOTORS_MAX driven
+    wheels (the Python loop saturates it)."""
+    out = np.zeros(MOTOR_SIZE)
+    drive = getattr(model, "drive", None)
+    if drive is None or drive.motor_limit is None:
+        return out
+    r, n_in = model.params.r, model.n_inputs  # type: ignore[attr-defined]
+    A = drive.torque_matrix(r)
+    n_m = A.shape[1]
+    if n_m > MOTORS_MAX:
+        return None
+    M = np.zeros((MOTORS_MAX, 3))
+    M[:n_m, :n_in] = drive.motor_map(r, n_in)
+    A_pad = np.zeros((3, MOTORS_MAX))
+    A_pad[:, :n_m] = A
+    out[:3] = (drive.motor_limit, n_in, n_m)
+    out[3 : 3 + 3 * MOTORS_MAX] = M.ravel()
+    out[3 + 3 * MOTORS_MAX :] = A_pad.ravel()
+    return out
 
 
 def failure(status: int, t: float, fall_tilt_deg: float) -> tuple[str, str]:

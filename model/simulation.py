@@ -41,6 +41,7 @@ from .version import PACKAGE_VERSION
 if TYPE_CHECKING:
     import numpy.typing as npt
 
+    from .drive import Drive
     from .params import BallbotParams
 
 
@@ -157,6 +158,10 @@ class StandaloneSimulator:
         #: the compiled closed loop's spec, None when the Python loop runs (see module docstring);
         #: a subclass of SpatialModel may override its methods, so it runs the Python loop
         compiled = model.compiled and type(model) is SpatialModel
+        #: a drive with a motor limit saturates its motors' torques (Drive.saturate; the
+        #: compiled loop's motor_saturate, model/_core.c)
+        drive = model.drive
+        self.motor_limited = drive is not None and drive.motor_limit is not None
         self.spec = fast.sim_spec(model, controller, reference, self.options) if compiled else None
 
     @property
@@ -175,6 +180,9 @@ class StandaloneSimulator:
         tau = np.asarray(self.controller.torque(self.measurement(x, t, k), ref), dtype=float)
         if tau.shape != (3,) or not np.all(np.isfinite(tau)):
             raise _Abort("non_finite", f"controller returned {tau!r} at t = {t:.4f} s")
+        if self.motor_limited:
+            m = self.model
+            tau = cast("Drive", m.drive).saturate(tau, m.params.r, m.n_inputs)
         return tau, ref
 
     def _rhs(self, t: float, x: np.ndarray) -> np.ndarray:

@@ -252,3 +252,55 @@ def test_the_wheel_rates_follow_the_balls_rotation():
     surface = np.cross(w, r * np.asarray(c.normal))
     assert surface @ np.asarray(c.direction) == pytest.approx(np.linalg.norm(surface))
     assert KUGLE.wheel_rates(w, r)[0] == pytest.approx(r / 0.05 * 2.0)
+
+
+def test_the_motors_saturate_at_their_limit():
+    """Drive.saturate: within the limit, τ_b itself, bit for bit; beyond it, every motor's
+    torque is clipped to ±motor_limit and mapped back (D.2), and the torque delivered is that
+    of the clipped motors, no more (kugle's omni drive, 0.4575 N m at the motor)."""
+    drive = resolve_drive("omni", "kugle")
+    r = BallbotParams.named("kugle").r
+    limit = drive.motor_limit
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        tau = rng.normal(size=3)
+        motors = drive.motor_torques(tau, r)
+        small = tau * (0.99 * limit / np.max(np.abs(motors)))
+        assert np.array_equal(drive.saturate(small, r), small)
+        big = tau * (3.0 * limit / np.max(np.abs(motors)))
+        got = drive.saturate(big, r)
+        delivered = drive.motor_torques(got, r)
+        assert np.max(np.abs(delivered)) == pytest.approx(limit, rel=1e-12)
+        assert np.allclose(delivered, np.clip(drive.motor_torques(big, r), -limit, limit),
+                           rtol=0, atol=1e-12)  # fmt: skip
+
+
+@pytest.mark.parametrize("implementation", ["compiled", "python"])
+def test_a_standalone_run_with_the_drive_saturates_its_motors(implementation):
+    """The standalone model with kugle's drive, pushed hard (1 rad/s of tilt rate): the torques
+    the plant received never ask a motor for more than its limit, though the controller asks
+    for more than twice it; the compiled loop's saturation (model/_core.c) is Drive.saturate's
+    (the two loops' runs agree to the integrator's tolerance)."""
+    from ballbot.model.controllers import make_controller
+    from ballbot.model.references import make_reference
+    from ballbot.model.simulation import SimulationOptions, StandaloneSimulator
+
+    params, drive = BallbotParams.named("kugle"), resolve_drive("omni", "kugle")
+    runs = {}
+    for impl in ("compiled", "python"):
+        model = SpatialModel(params, "ball_yaw", impl, drive=drive)
+        controller = make_controller("id3d", model)
+        sim = StandaloneSimulator(model, controller, make_reference("upright", 0.0, 1.0, 0.0),
+                                  SimulationOptions(sample_rate=1000.0))  # fmt: skip
+        assert sim.implementation == impl
+        x0 = model.consistent_state([1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        runs[impl] = sim.run(0.5, x0)
+        asked = controller.torque(sim.measurement(x0, 0.0), sim.reference(0.0))
+        assert np.max(np.abs(drive.motor_torques(asked, params.r))) > 2.0 * drive.motor_limit
+    traj = runs[implementation]
+    assert traj.metadata["status"] == "ok"
+    motors = np.array([drive.motor_torques(t, params.r) for t in traj.tau_b])
+    assert np.max(np.abs(motors)) == pytest.approx(drive.motor_limit, rel=1e-9)
+    # the same run either way: the compiled loop is scipy's RK45 (rtol 1e-5) on the same
+    # right-hand side; they part only by round-off, which the step control can amplify
+    assert np.max(np.abs(runs["compiled"].q_b - runs["python"].q_b)) < 1e-6

@@ -240,6 +240,76 @@ def drive_scenes(duration: float = 20.0) -> list[dict]:
     return rows
 
 
+#: the drive-level scenes' cost drivers, one change from the scene at a time: (label, MuJoCo
+#: options' fields, the builder's keywords, model.opt fields set after the build)
+DRIVE_LIMITS: tuple[tuple[str, dict, dict, dict], ...] = (
+    ("scene (RK4 1 ms, 12 rollers, noslip 20)", {}, {}, {}),
+    ("RK4 2 ms", {"timestep": 2e-3}, {}, {}),
+    ("noslip 0", {}, {}, {"noslip_iterations": 0}),
+    ("RK4 2 ms, noslip 0", {"timestep": 2e-3}, {}, {"noslip_iterations": 0}),
+    ("8 rollers", {}, {"rollers": 8}, {}),
+    ("20 rollers", {}, {"rollers": 20}, {}),
+    ("ccd_tolerance 1e-6 (MuJoCo's default)", {}, {}, {"ccd_tolerance": 1e-6}),
+)
+
+
+def drive_limits(duration: float = 40.0) -> list[dict]:
+    """What bounds the drive-level scenes' real-time factor, with what each change costs in
+    accuracy: per drive case and DRIVE_LIMITS entry, the bare ``mj_step`` real-time factor on
+    the run's own states and the steady circle's speed, radius and yaw rate against the
+    standalone model with the drive (both saturating at the motors' limit; the peak of the
+    motor torques asked, over the limit, is recorded)."""
+    import math
+
+    from ballbot.mjcf.drive import variant_of
+    from ballbot.mjcf.plant import MuJoCoOptions, MuJoCoSimulator
+    from ballbot.model import SpatialModel
+    from ballbot.model.analysis import steady_metrics
+    from ballbot.model.controllers import make_controller
+    from ballbot.model.drive import resolve_drive
+    from ballbot.model.references import make_reference
+    from ballbot.model.simulation import StandaloneSimulator
+
+    from .experiments.drives import CASES, PERIOD_S
+
+    rows = []
+    for name, kind, amplitude in CASES:
+        params = BallbotParams.named(name)
+        drive = resolve_drive(kind, name)
+        assert drive is not None and drive.motor_limit is not None
+        variant = variant_of(drive)
+
+        ideal = SpatialModel(params, variant)  # the controller's internal model
+        reference = make_reference("circle", math.radians(amplitude), PERIOD_S, 1.0)
+        plant = SpatialModel(params, variant, drive=drive)
+        controller = make_controller("id3d", ideal, DEFAULT_GAINS["id3d"])
+        base = StandaloneSimulator(plant, controller, reference).run(duration)
+        want = steady_metrics(base, PERIOD_S, 1.0)
+        for label, options, build, opt in DRIVE_LIMITS:
+            controller = make_controller("id3d", ideal, DEFAULT_GAINS["id3d"])
+            sim = MuJoCoSimulator(params, variant, controller, reference,
+                                  MuJoCoOptions(**options), drive=drive, drive_build=build)  # fmt: skip
+            for field, value in opt.items():
+                setattr(sim.model.opt, field, value)
+            sim.log_controls = True
+            traj = sim.run(duration)
+            bare = replay_mj_step_us(sim, traj.metadata["n_steps"], repeats=2)
+            got = steady_metrics(traj, PERIOD_S, 1.0) if traj.metadata["status"] == "ok" else None
+            assert sim.replay is not None
+            peak = float(np.max(np.abs(sim.replay[2]))) / drive.motor_limit
+            row = {"params": name, "drive": kind, "config": label, "status": traj.metadata["status"],
+                   "nv": int(sim.model.nv), "bare_mj_step_us": bare,
+                   "real_time_factor": 1e6 * sim.model.opt.timestep / bare,
+                   "peak_motor_over_limit": peak}  # fmt: skip
+            for q, attr in (("speed", "speed_mps"), ("radius", "radius_fit_m")):
+                a, b = getattr(want, attr), getattr(got, attr) if got else None
+                row[f"{q}_error"] = None if b is None else b / a - 1.0
+            row["yaw_rate_error_radps"] = None if got is None else (
+                got.yaw_rate_radps - want.yaw_rate_radps)  # fmt: skip
+            rows.append(row)
+    return rows
+
+
 def sweep_throughput(sample: int = 4, jobs: int | None = None, grid: str = "sample") -> dict:
     """Runs per minute of sweep scenarios (both engines): ``sample`` runs per engine drawn from
     the default grid, or a whole grid (``"default"``, or ``"full"``: the thesis grids at 1° × 1 s
@@ -289,6 +359,8 @@ def bench(quick: bool = False, jobs: int | None = None, grid: str = "sample") ->
         "step_cost": step_costs(number=300 if quick else 2000, repeats=3 if quick else 5),
         "closed_loop": closed_loop(10.0 if quick else 60.0, python_too=not quick),
         "drive_scenes": drive_scenes(2.0 if quick else 20.0),
+        # what bounds the drive scenes' speed, and what each change costs in accuracy (~10 min)
+        "drive_limits": [] if quick else drive_limits(40.0),
         "sweep": sweep_throughput(sample=1 if quick else 4, jobs=jobs, grid=grid),
     }
     out["wall_s"] = time.perf_counter() - t0
@@ -327,6 +399,17 @@ def table(result: dict) -> str:
                 f"{r['drive_bare_mj_step_us']:.0f} µs)   ideal twin {r['ideal_real_time_factor']:6.1f}× "
                 f"({r['ideal_bare_mj_step_us']:.1f} µs)   ratio {r['drive_over_ideal_mj_step']:.1f}"
             )
+    limits = result.get("drive_limits", [])
+    if limits:
+        lines.append("drive-level scenes, one change at a time (id3d circle, 40 s; error vs the "
+                     "standalone model with the drive):")  # fmt: skip
+        for r in limits:
+            err = "".join(
+                f"   {q} {100 * r[f'{q}_error']:+.3f} %" if r[f"{q}_error"] is not None
+                else f"   {q} –" for q in ("speed", "radius")
+            )  # fmt: skip
+            lines.append(f"  {r['params']:6s} {r['config']:40s} real-time factor "
+                         f"{r['real_time_factor']:5.1f}× ({r['status']}){err}")  # fmt: skip
     s = result["sweep"]
     what = (
         f"{s['sampled_runs']} sampled" if s["grid"] == "sample" else f"the whole {s['grid']} grid"

@@ -160,7 +160,9 @@ def roller_transitions(params: BallbotParams, drive: Drive, amplitude_deg: float
     t = np.asarray(log.times)
     angle = np.asarray(log.angle)
     pitch = 2.0 * math.pi / ROLLERS
-    phase = np.mod(angle - angle[0], pitch) / pitch  # 0..1 within a roller's pitch
+    # 0..1 within a roller's pitch, 0 where a roller's centre touches (the hinge's zero, at
+    # home); the next roller takes over at one half
+    phase = np.mod(angle, pitch) / pitch
     driven = [i for i, c in enumerate(drive.contacts) if c.driven]  # the motors' wheels
     torque = _ripple(t, np.asarray(log.torque), phase[:, driven])
     rate = _ripple(t, np.asarray(log.rate), phase)
@@ -195,5 +197,5 @@ def roller_transitions(params: BallbotParams, drive: Drive, amplitude_deg: float
     }
     series = {"t": t, "torque": np.asarray(log.torque), "torque_ripple": torque["residual"],
               "rate_ripple": rate["residual"], "torque_signature": torque["signature"],
-              "rate_signature": rate["signature"]}  # fmt: skip
+              "rate_signature": rate["signature"], "driven": driven}  # fmt: skip
     return {"status": "ok", "reason": "", "figures": figures, "series": series}

@@ -63,6 +63,9 @@ from .progress import ProgressBar
 # 4: the LQR, torque limits, initial tilts and pushes; peak torque and final tilt in the result;
 # 5: entries carry a digest of their contents (and of a kept trajectory's bytes)
 CACHE_VERSION = 5
+#: of the drive runs' keys only (the ideal runs' keys are unchanged): 2, the standalone model's
+#: motors saturate at their limit as the drive-level twin's do
+DRIVE_VERSION = 2
 MAX_CACHE_BYTES = 16 * 2**20  # a result is ~50 kB (series at 10 Hz)
 MAX_NPZ_BYTES = 512 * 2**20  # a kept 60 s trajectory at 100 Hz is ~2 MB
 SERIES_RATE = 10.0  # Hz of the time series kept in a result (plots)
@@ -116,6 +119,8 @@ class Scenario:
         d.pop("keep_trajectory")
         if not d["drive"]:  # the ideal runs keep the keys they had before drives existed
             d.pop("drive")
+        else:  # 2: the standalone model's motors saturate too (Drive.saturate)
+            d["drive_version"] = DRIVE_VERSION
         if self.engine != "standalone":  # an edited XML file or another MuJoCo gives others
             d["twin"] = _twin_digest()
         blob = json.dumps({"v": CACHE_VERSION, **d}, sort_keys=True).encode()

@@ -295,8 +295,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="the drive between body and ball: ideal (default; the thesis's torques) or the "
         "parameter set's omni or imd-rollers drive ([drive] table; kugle: omni, cmu: imd-rollers). "
         "Standalone: the model gains the drive's inertia. MuJoCo: the drive-level twin, wheels "
-        "with passive rollers; the controller's τ_b becomes the motors' torques, which saturate "
-        "at the set's motor_torque_limit",
+        "with passive rollers. On both, the controller's τ_b becomes the motors' torques, which "
+        "saturate at the set's motor_torque_limit",
     )
     sim.add_argument(
         "--form",

@@ -73,7 +73,8 @@ def runs(ctx: Context) -> list[Run]:
         case = f"{NAME}/{name}-{kind}"
         for engine, ideal in (("standalone", False), ("mujoco", False), ("standalone", True)):
             s = _scenario(name, kind, amplitude, engine, ideal, circle_duration(ctx.level))
-            out.append(Run(s, NAME, case))  # its own robot: not the context's
+            # its own robot, not the context's; the ideal run is no form of the case's pair
+            out.append(Run(s, NAME, None if ideal else case))
     return out
 
 
@@ -85,7 +86,7 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
     checks, rows, numbers = [], [], []
     for name, kind, amplitude in CASES:
         case = f"{NAME}/{name}-{kind}"
-        found = {_label(r): r for r in results.where(NAME) if r.run.case == case}
+        found = {_label(r): r for r in results.where(NAME) if r.name.startswith(case + "/")}
         if not found:
             continue
         base, twin = found.get("standalone"), found.get("mujoco")
@@ -184,7 +185,7 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
             "against SpatialModel.linearize with the drive. The drive scenes set "
             "ccd_tolerance 1e-10: at MuJoCo's default 1e-6 the rollers' convex contacts do not "
             "follow motions below ~1e-5 m and the small-signal dynamics are wrong (the column "
-            "'default ccd_tolerance', at the ideal twin's FD step 1e-6; checked not, shown).",
+            "'default ccd_tolerance', at the ideal twin's FD step 1e-6; shown, not checked).",
         ), Section(
             "drive_ripple",
             "Drive-level twins: the roller transitions",
@@ -260,18 +261,20 @@ def _ripple_figure(series: dict, add: AddFigure) -> None:
         t = s["t"]
         sel = t < t[0] + 1.0  # one second of the window
         a, b, c = row
-        for i in range(s["torque_ripple"].shape[1]):
-            a.plot(t[sel], s["torque_ripple"][sel, i], lw=0.7, label=f"motor {i}")
+        for k, i in enumerate(s["driven"]):  # a motor in its wheel's colour
+            a.plot(t[sel], s["torque_ripple"][sel, k], lw=0.7, color=f"C{i}")
         for i in range(s["rate_ripple"].shape[1]):
-            b.plot(t[sel], s["rate_ripple"][sel, i], lw=0.7, label=f"wheel {i}")
+            b.plot(t[sel], s["rate_ripple"][sel, i], lw=0.7, color=f"C{i}", label=f"wheel {i}")
             phase = (np.arange(s["rate_signature"].shape[1]) + 0.5) / s["rate_signature"].shape[1]
-            c.plot(30.0 * phase, s["rate_signature"][i], marker=".", lw=0.8)
+            c.plot(30.0 * phase, s["rate_signature"][i], marker=".", lw=0.8, color=f"C{i}")
+        c.axvline(15.0, color="0.6", lw=0.8, ls="--")
         a.set(xlabel="time (s)", ylabel="torque ripple (N m)", title=f"{case}: motor torques")
         b.set(xlabel="time (s)", ylabel="rate ripple (rad/s)", title=f"{case}: wheel rates")
-        c.set(xlabel="roller phase (deg of the wheel)", ylabel="mean rate ripple (rad/s)",
-              title=f"{case}: locked to the roller phase")  # fmt: skip
+        c.set(xlabel="wheel angle past a roller's centre (deg)", ylabel="mean rate ripple (rad/s)",
+              title=f"{case}: by roller phase (- - handover)")  # fmt: skip
     legend_below(fig)
     add("drive_ripple.png",
-        "The roller transitions of the drive-level twins: the ripple of the motor torques and "
-        "the wheel rates over one second of a steady circle, and the rate ripple averaged by "
-        "roller phase.", "drive_ripple", fig)  # fmt: skip
+        "The roller transitions of the drive-level twins: the ripple of the motor torques (each "
+        "in its wheel's colour) and of the wheel rates over one second of a steady circle, and "
+        "the rate ripple averaged over the wheel's angle modulo a roller's pitch (30°).",
+        "drive_ripple", fig)  # fmt: skip
