@@ -174,9 +174,13 @@ def test_the_report_runs_each_drive_on_both_engines_and_the_ideal_robot():
     runs = drives.runs(ctx("default"))
     assert [(r.scenario.engine, bool(r.scenario.drive)) for r in runs] == [
         ("standalone", True), ("mujoco", True), ("standalone", False)] * len(drives.CASES)  # fmt: skip
-    for r, (name, kind, _) in zip(runs[::3], drives.CASES, strict=True):
+    for r, (name, kind, amplitude, period, _) in zip(runs[::3], drives.CASES, strict=True):
         assert r.scenario.drive == drive_table(name)[0] and r.scenario.drive["kind"] == kind
         assert r.scenario.ballbot_params == BallbotParams.named(name)
+        assert (r.scenario.amplitude_deg, r.scenario.period) == (amplitude, period)
+    # Fig 4.3's circle on both drives, and §4.3.5's steady-speed circle
+    assert {(c[1], c[4]) for c in drives.CASES} >= {("omni", "fig4_3"), ("imd-rollers", "fig4_3"),
+                                                   ("imd-rollers", "speed")}  # fmt: skip
 
 
 def test_a_drive_changes_a_scenarios_key_and_no_drive_keeps_it():

@@ -328,8 +328,8 @@ def test_stage_5_passes_an_order_within_a_quarter_of_one_on_either_side(monkeypa
     assert not any(c.passed for c in stage5(0.6))
 
 
-@pytest.mark.parametrize("level, count", [("quick", 61), ("default", 166 + 6),
-                                          ("full", 714 + 68 + 6)])  # fmt: skip
+@pytest.mark.parametrize("level, count", [("quick", 61), ("default", 166 + 9),
+                                          ("full", 714 + 68 + 9)])  # fmt: skip
 def test_each_experiment_declares_its_own_runs(level, count):
     """Every experiment module of ``validation/experiments`` names itself, plans its runs at
     each level and judges them. The names are unique across experiments (the cache and the
@@ -337,7 +337,7 @@ def test_each_experiment_declares_its_own_runs(level, count):
     the experiments were split into modules (61 quick and 166 default scenarios, measured from
     the same cache with identical metrics; full: 714 grid runs, the thesis grids on both engines
     and the IMD's frictionloss form, and 68 others, counted from the harness before), and the
-    drive-level twins' 6 (validation/experiments/drives.py, not at the quick level)."""
+    drive-level twins' 9 (validation/experiments/drives.py, not at the quick level)."""
     from ballbot.model import BallbotParams
     from ballbot.validation.experiment import Context
     from ballbot.validation.experiments import EXPERIMENTS

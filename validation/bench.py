@@ -207,21 +207,21 @@ def drive_scenes(duration: float = 20.0) -> list[dict]:
     from ballbot.model.drive import resolve_drive
     from ballbot.model.references import make_reference
 
-    from .experiments.drives import CASES, PERIOD_S
+    from .experiments.drives import probe_cases
 
     rows = []
-    for name, kind, amplitude in CASES:  # the report's drive-level cases
+    for name, kind, amplitude, period, _ in probe_cases():  # the report's, one per drive
         params = BallbotParams.named(name)
         drive = resolve_drive(kind, name)
         assert drive is not None  # every case names a drive kind
         variant = variant_of(drive)
         row: dict = {"params": name, "drive": kind, "variant": variant, "controller": "id3d",
-                     "amplitude_deg": amplitude, "period_s": PERIOD_S, "duration_s": duration}  # fmt: skip
+                     "amplitude_deg": amplitude, "period_s": period, "duration_s": duration}  # fmt: skip
         for label, with_drive in (("drive", drive), ("ideal", None)):
             controller = make_controller(
                 "id3d", SpatialModel(params, variant), DEFAULT_GAINS["id3d"]
             )
-            reference = make_reference("circle", math.radians(amplitude), PERIOD_S, 1.0)
+            reference = make_reference("circle", math.radians(amplitude), period, 1.0)
             sim = MuJoCoSimulator(params, variant, controller, reference, MuJoCoOptions(),
                                   drive=with_drive)  # fmt: skip
             sim.log_controls = True
@@ -270,21 +270,21 @@ def drive_limits(duration: float = 40.0) -> list[dict]:
     from ballbot.model.references import make_reference
     from ballbot.model.simulation import StandaloneSimulator
 
-    from .experiments.drives import CASES, PERIOD_S
+    from .experiments.drives import probe_cases
 
     rows = []
-    for name, kind, amplitude in CASES:
+    for name, kind, amplitude, period, _ in probe_cases():
         params = BallbotParams.named(name)
         drive = resolve_drive(kind, name)
         assert drive is not None and drive.motor_limit is not None
         variant = variant_of(drive)
 
         ideal = SpatialModel(params, variant)  # the controller's internal model
-        reference = make_reference("circle", math.radians(amplitude), PERIOD_S, 1.0)
+        reference = make_reference("circle", math.radians(amplitude), period, 1.0)
         plant = SpatialModel(params, variant, drive=drive)
         controller = make_controller("id3d", ideal, DEFAULT_GAINS["id3d"])
         base = StandaloneSimulator(plant, controller, reference).run(duration)
-        want = steady_metrics(base, PERIOD_S, 1.0)
+        want = steady_metrics(base, period, 1.0)
         for label, options, build, opt in DRIVE_LIMITS:
             controller = make_controller("id3d", ideal, DEFAULT_GAINS["id3d"])
             sim = MuJoCoSimulator(params, variant, controller, reference,
@@ -294,7 +294,7 @@ def drive_limits(duration: float = 40.0) -> list[dict]:
             sim.log_controls = True
             traj = sim.run(duration)
             bare = replay_mj_step_us(sim, traj.metadata["n_steps"], repeats=2)
-            got = steady_metrics(traj, PERIOD_S, 1.0) if traj.metadata["status"] == "ok" else None
+            got = steady_metrics(traj, period, 1.0) if traj.metadata["status"] == "ok" else None
             assert sim.replay is not None
             peak = float(np.max(np.abs(sim.replay[2]))) / drive.motor_limit
             row = {"params": name, "drive": kind, "config": label, "status": traj.metadata["status"],

@@ -1,13 +1,16 @@
 """Drive-level twins (issue 25): the robot as it is driven, on MuJoCo and standalone.
 
-Each shipped drive (kugle's omniwheels, cmu's IMD rollers) runs a steady circle under the
-thesis's 3D inverse-dynamics controller twice: on the drive-level MJCF twin (mjcf/drive.py:
-wheels with passive rollers, torque through friction, motors saturating at the set's limit) and
-on the standalone model with the same drive's inertia (model/drive.py). The steady speed, radius
-and yaw rate of the two are compared, as every other pair is. The ideal standalone run of the
-same robot shows the size of the effect the twin must resolve: the drive's inertia.
+Each shipped drive (kugle's omniwheels, cmu's IMD rollers) runs Fig 4.3's circle, and cmu's
+also §4.3.5's steady-speed circle, under the thesis's 3D inverse-dynamics controller twice: on
+the drive-level MJCF twin (mjcf/drive.py: wheels with passive rollers, torque through friction,
+motors saturating at the set's limit) and on the standalone model with the same drive's
+inertia and motor limit (model/drive.py). The steady speed, radius and yaw rate of the two are
+compared, as every other pair is. The ideal standalone run of the same robot shows the size of
+the effect the twin must resolve: the drive's inertia. For each drive, the twin's balance poles
+are also compared with the standalone model's (validation/linearization.py) and its roller
+transitions measured (validation/ripple.py).
 
-Not at the quick level: the drive-level twin steps ~9–13× slower than the ideal one (``ballbot
+Not at the quick level: the drive-level twin steps ~10–15× slower than the ideal one (``ballbot
 bench``, "drive-level scenes") and runs in the Python loop.
 """
 
@@ -26,17 +29,26 @@ from ..figures import legend_below, new_figure
 from ..records import Check, Results, Run, Subject, check, not_compared
 from ..ripple import roller_transitions
 from ..scenarios import Scenario
+from .steady_speed import AMPLITUDE_DEG as SPEED_AMPLITUDE_DEG
+from .steady_speed import PERIOD_S as SPEED_PERIOD_S
 
 NAME = "drives"
-#: (parameter set, drive kind, circle amplitude in degrees); T = PERIOD_S. kugle's 5°: its motors
-#: (1.98 N m at the wheel) hold a 5° circle; cmu's 10°, the thesis's Fig 4.3 amplitude
-CASES = (("kugle", "omni", 5.0), ("cmu", "imd-rollers", 10.0))
-PERIOD_S = 5.0
+#: (parameter set, drive kind, circle amplitude in degrees, period in s, the case's tag): Fig
+#: 4.3's circle (A 10°, T 5 s) on both drives, and §4.3.5's steady-speed circle on cmu's. Not on
+#: kugle's: its motors (0.4575 N m, 1.98 N m at the wheel) saturate for 13 % of that circle, and
+#: the robot falls, on the standalone model as on the twin (measured; at Fig 4.3's they saturate
+#: in the spiral-out only, 2.5 % of the run)
+CASES = (
+    ("kugle", "omni", 10.0, 5.0, "fig4_3"),
+    ("cmu", "imd-rollers", 10.0, 5.0, "fig4_3"),
+    ("cmu", "imd-rollers", SPEED_AMPLITUDE_DEG, SPEED_PERIOD_S, "speed"),
+)
 #: the drive-level twin against the standalone model with the drive: the target of the issue.
 #: What may differ: the roller transitions' slip (0.1 % of a wheel's turn over two transitions,
 #: tests/test_mjcf_drive.py) and ripple (to 3 % of the wheel's rate at a transition), which
 #: average over the steady window, and the contacts' softness (1e-4, as the ideal pairs').
-#: Measured at 40 s: 0.05 % (kugle) and 0.17–0.31 % (cmu)
+#: Measured at 40 s: 0.25 % (kugle, Fig 4.3), 0.13–0.31 % (cmu, Fig 4.3) and 0.23–0.45 % (cmu,
+#: the steady-speed circle)
 TOLERANCE = 5e-3
 #: a ball-yaw robot's yaw rate is zero by symmetry: compared in absolute terms (rad/s)
 YAW_FLOOR = 1e-3
@@ -53,14 +65,26 @@ POLE_TOLERANCE = 1e-2
 DEFAULT_CCD = 1e-6
 
 
-def _scenario(name: str, kind: str, amplitude: float, engine: str, ideal: bool,
-              duration: float) -> Scenario:  # fmt: skip
+def case_of(name: str, kind: str, tag: str) -> str:
+    return f"{NAME}/{name}-{kind}/{tag}"
+
+
+def probe_cases() -> list[tuple[str, str, float, float, str]]:
+    """The first case of each drive: where its poles, ripple and speed are measured."""
+    seen: dict[str, tuple[str, str, float, float, str]] = {}
+    for c in CASES:
+        seen.setdefault(c[1], c)
+    return list(seen.values())
+
+
+def _scenario(name: str, kind: str, amplitude: float, period: float, tag: str, engine: str,
+              ideal: bool, duration: float) -> Scenario:  # fmt: skip
     table, _ = drive_table(name)
     params = BallbotParams.named(name)
     variant = "ball_yaw" if kind == "omni" else "imd"
     label = "standalone-ideal" if ideal else engine
-    return Scenario(f"{NAME}/{name}-{kind}/{label}", engine=engine, variant=variant,
-                    controller="id3d", amplitude_deg=amplitude, period=PERIOD_S,
+    return Scenario(f"{case_of(name, kind, tag)}/{label}", engine=engine, variant=variant,
+                    controller="id3d", amplitude_deg=amplitude, period=period,
                     duration=duration, params=overrides_of(params),
                     drive={} if ideal else dict(table or {}))  # fmt: skip
 
@@ -69,10 +93,11 @@ def runs(ctx: Context) -> list[Run]:
     if ctx.level == "quick" or "mujoco" not in ctx.engines:
         return []
     out = []
-    for name, kind, amplitude in CASES:
-        case = f"{NAME}/{name}-{kind}"
+    for name, kind, amplitude, period, tag in CASES:
+        case = case_of(name, kind, tag)
         for engine, ideal in (("standalone", False), ("mujoco", False), ("standalone", True)):
-            s = _scenario(name, kind, amplitude, engine, ideal, circle_duration(ctx.level))
+            s = _scenario(name, kind, amplitude, period, tag, engine, ideal,
+                          circle_duration(ctx.level))  # fmt: skip
             # its own robot, not the context's; the ideal run is no form of the case's pair
             out.append(Run(s, NAME, None if ideal else case))
     return out
@@ -84,8 +109,8 @@ def _label(r) -> str:
 
 def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
     checks, rows, numbers = [], [], []
-    for name, kind, amplitude in CASES:
-        case = f"{NAME}/{name}-{kind}"
+    for name, kind, amplitude, period, tag in CASES:
+        case = case_of(name, kind, tag)
         found = {_label(r): r for r in results.where(NAME) if r.name.startswith(case + "/")}
         if not found:
             continue
@@ -93,7 +118,7 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
         variant = "ball_yaw" if kind == "omni" else "imd"
         for quantity, attr in QUANTITIES:
             subject = Subject(NAME, "mujoco", quantity, variant=variant, controller="id3d",
-                              amplitude_deg=amplitude, period=PERIOD_S, case=case)  # fmt: skip
+                              amplitude_deg=amplitude, period=period, case=case)  # fmt: skip
             cid = f"pair/{case}/mujoco/{quantity}"
             label = (f"{DRIVE_FILES[kind][1]} ({name}): {quantity} vs the standalone model "
                      "with the drive")  # fmt: skip
@@ -121,12 +146,12 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
             rel = (None if s is None or ref is None or label == "standalone"
                    else s.speed_mps / ref.speed_mps - 1.0)  # fmt: skip
             numbers.append({"params": name, "drive": kind, "amplitude_deg": amplitude,
-                            "period_s": PERIOD_S, "form": label,
+                            "period_s": period, "case": tag, "form": label,
                             "status": r.status if r else None,
                             "speed_mps": s.speed_mps if s else None,
                             "radius_m": s.radius_fit_m if s else None,
                             "yaw_rate_radps": s.yaw_rate_radps if s else None})  # fmt: skip
-            rows.append([f"{name} {kind}, A {amplitude:g}°, T {PERIOD_S:g} s", label,
+            rows.append([f"{name} {kind}, A {amplitude:g}°, T {period:g} s", label,
                          cell(s.speed_mps if s else None), cell(s.radius_fit_m if s else None),
                          cell(s.yaw_rate_radps if s else None),
                          "–" if rel is None else f"{100 * rel:+.3f} %",
@@ -135,18 +160,18 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
         return Findings()
     poles, pole_rows = [], []
     ripples, ripple_rows, series = [], [], {}
-    for name, kind, amplitude in CASES:
-        case = f"{NAME}/{name}-{kind}"
+    for name, kind, amplitude, period, tag in probe_cases():
+        case = case_of(name, kind, tag)
         if not any(r.run.case == case for r in results.where(NAME)):
             continue
-        entry, check_ = _poles(name, kind, case)
+        entry, check_ = _poles(name, kind, f"{NAME}/{name}-{kind}")
         poles.append(entry)
         checks.append(check_)
         pole_rows.append([f"{name} {kind}", *(cell(entry[k]) for k in (
             "standalone_ideal", "standalone_drive", "mujoco", "mujoco_default_ccd")),
             f"{100 * entry['relative']:+.3f} %", f"{100 * entry['spread']:.2f} %"])  # fmt: skip
         probe = roller_transitions(BallbotParams.named(name), _drive(name, kind), amplitude,
-                                   PERIOD_S)  # fmt: skip
+                                   period)  # fmt: skip
         f = probe["figures"]
         ripples.append({"params": name, "drive": kind, "status": probe["status"], "figures": f})
         if f is None:
