@@ -135,6 +135,16 @@ def _drive_holds(setting: str, integrator: str, dt: float) -> bool:
 CASES = [c for c in itertools.product(ROBOTS, SETTINGS, INTEGRATORS, TIMESTEPS)
          if c[0] in IDEAL or _drive_holds(*c[1:])]  # fmt: skip
 
+# A defect found (2026-12-22), not fixed: with the scene's own options (solver tolerance 1e-12,
+# noslip 20) at Euler or implicitfast 5 ms, the fallen tree-form robot does not come to rest:
+# every 1–2 s it twitches (the ball's vertical speed to 0.055 m/s, the body's rate to 0.05
+# rad/s), decaying to 1e-6 in between. With tolerance 1e-8, or without noslip, it lies still
+# (to 1e-13); 1 and 2 ms and 10 ms hold (mjcf/README.md, "What the drop-in tests found"). A
+# fall judged at one instant (8 s) had hidden it. These cells assert the twitch's bound instead.
+TWITCHES = {(robot, "scene", integrator, 5e-3) for robot in ("ballbot.xml", "ballbot_imd.xml")
+            for integrator in ("Euler", "implicitfast")}  # fmt: skip
+TWITCH_BOUND = 0.1  # m/s or rad/s: above the twitches measured (0.055), far below a launch
+
 
 @pytest.mark.parametrize(("robot", "setting", "integrator", "dt"), CASES)
 def test_random_controls_and_a_passive_fall(robot, setting, integrator, dt):
@@ -142,7 +152,8 @@ def test_random_controls_and_a_passive_fall(robot, setting, integrator, dt):
     launch. After the fall the robot lies on its body (tilt ≈ 90°), all its speeds are below
     1e-3, and no robot geom is deeper in the floor than its contact margin (the body's 1 mm;
     measured at rest: at most 1.9e-6 m of it used)."""
-    _random_controls_and_a_fall(model_for(robot, setting, integrator, dt))
+    still = (robot, setting, integrator, dt) not in TWITCHES
+    _random_controls_and_a_fall(model_for(robot, setting, integrator, dt), still)
 
 
 @pytest.mark.parametrize("scene", ("scene_mjx.xml", "scene_imd_mjx.xml"))
@@ -151,7 +162,7 @@ def test_the_mjx_scenes_behave_alike_on_the_cpu(scene):
     _random_controls_and_a_fall(mujoco.MjModel.from_xml_path(str(MJCF / scene)))
 
 
-def _random_controls_and_a_fall(model):
+def _random_controls_and_a_fall(model, still: bool = True):
     for kind, seconds in (("random", 5.0), ("fall", 8.0)):
         data, lift, speed = run(model, kind, seconds)
         assert warnings_of(data) == [], kind
@@ -161,7 +172,16 @@ def _random_controls_and_a_fall(model):
     robot_id = _ids(model, "robot")[0]
     tilt = math.degrees(math.acos(np.clip(data.xmat[robot_id][8], -1.0, 1.0)))
     assert 80.0 < tilt < 100.0
-    assert np.max(np.abs(data.qvel)) < REST
+    if still:
+        assert np.max(np.abs(data.qvel)) < REST
+    else:  # a known twitch (TWITCHES): bounded, and the robot stays where it lies
+        twitch = 0.0
+        for _ in range(round(4.0 / model.opt.timestep)):
+            mujoco.mj_step(model, data)
+            twitch = max(twitch, float(np.max(np.abs(data.qvel))))
+        assert REST < twitch < TWITCH_BOUND, twitch  # still there: a fix should drop the cell
+        tilt = math.degrees(math.acos(np.clip(data.xmat[robot_id][8], -1.0, 1.0)))
+        assert 80.0 < tilt < 100.0
     ball_id = _ids(model, "ball")[0]
     # the robot's whole tree (ball, body, a drive's wheels and rollers)
     # (the free-body files' ball and robot are two roots)

@@ -208,6 +208,7 @@ def drive_scenes(duration: float = 20.0) -> list[dict]:
     from ballbot.model.references import make_reference
 
     from .experiments.drives import probe_cases
+    from .ripple import T_SETUP_S
 
     rows = []
     for name, kind, amplitude, period, _ in probe_cases():  # the report's, one per drive
@@ -221,7 +222,7 @@ def drive_scenes(duration: float = 20.0) -> list[dict]:
             controller = make_controller(
                 "id3d", SpatialModel(params, variant), DEFAULT_GAINS["id3d"]
             )
-            reference = make_reference("circle", math.radians(amplitude), period, 1.0)
+            reference = make_reference("circle", math.radians(amplitude), period, T_SETUP_S)
             sim = MuJoCoSimulator(params, variant, controller, reference, MuJoCoOptions(),
                                   drive=with_drive)  # fmt: skip
             sim.log_controls = True
@@ -271,6 +272,7 @@ def drive_limits(duration: float = 40.0) -> list[dict]:
     from ballbot.model.simulation import StandaloneSimulator
 
     from .experiments.drives import probe_cases
+    from .ripple import T_SETUP_S
 
     rows = []
     for name, kind, amplitude, period, _ in probe_cases():
@@ -280,11 +282,11 @@ def drive_limits(duration: float = 40.0) -> list[dict]:
         variant = variant_of(drive)
 
         ideal = SpatialModel(params, variant)  # the controller's internal model
-        reference = make_reference("circle", math.radians(amplitude), period, 1.0)
+        reference = make_reference("circle", math.radians(amplitude), period, T_SETUP_S)
         plant = SpatialModel(params, variant, drive=drive)
         controller = make_controller("id3d", ideal, DEFAULT_GAINS["id3d"])
         base = StandaloneSimulator(plant, controller, reference).run(duration)
-        want = steady_metrics(base, period, 1.0)
+        want = steady_metrics(base, period, T_SETUP_S)
         for label, options, build, opt in DRIVE_LIMITS:
             controller = make_controller("id3d", ideal, DEFAULT_GAINS["id3d"])
             sim = MuJoCoSimulator(params, variant, controller, reference,
@@ -294,7 +296,7 @@ def drive_limits(duration: float = 40.0) -> list[dict]:
             sim.log_controls = True
             traj = sim.run(duration)
             bare = replay_mj_step_us(sim, traj.metadata["n_steps"], repeats=2)
-            got = steady_metrics(traj, period, 1.0) if traj.metadata["status"] == "ok" else None
+            got = steady_metrics(traj, period, T_SETUP_S) if traj.metadata["status"] == "ok" else None
             assert sim.replay is not None
             peak = float(np.max(np.abs(sim.replay[2]))) / drive.motor_limit
             row = {"params": name, "drive": kind, "config": label, "status": traj.metadata["status"],

@@ -10,8 +10,9 @@ and measures:
 - the ripple of each motor's torque and of each wheel's rate: what remains after the circle's
   own motion (a smoothing over TREND_S) is taken out; its RMS, its peak, and the part of it
   locked to the roller phase (the residual averaged in PHASE_BINS bins of the wheel angle
-  modulo a roller's pitch), which is the roller transitions' signature, and its dominant
-  frequency in time;
+  modulo a roller's pitch), which is the roller transitions' signature; and the ripple at the
+  handovers (how often they come, per wheel and second, and the mean peak within ±HANDOVER_S
+  of one) against the ripple between them (its RMS);
 - the slip at the roller contacts: the tangential speed of the roller's contact point relative
   to the ball's (from both bodies' point Jacobians), against the ball surface's speed there;
 - the worst penetration of a roller into the ball.
@@ -36,11 +37,16 @@ from ballbot.model.references import make_reference
 
 #: the trend's window (s): what varies slower is the circle's own motion, the rest is ripple
 TREND_S = 0.3
+#: half the span around a handover (s) in which its ripple peak is taken
+HANDOVER_S = 5e-3
 #: bins of the roller phase (the wheel angle modulo 360°/ROLLERS) for the locked signature
 PHASE_BINS = 24
-#: the window starts here (s): the circle (t_setup 1 s, as ``ballbot bench``'s) has left its
-#: transient behind by then; the window is the next period
-SETTLE_S = 15.0
+#: the circle's set-up time (s): the scenarios' (validation/scenarios.py), whose gentle
+#: spiral-out kugle's motors hold (a 1 s one saturates them and the robot falls at 10°)
+T_SETUP_S = 10.0
+#: the window starts here (s): t_setup and the scenarios' 10 s of settling, where their steady
+#: window starts; the window is the next period
+SETTLE_S = 20.0
 
 
 @dataclass
@@ -116,8 +122,13 @@ def _detrend(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.asarray(y - savgol_filter(y, window, 3, mode="interp"))
 
 
-def _ripple(t, y, phase) -> dict:
-    """RMS, peak and roller-locked part of the ripple of the signals ``y`` (samples × wheels)."""
+def _ripple(t: np.ndarray, y: np.ndarray, angle: np.ndarray) -> dict:
+    """The ripple of the signals ``y`` (samples × wheels) of wheels at ``angle`` (rad): its
+    RMS and peak, its part locked to the roller phase, and how it stands at the handovers
+    (the instants the contact passes to the next roller: half a pitch past a roller's centre,
+    the hinge's zero being one) and between them."""
+    pitch = 2.0 * math.pi / ROLLERS
+    phase = np.mod(angle, pitch) / pitch  # 0 where a roller's centre touches
     res = np.column_stack([_detrend(t, y[:, i]) for i in range(y.shape[1])])
     bins = np.minimum((phase * PHASE_BINS).astype(int), PHASE_BINS - 1)
     signature = np.array([[float(np.mean(res[bins[:, i] == b, i])) if np.any(bins[:, i] == b)
@@ -125,17 +136,29 @@ def _ripple(t, y, phase) -> dict:
     locked = np.take_along_axis(signature.T, bins, axis=0)  # the signature at each sample
     total = float(np.sum(res**2))
     dt = float(np.median(np.diff(t)))
-    spectrum = np.abs(np.fft.rfft(res, axis=0)) ** 2
-    freqs = np.fft.rfftfreq(len(t), dt)
-    keep = freqs > 1.0 / TREND_S
-    peak = float(freqs[keep][np.argmax(np.sum(spectrum[keep], axis=1))]) if np.any(keep) else 0.0
+    half = max(1, round(HANDOVER_S / dt))
+    roller = np.floor(angle / pitch + 0.5)  # the roller in contact
+    peaks, between, count = [], [], 0
+    for i in range(y.shape[1]):
+        at = np.flatnonzero(np.diff(roller[:, i]) != 0) + 1
+        count += len(at)
+        near = np.zeros(len(t), dtype=bool)
+        for k in at:
+            lo, hi = max(0, k - half), min(len(t), k + half + 1)
+            near[lo:hi] = True
+            peaks.append(float(np.max(np.abs(res[lo:hi, i]))))
+        between.append(res[~near, i])
+    rest = np.concatenate(between) if between else np.zeros(0)
+    span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
     return {
         "rms": float(np.sqrt(np.mean(res**2))),
         "peak": float(np.max(np.abs(res))),
         "signal_rms": float(np.sqrt(np.mean(y**2))),
         "locked_peak_to_peak": float(np.max(np.ptp(signature, axis=1))),
         "locked_share": float(np.sum(locked**2)) / total if total > 0 else 0.0,
-        "dominant_frequency_hz": peak,
+        "handover_hz": count / (y.shape[1] * span) if span > 0 else 0.0,
+        "handover_peak": float(np.mean(peaks)) if peaks else 0.0,
+        "between_rms": float(np.sqrt(np.mean(rest**2))) if rest.size else 0.0,
         "residual": res,
         "signature": signature,
     }
@@ -146,11 +169,11 @@ def roller_transitions(params: BallbotParams, drive: Drive, amplitude_deg: float
                        window: float | None = None) -> dict:  # fmt: skip
     """Run the drive-level twin of ``drive`` on id3d's circle (``amplitude_deg``, ``period``)
     to ``settle`` + ``window`` (default: one period) and measure its roller transitions
-    (module docstring). Returns
+    (module docstring; ``settle`` below T_SETUP_S + 10 s measures the spiral-out). Returns
     JSON-ready figures under "figures" and the series of a plot under "series"."""
     variant = variant_of(drive)
     controller = make_controller("id3d", SpatialModel(params, variant), DEFAULT_GAINS["id3d"])
-    reference = make_reference("circle", math.radians(amplitude_deg), period, 1.0)
+    reference = make_reference("circle", math.radians(amplitude_deg), period, T_SETUP_S)
     probe = _Probe(params, variant, controller, reference, MuJoCoOptions(), drive=drive,
                    t0=settle)  # fmt: skip
     traj = probe.run(settle + (period if window is None else window))
@@ -159,14 +182,10 @@ def roller_transitions(params: BallbotParams, drive: Drive, amplitude_deg: float
         return {"status": traj.status, "reason": traj.metadata.get("reason", ""), "figures": None}
     t = np.asarray(log.times)
     angle = np.asarray(log.angle)
-    pitch = 2.0 * math.pi / ROLLERS
-    # 0..1 within a roller's pitch, 0 where a roller's centre touches (the hinge's zero, at
-    # home); the next roller takes over at one half
-    phase = np.mod(angle, pitch) / pitch
     driven = [i for i, c in enumerate(drive.contacts) if c.driven]  # the motors' wheels
-    torque = _ripple(t, np.asarray(log.torque), phase[:, driven])
-    rate = _ripple(t, np.asarray(log.rate), phase)
-    speed = _ripple(t, np.asarray(log.speed)[:, None], phase[:, :1])
+    torque = _ripple(t, np.asarray(log.torque), angle[:, driven])
+    rate = _ripple(t, np.asarray(log.rate), angle)
+    speed = _ripple(t, np.asarray(log.speed)[:, None], angle[:, :1])
     mean_rate = float(np.mean(np.abs(np.asarray(log.rate))))
     slip, surface = np.asarray(log.slip), np.asarray(log.surface)
     figures = {
@@ -180,13 +199,16 @@ def roller_transitions(params: BallbotParams, drive: Drive, amplitude_deg: float
         "torque_rms_Nm": torque["signal_rms"],
         "torque_locked_peak_to_peak_Nm": torque["locked_peak_to_peak"],
         "torque_locked_share": torque["locked_share"],
-        "torque_ripple_frequency_hz": torque["dominant_frequency_hz"],
+        "torque_handover_peak_Nm": torque["handover_peak"],
+        "torque_between_rms_Nm": torque["between_rms"],
         "rate_ripple_rms_radps": rate["rms"],
         "rate_ripple_peak_radps": rate["peak"],
         "rate_rms_radps": rate["signal_rms"],
         "rate_locked_peak_to_peak_radps": rate["locked_peak_to_peak"],
         "rate_locked_share": rate["locked_share"],
-        "rate_ripple_frequency_hz": rate["dominant_frequency_hz"],
+        "handovers_per_s": rate["handover_hz"],
+        "rate_handover_peak_radps": rate["handover_peak"],
+        "rate_between_rms_radps": rate["between_rms"],
         "speed_ripple_rms_mps": speed["rms"],
         "speed_rms_mps": speed["signal_rms"],
         "slip_rms_mps": float(np.sqrt(np.mean(slip**2))),

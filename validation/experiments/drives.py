@@ -175,7 +175,7 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
         f = probe["figures"]
         ripples.append({"params": name, "drive": kind, "status": probe["status"], "figures": f})
         if f is None:
-            ripple_rows.append([f"{name} {kind}", probe["status"], *["–"] * 7])
+            ripple_rows.append([f"{name} {kind}", probe["status"], *["–"] * 8])
             continue
         series[f"{name} {kind}"] = probe["series"]
         ripple_rows.append([
@@ -183,8 +183,8 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
             f"{cell(f['torque_ripple_rms_Nm'])} of {cell(f['torque_rms_Nm'])}",
             f"{cell(f['rate_ripple_rms_radps'])} of {cell(f['rate_rms_radps'])}",
             f"{cell(f['speed_ripple_rms_mps'])} of {cell(f['speed_rms_mps'])}",
-            f"{cell(f['torque_ripple_frequency_hz'])} / {cell(f['rate_ripple_frequency_hz'])} "
-            f"({cell(f['roller_passing_hz'])})",
+            f"{cell(f['handovers_per_s'])} ({cell(f['roller_passing_hz'])})",
+            f"{cell(f['rate_handover_peak_radps'])} / {cell(f['rate_between_rms_radps'])}",
             f"{cell(100 * f['rate_locked_share'])} %",
             f"{cell(f['slip_rms_mps'])} rms, {cell(f['slip_max_mps'])} max "
             f"({cell(100 * f['slip_relative'])} %)",
@@ -216,13 +216,16 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
             "Drive-level twins: the roller transitions",
             ["case", "motor torque ripple, rms (N m)", "wheel rate ripple, rms (rad/s)",
              "ball speed ripple, rms (m/s)",
-             "ripple frequency, torque / rate (Hz) (roller passing at the mean rate)",
+             "handovers per wheel (/s) (roller passing at the mean rate)",
+             "wheel rate ripple at a handover, mean peak / between, rms (rad/s)",
              "rate ripple locked to the roller phase", "slip at the roller contacts (m/s)",
              "worst penetration (mm)"],
             ripple_rows,
-            "One circle period (the drives table's case) after 15 s, every step: the ripple is "
-            "what remains of a signal after a 0.3 s smoothing (validation/ripple.py); 'locked' "
-            "is its share that repeats with the roller phase (the wheel angle modulo 30°); the "
+            "One circle period (the drives table's first case of each drive) after 20 s, every "
+            "step: the ripple is what remains of a signal after a 0.3 s smoothing "
+            "(validation/ripple.py); a handover is where the contact passes to the next roller "
+            "(its peak: within ±5 ms); 'locked' is the ripple's share that repeats with the "
+            "roller phase (the wheel angle modulo 30°); the "
             "slip is the tangential speed of a roller's contact point relative to the ball's "
             "(against the ball surface's speed there). Measured, not checked.",
         ), Section(
