@@ -280,6 +280,32 @@ def test_two_robots_attach_into_one_scene_with_prefixes():
         scene.compile()
 
 
+def test_the_two_drive_level_robots_attach_into_one_scene_with_prefixes():
+    """The drive files attached side by side (prefixed, a scene of MuJoCo's defaults): each
+    robot's motors, encoders and roller pairs under its prefix, and 1000 steps with the motors
+    off leave both balls where they were put (their wheels seated at rest in qpos0)."""
+    scene = mujoco.MjSpec.from_string(f"<mujoco><worldbody>{FLOOR}</worldbody></mujoco>")
+    for i, robot in enumerate(DRIVES):
+        frame = scene.worldbody.add_frame(pos=[0.0, 1.5 * i, 0.0])
+        scene.attach(mujoco.MjSpec.from_file(str(MJCF / robot)), frame=frame, prefix=f"bb{i}/")
+    model = scene.compile()
+    names = [model.actuator(i).name for i in range(model.nu)]
+    assert names == ["bb0/motor0", "bb0/motor1", "bb0/motor2", "bb1/motor0", "bb1/motor1"]
+    pairs = [model.pair(i).name for i in range(model.npair)]
+    assert sum(p.startswith("bb0/ballbot_roller") for p in pairs) == 3 * 12
+    assert sum(p.startswith("bb1/ballbot_roller") for p in pairs) == 4 * 12
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    start = [data.xpos[model.body(f"bb{i}/ball").id].copy() for i in range(2)]
+    for _ in range(1000):
+        mujoco.mj_step(model, data)
+    assert warnings_of(data) == []
+    for i in range(2):
+        ball = model.body(f"bb{i}/ball").id
+        assert data.xpos[ball] == pytest.approx(start[i], abs=1e-4)
+        assert start[i][1] == pytest.approx(1.5 * i)
+
+
 def _readme_snippet(marker: str) -> str:
     text = (MJCF / "README.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
