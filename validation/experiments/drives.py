@@ -37,7 +37,7 @@ NAME = "drives"
 #: 4.3's circle (A 10°, T 5 s) on both drives, and §4.3.5's steady-speed circle on cmu's. Not on
 #: kugle's: its motors (0.4575 N m, 1.98 N m at the wheel) saturate for 13 % of that circle, and
 #: the robot falls, on the standalone model as on the twin (measured; at Fig 4.3's they saturate
-#: in the spiral-out only, 2.5 % of the run)
+#: at the end of the spiral-out only, 10–11.8 s, 2.5 % of the samples)
 CASES = (
     ("kugle", "omni", 10.0, 5.0, "fig4_3"),
     ("cmu", "imd-rollers", 10.0, 5.0, "fig4_3"),
