@@ -110,9 +110,10 @@ def run(model, kind: str, seconds: float = 5.0, seed: int = 0):
         mujoco.mj_step(model, data)
         lift = max(lift, data.xpos[ball][2] - z0)
         speed = max(speed, float(np.max(np.linalg.norm(data.cvel[[ball, robot], 3:], axis=1))))
-        still = still + 1 if np.max(np.abs(data.qvel)) < REST else 0
-        if kind == "fall" and (i + 1) * dt >= seconds and still * dt >= SETTLE_S:
-            break
+        if kind == "fall":
+            still = still + 1 if np.max(np.abs(data.qvel)) < REST else 0
+            if (i + 1) * dt >= seconds and still * dt >= SETTLE_S:
+                break
     return data, lift, speed
 
 

@@ -69,16 +69,15 @@ class _Probe(MuJoCoSimulator):
         m = self.model
         self.t0 = t0
         self.log = _Log()
-        self.wheels = [m.joint(N.WHEEL_JOINT.format(i)) for i in range(self._n_wheels())]
+        assert self.drive is not None  # the probe is of a drive-level twin
+        self.wheels = [m.joint(N.WHEEL_JOINT.format(i)) for i in range(len(self.drive.contacts))]
         self.ball = m.body(N.BALL_BODY).id
         self.ball_geom = m.geom(N.BALL_GEOM).id
-        self.rollers = {m.geom(g).id for g in _roller_names(m)}
+        prefix = N.ROLLER.split("{")[0]
+        self.rollers = {g for g in range(m.ngeom) if m.geom(g).name.startswith(prefix)}
         self._jp = np.zeros((3, m.nv))
         self._jq = np.zeros((3, m.nv))
         self._v6 = np.zeros(6)
-
-    def _n_wheels(self) -> int:
-        return len(self.drive.contacts) if self.drive is not None else 0
 
     def _step(self) -> None:
         super()._step()
@@ -107,11 +106,6 @@ class _Probe(MuJoCoSimulator):
             # the ball surface's own speed at the contact, relative to the robot's frame
             log.surface.append(float(np.linalg.norm(v_ball - v_ball @ n * n)))
             log.depth.append(float(-c.dist))
-
-
-def _roller_names(model: mujoco.MjModel) -> list[str]:
-    prefix = N.ROLLER.split("{")[0]
-    return [model.geom(g).name for g in range(model.ngeom) if model.geom(g).name.startswith(prefix)]
 
 
 def _detrend(t: np.ndarray, y: np.ndarray) -> np.ndarray:

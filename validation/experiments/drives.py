@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ballbot.mjcf.drive import VARIANT
 from ballbot.mjcf.names import DRIVE_FILES
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model.drive import resolve_drive
@@ -81,7 +82,7 @@ def _scenario(name: str, kind: str, amplitude: float, period: float, tag: str, e
               ideal: bool, duration: float) -> Scenario:  # fmt: skip
     table, _ = drive_table(name)
     params = BallbotParams.named(name)
-    variant = "ball_yaw" if kind == "omni" else "imd"
+    variant = VARIANT[kind]
     label = "standalone-ideal" if ideal else engine
     return Scenario(f"{case_of(name, kind, tag)}/{label}", engine=engine, variant=variant,
                     controller="id3d", amplitude_deg=amplitude, period=period,
@@ -115,7 +116,7 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
         if not found:
             continue
         base, twin = found.get("standalone"), found.get("mujoco")
-        variant = "ball_yaw" if kind == "omni" else "imd"
+        variant = VARIANT[kind]
         for quantity, attr in QUANTITIES:
             subject = Subject(NAME, "mujoco", quantity, variant=variant, controller="id3d",
                               amplitude_deg=amplitude, period=period, case=case)  # fmt: skip
@@ -253,7 +254,7 @@ def _drive(name: str, kind: str):
 def _poles(name: str, kind: str, case: str) -> tuple[dict, Check]:
     """The balance poles of a case, standalone and on the twin, and the twin's check."""
     params, drive = BallbotParams.named(name), _drive(name, kind)
-    variant = "ball_yaw" if kind == "omni" else "imd"
+    variant = VARIANT[kind]
 
     def top(model: SpatialModel) -> float:
         ev = model.linearize().eigenvalues
