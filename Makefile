@@ -15,10 +15,11 @@ $(STAMP): pyproject.toml model/_core.c mjcf/_loop.c $(wildcard model/_*.h) mjcf/
 
 venv: $(STAMP)
 
+# the suite on every core (pytest-xdist); tests marked slow go first (tests/conftest.py)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(MAKE) --no-print-directory typecheck
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto --dist worksteal
 
 # mypy over .venv/typeroot, a tree of links that gives it the import names (see pyproject.toml)
 TYPEROOT := $(VENV)/typeroot

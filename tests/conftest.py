@@ -121,3 +121,19 @@ def torque_on(path: str, controller, reference, meas):
     spec, rspec = fast.controller_spec(controller), fast.reference_spec(reference)
     assert fast.compiled.torque(spec, rspec, float(meas.t), m, out) == 0
     return out
+
+
+def pytest_configure(config):
+    """JAX's persistent compilation cache under pytest's own cache folder (.pytest_cache): the
+    MJX tests' jit of a float32 rollout costs ~19 s to compile and ~4 s to load from the cache
+    (measured, 2 cores), so a second run of the suite does not compile again. Set before any
+    test imports JAX, which reads these at import; a user's own setting is kept."""
+    if config.cache is not None:
+        os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", str(config.cache.mkdir("jax")))
+        os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1")
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests marked ``slow`` first: pytest-xdist hands tests out in order, and a minute-long
+    test that starts last keeps its worker busy after the other has finished."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

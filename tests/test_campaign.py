@@ -16,6 +16,8 @@ import os
 import sys
 from pathlib import Path
 
+import pytest
+
 CAMPAIGN = Path(__file__).resolve().parents[1] / "tools" / "campaign.py"
 
 #: cases in the test suite's sample
@@ -105,6 +107,7 @@ def test_the_classifier_sees_each_kind_of_defect(tmp_path):
     assert not left, f"the campaign left processes behind: {left}"
 
 
+@pytest.mark.slow
 def test_a_sample_of_the_campaign_finds_no_defect(tmp_path):
     campaign = _campaign()
     report = tmp_path / "campaign.json"

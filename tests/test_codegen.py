@@ -24,6 +24,7 @@ from ballbot.model import BallbotParams, SpatialModel, fast, laws, trace
 from ballbot.model import equations as EQ
 
 
+@pytest.mark.slow
 def test_the_committed_c_is_what_the_declaration_gives():
     """If this fails: run `.venv/bin/python tools/codegen.py` and reinstall (pip install -e .)."""
     assert codegen.TARGET.read_text() == codegen.generate()

@@ -20,6 +20,7 @@ import stat
 import tempfile
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
@@ -142,6 +143,7 @@ def _refuse(token: str):
     raise AssertionError(f"summary.json holds {token}")
 
 
+@pytest.mark.slow
 @FUZZ
 @given(
     flags=simulate_flags(),

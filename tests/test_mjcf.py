@@ -647,6 +647,7 @@ def test_freebody_mapping_dynamics_and_closed_loop():
 # -- MJX -----------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_mjx_engine_follows_the_cpu_twin_on_the_mjx_scene(tmp_path):
     """``simulate --engine mjx`` (float32 MJX, jitted mjx.step) against ``--engine mujoco
     --option-set mjx`` (float64 CPU, the same scene and options): the same closed loop for 0.5 s

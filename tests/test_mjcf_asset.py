@@ -61,12 +61,30 @@ def model_for(robot: str, setting: str, integrator: str | None = None, timestep=
             f"<mujoco>{options}<worldbody>{FLOOR}</worldbody></mujoco>"
         )
         spec.attach(mujoco.MjSpec.from_file(str(MJCF / robot)), frame=spec.worldbody.add_frame())
-    model = spec.compile()
+    model = probed(spec).compile()
     if integrator is not None:
         model.opt.integrator = INTEGRATORS[integrator]
     if timestep is not None:
         model.opt.timestep = timestep
     return model
+
+
+#: the test's own sensors (added to the scene's spec; a sensor changes no physics): the ball's
+#: position and the ball's and the robot body's COM velocities, recorded at every step by
+#: mujoco.rollout, so that a run is stepped in C and still judged at every step
+PROBES = {"probe_ball_pos": ("FRAMEPOS", "ball"), "probe_ball_vel": ("FRAMELINVEL", "ball"),
+          "probe_robot_vel": ("FRAMELINVEL", "robot")}  # fmt: skip
+
+
+def probed(spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    """``spec`` with the :data:`PROBES` on its robot's ball and body (found by name suffix, as
+    :func:`_ids` finds them: an attached robot may be prefixed)."""
+    names = [b.name for b in spec.bodies]
+    for probe, (kind, suffix) in PROBES.items():
+        body = next(n for n in names if n.endswith(suffix))
+        spec.add_sensor(name=probe, type=getattr(mujoco.mjtSensor, f"mjSENS_{kind}"),
+                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=body)  # fmt: skip
+    return spec
 
 
 def warnings_of(data) -> list[str]:
@@ -81,40 +99,61 @@ def _ids(model, suffix):
 def run(model, kind: str, seconds: float = 5.0, seed: int = 0):
     """``random``: ±5 N m on every actuator (clamped to a ctrlrange where one is set), redrawn
     every 10 ms; ``fall``: zero control from upright with a 0.3 rad/s tilt rate. Returns (data,
-    max height gain of the ball, max speed of the ball and the robot body: a drive's wheels and
-    rollers spin, so their frames' speeds are no measure of a launch)."""
+    max height gain of the ball, max COM speed of the ball and the robot body — a drive's wheels
+    and rollers spin, so their speeds are no measure of a launch — and the warnings raised).
+
+    Stepped by ``mujoco.rollout`` in chunks of 0.5 s (each chunk starts from the last one's full
+    state and warm start, so the run is the one ``mj_step`` makes step by step, to the bit), with
+    :data:`PROBES` and the velocities read at every step."""
+    from mujoco import rollout
+
     data = mujoco.MjData(model)
     if model.nkey:
         mujoco.mj_resetDataKeyframe(model, data, 0)
-    robot, ball = _ids(model, "robot")[0], _ids(model, "ball")[0]
+    robot = _ids(model, "robot")[0]
     if kind == "fall":
         # the robot's angular velocity about x: robot_rot's first dof, or the free joint's 4th
         joint = model.body_jntadr[robot]
         dof = model.jnt_dofadr[joint] + (3 if model.jnt_type[joint] == 0 else 0)
         data.qvel[dof] = 0.3
     mujoco.mj_forward(model, data)
-    z0 = data.xpos[ball][2]
-    rng = np.random.default_rng(seed)
-    hold = max(1, round(0.01 / model.opt.timestep))
-    lift, speed = 0.0, 0.0
     dt = model.opt.timestep
     # a fall runs on past ``seconds`` (to SETTLE_MAX_S) until every speed has stayed below REST
     # for SETTLE_S: a fallen drive-level robot can lie balanced on an edge and tip over slowly
     # (measured: omni at Euler 2 ms creeps for 11 s, its wheels' speeds growing from 3e-3 rad/s,
     # before it comes to rest on a sixth contact), which is physics, not chatter
     steps = round((SETTLE_MAX_S if kind == "fall" else seconds) / dt)
-    still = 0
-    for i in range(steps):
-        if kind == "random" and i % hold == 0:
-            data.ctrl[:] = rng.uniform(-5.0, 5.0, size=model.nu)
-        mujoco.mj_step(model, data)
-        lift = max(lift, data.xpos[ball][2] - z0)
-        speed = max(speed, float(np.max(np.linalg.norm(data.cvel[[ball, robot], 3:], axis=1))))
+    controls = np.zeros((steps, model.nu))
+    if kind == "random":
+        hold = max(1, round(0.01 / dt))
+        draws = np.random.default_rng(seed).uniform(-5.0, 5.0, size=(-(-steps // hold), model.nu))
+        controls = np.repeat(draws, hold, axis=0)[:steps]
+    adr = {p: int(model.sensor(p).adr[0]) for p in PROBES}
+    z = adr["probe_ball_pos"] + 2
+    z0 = float(data.xpos[_ids(model, "ball")[0]][2])
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mujoco.mj_stateSize(model, spec))
+    qvel = slice(1 + model.nq, 1 + model.nq + model.nv)  # FULLPHYSICS: time, qpos, qvel, ...
+    lift, speed, still, done, warnings = 0.0, 0.0, 0, 0, set()
+    chunk = max(1, round(0.5 / dt))
+    while done < steps:
+        n = min(chunk, steps - done)
+        mujoco.mj_getState(model, data, state, spec)
+        states, sensors = rollout.rollout(model, data, state[None], controls[None, done:done + n],
+                                          initial_warmstart=data.qacc_warmstart[None].copy())
+        states, sensors = states[0], sensors[0]
+        done += n
+        warnings |= set(warnings_of(data))  # rollout clears data.warning at each call
+        lift = max(lift, float(np.max(sensors[:, z])) - z0)
+        for p in ("probe_ball_vel", "probe_robot_vel"):
+            v = sensors[:, adr[p]:adr[p] + 3]
+            speed = max(speed, float(np.max(np.linalg.norm(v, axis=1))))
         if kind == "fall":
-            still = still + 1 if np.max(np.abs(data.qvel)) < REST else 0
-            if (i + 1) * dt >= seconds and still * dt >= SETTLE_S:
+            moving = np.flatnonzero(np.max(np.abs(states[:, qvel]), axis=1) >= REST)
+            still = still + n if moving.size == 0 else n - 1 - int(moving[-1])
+            if done * dt >= seconds and still * dt >= SETTLE_S:
                 break
-    return data, lift, speed
+    return data, lift, speed, sorted(warnings)
 
 
 REST = 1e-3  # rad/s or m/s: what "lies still" means for every speed of the fallen robot
@@ -160,13 +199,13 @@ def test_random_controls_and_a_passive_fall(robot, setting, integrator, dt):
 @pytest.mark.parametrize("scene", ("scene_mjx.xml", "scene_imd_mjx.xml"))
 def test_the_mjx_scenes_behave_alike_on_the_cpu(scene):
     """The MJX scenes (their own options and contact pairs) in CPU MuJoCo: the same tests."""
-    _random_controls_and_a_fall(mujoco.MjModel.from_xml_path(str(MJCF / scene)))
+    _random_controls_and_a_fall(probed(mujoco.MjSpec.from_file(str(MJCF / scene))).compile())
 
 
 def _random_controls_and_a_fall(model, still: bool = True):
     for kind, seconds in (("random", 5.0), ("fall", 8.0)):
-        data, lift, speed = run(model, kind, seconds)
-        assert warnings_of(data) == [], kind
+        data, lift, speed, warnings = run(model, kind, seconds)
+        assert warnings == [], kind
         assert np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)), kind
         assert lift < LAUNCH_HEIGHT, (kind, lift)
         assert speed < LAUNCH_SPEED, (kind, speed)

@@ -76,6 +76,7 @@ def test_every_scene_goes_into_mjx(scene):
     assert mx.nq == model.nq and dx.qpos.dtype == jnp.float32
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scene", MJX_SCENES)
 def test_mjx_scene_falls_and_runs_random_controls_without_nan(scene):
     """A 3 s passive fall from a 0.3 rad/s nudge (the robot ends on the floor) and 3 s of

@@ -8,6 +8,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import pytest
+
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 
 import mutants
@@ -27,6 +29,7 @@ def test_the_catalogue_matches_the_code_and_covers_every_area():
             assert all(k.startswith("tests/test_mjcf") for k in m.killers), m.name
 
 
+@pytest.mark.slow
 def test_the_fast_mutants_are_killed():
     fast = [m for m in mutants.CATALOGUE if m.fast]
     assert len(fast) >= 10

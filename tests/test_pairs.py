@@ -172,6 +172,7 @@ def test_a_twin_one_percent_off_fails_at_every_grid_point(wrong_param):
                 assert c.passed is should_pass, (c.id, c.measured, c.tolerance)
 
 
+@pytest.mark.slow
 def test_the_default_reports_shipped_imd_passes_its_spiral_out_transients(tmp_path):
     """The default report's IMD tracking cases on the shipped ``ballbot_imd.xml`` (its contact
     pair) pass stage 4, the spiral-out transients included (the 0.3.0 file's damper failed

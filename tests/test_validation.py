@@ -131,6 +131,7 @@ def test_schema_rejects_malformed_metrics():
     assert report.validate_against_schema([{**good_check, "verdict": "fine"}], sch)
 
 
+@pytest.mark.slow
 def test_validate_quick_writes_complete_reports(tmp_path):
     """``ballbot validate --quick``: every check passes, metrics.json matches its schema,
     report.html embeds every figure, the headline .rrd holds both engines."""
