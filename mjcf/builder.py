@@ -56,7 +56,8 @@ DAMPER_KV = 5.0  # N m s/rad: the 0.3.0 files' imd_damper (stable under every in
 # Physics options: the scene file's (what the model is accurate with), MuJoCo's defaults — what a
 # scene without an <option> gives the included robot file, and what MjSpec.attach keeps when the
 # parent scene sets none (mjcf/README.md, "Options") — or the MJX scene's (scene*_mjx.xml: options
-# and contact pairs for float32 MJX and MuJoCo Warp).
+# and contact pairs for float32 MJX and MuJoCo Warp), or the fast scene's (scene*_fast.xml: MuJoCo's
+# default solver options with RK4 at 5 ms, for speed at 0.5 %).
 OPTION_SETS = N.OPTION_SETS
 DEFAULT_IMD_FRICTIONLOSS = 1e4  # N m: far above any τ_bz the controllers ask for
 
@@ -95,8 +96,8 @@ def _check(
         raise TwinError(
             f"unknown option set {option_set!r}; choose one of {', '.join(OPTION_SETS)}"
         )
-    if option_set == "mjx" and form != "tree":
-        raise TwinError("the MJX scenes exist for the tree form only")
+    if option_set in ("mjx", "fast") and form != "tree":
+        raise TwinError(f"the {option_set} scenes exist for the tree form only")
     xml_path(variant, form=form)  # validates the variant and form
     if integrator is not None and integrator not in INTEGRATORS:
         raise TwinError(
@@ -123,10 +124,10 @@ def build_spec(
     mechanism until :func:`set_imd_form` sets the dof's friction on the compiled model."""
     _check(params, variant, integrator, imd, form, option_set)
     path = xml_path(variant, scene, form)
-    if option_set == "mjx":
+    if option_set in ("mjx", "fast"):
         if not scene:
-            raise TwinError("the MJX option set is a scene's (scene=True)")
-        path = path.parent / N.MJX_FILES[variant]
+            raise TwinError(f"the {option_set} option set is a scene's (scene=True)")
+        path = path.parent / (N.MJX_FILES if option_set == "mjx" else N.FAST_FILES)[variant]
     spec = mujoco.MjSpec.from_file(str(path))
     if option_set == "defaults":
         spec.option = mujoco.MjSpec().option

@@ -62,13 +62,19 @@ FORMS = ("tree", "freebody")
 INTEGRATOR_NAMES = ("RK4", "implicitfast", "implicit", "Euler")
 #: how a file holds the IMD's constraint 4 (builder, docs/mjcf.md)
 IMD_FORMS = ("pair", "frictionloss", "damper")
-#: the physics options a twin is built with: the scene file's, MuJoCo's defaults, the MJX scene's
-OPTION_SETS = ("scene", "defaults", "mjx")
+#: the physics options a twin is built with: the scene file's, MuJoCo's defaults, the MJX
+#: scene's, the fast scene's (scene*_fast.xml)
+OPTION_SETS = ("scene", "defaults", "mjx", "fast")
 
 # MJX scenes (Menagerie convention: scene_mjx.xml per variant): the same robot files, options and
 # contact pairs for float32 MJX and MuJoCo Warp; tree form only
 MJX_FILES = {"ball_yaw": "scene_mjx.xml", "imd": "scene_imd_mjx.xml"}
 MJX_SCENES = tuple(f.removesuffix(".xml") for f in MJX_FILES.values())
+# fast scenes: the same robot files under MuJoCo's default solver options and RK4 at 5 ms, the
+# cheapest option set measured to hold 0.5 % of the standalone model (mjcf/README.md, "Speed");
+# tree form only
+FAST_FILES = {"ball_yaw": "scene_fast.xml", "imd": "scene_imd_fast.xml"}
+FAST_INTEGRATOR, FAST_TIMESTEP = "RK4", 0.005  # what the fast scenes set (tests/test_mjcf.py)
 BALL_PAIR = "ballbot_floor_ball"  # MJX scenes: the ball–floor contact as an explicit pair
 
 # drive-level files (mjcf/drive.py): a wheel per drive contact i, its rollers j, its motor

@@ -644,6 +644,54 @@ def test_freebody_mapping_dynamics_and_closed_loop():
             build_model(None, "imd", imd=imd, form="freebody")
 
 
+# -- the fast scenes ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("variant", ["ball_yaw", "imd"])
+def test_the_fast_scene_is_the_robot_file_under_mujocos_defaults_at_rk4_5_ms(variant):
+    """scene*_fast.xml: the robot file unchanged, every physics option MuJoCo's default except
+    RK4 at 5 ms, and the home keyframe at this step's static penetration (MuJoCo raises the
+    ball contact's 2 ms time constant to 2 dt, so it differs from scene.xml's)."""
+    fast = mujoco.MjModel.from_xml_path(str(xml_path(variant).parent / N.FAST_FILES[variant]))
+    scene = mujoco.MjModel.from_xml_path(str(xml_path(variant)))
+    default = mujoco.MjModel.from_xml_string("<mujoco/>").opt
+    assert fast.opt.timestep == N.FAST_TIMESTEP
+    assert fast.opt.integrator == getattr(mujoco.mjtIntegrator, f"mjINT_{N.FAST_INTEGRATOR}")
+    for name in ("cone", "impratio", "solver", "iterations", "tolerance", "noslip_iterations",
+                 "ls_iterations", "jacobian", "ccd_tolerance"):  # fmt: skip
+        assert getattr(fast.opt, name) == getattr(default, name), name
+    for field in ("body_mass", "body_inertia", "geom_size", "geom_friction", "geom_solref",
+                  "geom_solimp", "dof_damping", "actuator_gear", "pair_solref"):  # fmt: skip
+        assert np.array_equal(getattr(fast, field), getattr(scene, field)), field
+    built = build_model(None, variant, option_set="fast")
+    assert np.allclose(fast.key_qpos, built.key_qpos, atol=1e-15)
+    data = mujoco.MjData(fast)
+    mujoco.mj_resetDataKeyframe(fast, data, 0)
+    mujoco.mj_forward(fast, data)
+    assert data.nefc > 0 and np.max(np.abs(data.qacc)) < 1e-6  # in equilibrium, in contact
+
+
+@pytest.mark.parametrize(("variant", "amplitude", "period"),
+                         [("ball_yaw", 10.0, 5.0), ("imd", 10.0, 5.0), ("imd", 10.0, 20.0)])
+def test_the_fast_scene_holds_the_standalone_model_to_half_a_percent(variant, amplitude, period):
+    """The fast scene's promise (mjcf/README.md): Fig 4.3's circle and the IMD's hardest grid
+    point (A 10°, T 20 s), 60 s each, 3D inverse dynamics, within 0.5 % of the standalone model
+    in steady speed, radius and (IMD) yaw rate. Measured: at most 0.15 % (the IMD's yaw rate at
+    T 20 s); the ball-yaw body's yaw rate, zero by symmetry, within 1e-6 rad/s."""
+    from ballbot.validation.scenarios import Scenario, run_scenario
+
+    base = Scenario("fast/standalone", variant=variant, amplitude_deg=amplitude, period=period)
+    ref = run_scenario(base)["steady"]
+    got = run_scenario(base.with_(name="fast/mujoco", engine="mujoco",
+                                  mujoco_option_set="fast"))["steady"]  # fmt: skip
+    for key in ("speed_mps", "radius_m"):
+        assert got[key] == pytest.approx(ref[key], rel=5e-3), key
+    if variant == "imd":
+        assert got["yaw_rate_radps"] == pytest.approx(ref["yaw_rate_radps"], rel=5e-3)
+    else:
+        assert abs(got["yaw_rate_radps"] - ref["yaw_rate_radps"]) < 1e-6
+
+
 # -- MJX -----------------------------------------------------------------------------------------
 
 

@@ -196,9 +196,11 @@ def test_random_controls_and_a_passive_fall(robot, setting, integrator, dt):
     _random_controls_and_a_fall(model_for(robot, setting, integrator, dt), still)
 
 
-@pytest.mark.parametrize("scene", ("scene_mjx.xml", "scene_imd_mjx.xml"))
-def test_the_mjx_scenes_behave_alike_on_the_cpu(scene):
-    """The MJX scenes (their own options and contact pairs) in CPU MuJoCo: the same tests."""
+@pytest.mark.parametrize("scene", ("scene_mjx.xml", "scene_imd_mjx.xml", "scene_fast.xml",
+                                   "scene_imd_fast.xml"))  # fmt: skip
+def test_the_mjx_and_fast_scenes_behave_alike_on_the_cpu(scene):
+    """The MJX scenes (their own options and contact pairs) in CPU MuJoCo, and the fast scenes
+    (MuJoCo's defaults, RK4 at 5 ms): the same tests."""
     _random_controls_and_a_fall(probed(mujoco.MjSpec.from_file(str(MJCF / scene))).compile())
 
 

@@ -68,3 +68,15 @@ def test_accuracy_command_writes_its_table(tmp_path):
     assert np.isfinite(rows[0]["ball_yaw_radps"])
     md = (out / "accuracy.md").read_text()
     assert md.count("| ball_yaw |") == 2 and "RK4" in md
+    assert all(r["real_time_factor"] > 1 for r in rows) and md.count("× |") == 2
+
+
+def test_accuracy_has_a_row_for_the_fast_scene_where_its_step_is_asked():
+    """The fast scene (RK4 at 5 ms, its own options) joins the table when RK4 and 5 ms are in it."""
+    from ballbot.validation.accuracy import accuracy_scenarios
+
+    fast = [s for s in accuracy_scenarios(("imd",)) if s.mujoco_option_set == "fast"]
+    assert [(s.name, s.mujoco_integrator, s.mujoco_timestep) for s in fast] == [
+        ("accuracy/imd/mujoco/fast", None, None)]
+    assert not [s for s in accuracy_scenarios(("imd",), timesteps=(0.002,))
+                if s.mujoco_option_set == "fast"]  # fmt: skip

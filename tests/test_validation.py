@@ -260,16 +260,23 @@ def test_bench_writes_its_measurements(tmp_path):
         )
         assert row["implementation"] == "compiled" and row["derivative_python_us"] > 0
     compiled = {
-        (r["engine"], r["variant"], r["controller"])
+        (r["engine"], r["option_set"], r["variant"], r["controller"])
         for r in result["closed_loop"]
         if r["implementation"] == "compiled"
     }
-    assert compiled == {
-        (e, v, c)
-        for e in ("standalone", "mujoco")
+    assert compiled == {  # the standalone engine and each shipped CPU scene of the twin
+        (e, o, v, c)
+        for e, o in (("standalone", None), ("mujoco", "scene"), ("mujoco", "fast"))
         for v in ("ball_yaw", "imd")
         for c in ("pd", "id25", "id3d")
     }
+    for r in result["closed_loop"]:  # the fast scene's factor over the accurate one's, one run
+        if r["option_set"] == "fast":
+            accurate = next(a for a in result["closed_loop"] if a["option_set"] == "scene"
+                            and a["implementation"] != "python"
+                            and (a["variant"], a["controller"]) == (r["variant"], r["controller"]))
+            assert r["real_time_factor_over_scene"] == pytest.approx(
+                r["real_time_factor"] / accurate["real_time_factor"])
     python = [r for r in result["closed_loop"] if r["implementation"] == "python"]
     assert {(r["engine"], r["controller"]) for r in python} == {
         ("standalone", "id3d"),

@@ -5,7 +5,8 @@ against the standalone thesis model on one thesis scenario (mjcf/README.md's acc
 noslip); ``defaults`` is MuJoCo's own (Euler at 2 ms, pyramidal cone, impratio 1, no noslip),
 which is what a robot file included into, or attached to, a scene without options gets. The
 integrator and time step are then set on top, so the ``defaults`` rows show what each integrator
-does with MuJoCo's contact settings.
+does with MuJoCo's contact settings. ``fast`` is the fast scene (scene*_fast.xml: MuJoCo's
+defaults with RK4 at 5 ms), one row per variant at its own options.
 
 The IMD also runs in the 0.3.0 file's soft form (``imd="damper"``, kv = 5 N m s/rad), measured
 and never checked, so that the table shows what a soft IMD costs next to the shipped pair.
@@ -13,7 +14,10 @@ and never checked, so that the table shows what a soft IMD costs next to the shi
 Figures per run (maxima over the run; steady figures over the steady window):
 slip speed of the contact point (constraint 2), ball yaw rate (constraint 3), IMD violation
 (constraint 4), penetration, and the steady speed, radius and yaw rate against the standalone
-run of the same scenario (relative; the ball-yaw body's yaw rate, zero by symmetry, absolute).
+run of the same scenario (relative; the ball-yaw body's yaw rate, zero by symmetry, absolute),
+and the closed loop's real-time factor (simulated over wall time of the run, controller
+included, in its pool worker: the other workers share the machine, so ``ballbot bench`` is
+where speed is measured as ratios in one run).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import itertools
 import math
 from typing import TYPE_CHECKING
 
-from ballbot.mjcf.names import MJCF_VARIANTS
+from ballbot.mjcf.names import FAST_INTEGRATOR, FAST_TIMESTEP, MJCF_VARIANTS
 
 if TYPE_CHECKING:
     from .records import Results
@@ -75,6 +79,11 @@ def accuracy_scenarios(
                     mujoco_option_set=option_set,
                 )
             )
+        if FAST_INTEGRATOR in integrators and FAST_TIMESTEP in timesteps:
+            # the fast scene, at its own integrator and time step
+            fast = base.with_(name=f"accuracy/{variant}/mujoco/fast", engine="mujoco",
+                              mujoco_option_set="fast")  # fmt: skip
+            out.append(fast)
     return out
 
 
@@ -98,12 +107,14 @@ def accuracy_rows(results: Results, variants=VARIANTS) -> list[dict]:
                 continue
             steady = r.steady_figures
             q = r.residuals_max
+            fast = sc.mujoco_option_set == "fast"
+            wall = r.wall_time_s
             row = {
                 "variant": variant,
                 "imd": imd_of(sc.mujoco_imd, sc.mujoco_form) if variant == "imd" else None,
                 "option_set": sc.mujoco_option_set,
-                "integrator": sc.mujoco_integrator,
-                "timestep_s": sc.mujoco_timestep,
+                "integrator": FAST_INTEGRATOR if fast else sc.mujoco_integrator,
+                "timestep_s": FAST_TIMESTEP if fast else sc.mujoco_timestep,
                 "status": r.status,
                 "reason": r.reason,
                 "slip_mps": q.get("slip_speed"),
@@ -113,7 +124,8 @@ def accuracy_rows(results: Results, variants=VARIANTS) -> list[dict]:
                 "speed_rel": None,
                 "radius_rel": None,
                 "yaw_rate_diff": None,
-                "wall_time_s": r.wall_time_s,
+                "wall_time_s": wall,
+                "real_time_factor": sc.duration / wall if wall else None,
             }
             if steady and ref:
                 row["speed_rel"] = _relative(steady.speed_mps, ref.speed_mps)
@@ -174,6 +186,8 @@ def _fmt(value, kind) -> str:
         return "–"
     if kind == "pct":
         return f"{100 * value:+.3g} %"
+    if kind == "times":
+        return f"{value:.0f}×"
     return f"{value:.2g}"
 
 
@@ -185,8 +199,8 @@ def markdown(table: dict) -> str:
         f"D_v {s['D_v']:g}, {s['duration_s']:g} s; steady figures against the standalone model.",
         "",
         "| variant | IMD | options | integrator | dt | status | slip (m/s) | ball yaw (rad/s) "
-        "| IMD violation (rad/s) | speed | radius | yaw rate |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| IMD violation (rad/s) | speed | radius | yaw rate | real time |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in table["rows"]:
         yaw = (
@@ -203,6 +217,7 @@ def markdown(table: dict) -> str:
             f"| {r['variant']} | {r['imd'] or '–'} | {r['option_set']} | {r['integrator']} | "
             f"{r['timestep_s'] * 1e3:g} ms | {status} | {_fmt(r['slip_mps'], 'abs')} | "
             f"{_fmt(r['ball_yaw_radps'], 'abs')} | {_fmt(r['imd_violation_radps'], 'abs')} | "
-            f"{_fmt(r['speed_rel'], 'pct')} | {_fmt(r['radius_rel'], 'pct')} | {yaw} |"
+            f"{_fmt(r['speed_rel'], 'pct')} | {_fmt(r['radius_rel'], 'pct')} | {yaw} | "
+            f"{_fmt(r['real_time_factor'], 'times')} |"
         )
     return "\n".join(lines) + "\n"

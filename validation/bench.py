@@ -6,7 +6,9 @@ Measures
    same consistent states (µs per call, and their ratio), for the compiled and the
    straightforward Python path;
 2. the closed-loop real-time factor of the Fig 4.3 run (A = 10°, T = 5 s) on each engine,
-   controller and variant, and for MuJoCo the cost of a closed-loop step (everything: mapping,
+   controller and variant, for MuJoCo on each shipped CPU scene (the accurate scene*.xml and the
+   fast scene*_fast.xml, with the fast one's factor over the accurate one's in the same run), and
+   for MuJoCo the cost of a closed-loop step (everything: mapping,
    controller, Python, recording) over a bare ``mj_step`` of the same model measured in this
    run; the id3d loop once more on the straightforward path, for the speed-up;
 3. the drive-level scenes (mjcf/drive.py): the real-time factor of each shipped drive scene with
@@ -113,10 +115,11 @@ def step_costs(n_states: int = 5, number: int = 2000, repeats: int = 5) -> list[
     return rows
 
 
-def bare_mj_step_us(variant: str, number: int = 3000, repeats: int = 5) -> float:
+def bare_mj_step_us(variant: str, number: int = 3000, repeats: int = 5,
+                    option_set: str = "scene") -> float:  # fmt: skip
     """A bare ``mj_step`` of the shipped model (µs), from the home keyframe under zero control
     (at rest: fewer solver iterations than a moving state needs)."""
-    mj = build_model(None, variant)
+    mj = build_model(None, variant, option_set=option_set)
     data = mujoco.MjData(mj)
     return 1e6 * _best_steps(mj, data, repeats, number)
 
@@ -141,26 +144,31 @@ def replay_mj_step_us(sim, n_steps: int, repeats: int = 3) -> float:
 def closed_loop(duration: float = 60.0, python_too: bool = True) -> list[dict]:
     """Real-time factor of the Fig 4.3 scenario per engine, controller and variant."""
     rows = []
-    bare = {v: bare_mj_step_us(v) for v in ("ball_yaw", "imd")}
+    bare = {(v, o): bare_mj_step_us(v, option_set=o) for v in ("ball_yaw", "imd")
+            for o in ("scene", "fast")}  # fmt: skip
+    # each shipped CPU scene of the twin: the accurate one (scene*.xml) and the fast one
+    # (scene*_fast.xml); the option set means nothing to the standalone engine
     cases = [
-        (engine, variant, controller, gains, "auto")
-        for engine in ("standalone", "mujoco")
+        (engine, option_set, variant, controller, gains, "auto")
+        for engine, option_set in (("standalone", "scene"), ("mujoco", "scene"), ("mujoco", "fast"))
         for variant in ("ball_yaw", "imd")
         for controller, gains in _GAINS.items()
     ]
     if python_too:  # the straightforward path, for the speed-up in the same run
         cases += [
-            (e, "ball_yaw", "id3d", _GAINS["id3d"], "python") for e in ("standalone", "mujoco")
+            (e, "scene", "ball_yaw", "id3d", _GAINS["id3d"], "python")
+            for e in ("standalone", "mujoco")
         ]
-    for engine, variant, controller, (kp, kd), implementation in cases:
+    for engine, option_set, variant, controller, (kp, kd), implementation in cases:
         s = Scenario(
-            f"bench/{engine}/{variant}/{controller}",
+            f"bench/{engine}/{option_set}/{variant}/{controller}",
             engine=engine,
             variant=variant,
             controller=controller,
             kp=kp,
             kd=kd,
             duration=duration,
+            mujoco_option_set=option_set,
         )
         with fast.forced(implementation):
             sim = make_simulator(s)
@@ -171,6 +179,7 @@ def closed_loop(duration: float = 60.0, python_too: bool = True) -> list[dict]:
         wall = time.perf_counter() - t0
         row = {
             "engine": engine,
+            "option_set": option_set if engine == "mujoco" else None,
             "variant": variant,
             "controller": controller,
             "implementation": sim.implementation,
@@ -185,13 +194,19 @@ def closed_loop(duration: float = 60.0, python_too: bool = True) -> list[dict]:
             steps = traj.metadata["n_steps"]
             row["mj_step_us"] = 1e6 * traj.metadata["mj_step_time_s"] / steps
             row["bare_mj_step_us"] = replay_mj_step_us(sim, steps)
-            row["rest_mj_step_us"] = bare[variant]
+            row["rest_mj_step_us"] = bare[variant, option_set]
             row["controller_us"] = 1e6 * traj.metadata["control_time_s"] / steps
             row["loop_us_per_step"] = 1e6 * wall / steps
             row["loop_over_mj_step"] = row["loop_us_per_step"] / row["mj_step_us"]
             row["loop_over_bare_mj_step"] = row["loop_us_per_step"] / row["bare_mj_step_us"]
             row["target_loop_over_bare_mj_step"] = 2.0
         rows.append(row)
+    scene = {(r["variant"], r["controller"]): r["real_time_factor"] for r in rows
+             if r["option_set"] == "scene" and r["implementation"] != "python"}  # fmt: skip
+    for r in rows:  # the fast scene against the accurate one, same controller, this run
+        if r["option_set"] == "fast":
+            r["real_time_factor_over_scene"] = r["real_time_factor"] / scene[r["variant"], r["controller"]]
+            r["target_real_time_factor"] = 100.0
     return rows
 
 
@@ -386,9 +401,13 @@ def table(result: dict) -> str:
             if r["engine"] == "mujoco"
             else ""
         )
+        if r.get("real_time_factor_over_scene") is not None:
+            extra += (f"   {r['real_time_factor_over_scene']:.2f}× the accurate scene's "
+                      f"(target ≥ {r['target_real_time_factor']:g}× real time)")  # fmt: skip
+        scene = f"{r['option_set'] or '':5s}"
         lines.append(
-            f"  {r['engine']:10s} {r['variant']:8s} {r['controller']:4s} {r['implementation']:8s} "
-            f"real-time factor {r['real_time_factor']:7.1f}×{extra}"
+            f"  {r['engine']:10s} {scene} {r['variant']:8s} {r['controller']:4s} "
+            f"{r['implementation']:8s} real-time factor {r['real_time_factor']:7.1f}×{extra}"
         )
     drives = result.get("drive_scenes", [])
     if drives:
