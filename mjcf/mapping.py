@@ -269,10 +269,18 @@ class _Common:
             raise ValueError("tau_z is not actuated in this model (IMD: tau_z must be 0)")
         r = float(self.model.geom_size[self.ball_geom][0])
         motors = drive.motor_torques(tau_b, r, n_inputs)
-        driven = [i for i, c in enumerate(drive.contacts) if c.driven]
-        for i, value in zip(driven, motors, strict=True):
-            u[_id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, N.WHEEL_MOTOR.format(i))] = value
+        u[self._drive_actuators(drive)] = motors
         return u
+
+    def _drive_actuators(self, drive: Drive) -> list[int]:
+        """The motors' actuator ids, in the order of the drive's driven wheels (looked up
+        once: a closed loop asks at every step)."""
+        cached = getattr(self, "_drive_ids", None)
+        if cached is None or cached[0] is not drive:
+            ids = [_id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, N.WHEEL_MOTOR.format(i))
+                   for i, c in enumerate(drive.contacts) if c.driven]  # fmt: skip
+            cached = self._drive_ids = (drive, ids)
+        return cached[1]
 
 
 class StateMap(_Common):

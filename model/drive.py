@@ -39,6 +39,7 @@ coincident azimuths).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -109,6 +110,13 @@ class Contact:
     def axis(self) -> np.ndarray:
         """w_i = n_i × t_i: the axis of the ball's relative rotation this contact senses (D.1)."""
         return np.asarray(np.cross(self.normal, self.direction), dtype=float)
+
+
+@functools.lru_cache(maxsize=64)
+def _motor_map(drive: Drive, r: float, n_inputs: int) -> np.ndarray:
+    M = np.asarray(np.linalg.pinv(drive.torque_matrix(r)[:n_inputs]), dtype=float)
+    M.setflags(write=False)
+    return M
 
 
 @dataclass(frozen=True)
@@ -208,8 +216,9 @@ class Drive:
 
     def motor_map(self, r: float, n_inputs: int = 3) -> np.ndarray:
         """M (n_driven × ``n_inputs``): :meth:`motor_torques` is τ_m = M τ_b[:n_inputs], M the
-        pseudo-inverse of (D.2)'s first ``n_inputs`` rows."""
-        return np.asarray(np.linalg.pinv(self.torque_matrix(r)[:n_inputs]), dtype=float)
+        pseudo-inverse of (D.2)'s first ``n_inputs`` rows (read-only: computed once per drive,
+        r and n_inputs, since a closed loop asks for it at every step)."""
+        return _motor_map(self, float(r), int(n_inputs))
 
     def saturate(
         self, tau_b: Sequence[float] | np.ndarray, r: float, n_inputs: int = 3

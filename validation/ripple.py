@@ -47,6 +47,8 @@ T_SETUP_S = 10.0
 #: the window starts here (s): t_setup and the scenarios' 10 s of settling, where their steady
 #: window starts; the window is the next period
 SETTLE_S = 20.0
+#: the span of the window the report's figure shows (s)
+PLOT_S = 1.0
 
 
 @dataclass
@@ -61,13 +63,15 @@ class _Log:
     depth: list[float] = field(default_factory=list)  # every roller contact's penetration (m)
 
 
-class _Probe(MuJoCoSimulator):
-    """The drive-level twin's closed loop, recording after each step from ``t0`` on."""
+class Probe(MuJoCoSimulator):
+    """The drive-level twin's closed loop, recording after each step in [``t0``, ``t1``]: a
+    scenario with ``probe="ripple"`` runs on it (validation/scenarios.py), so the roller
+    transitions are measured on the very run whose steady figures the report checks."""
 
-    def __init__(self, *args, t0: float, **kw) -> None:
+    def __init__(self, *args, t0: float, t1: float = math.inf, **kw) -> None:
         super().__init__(*args, **kw)
         m = self.model
-        self.t0 = t0
+        self.t0, self.t1 = t0, t1
         self.log = _Log()
         assert self.drive is not None  # the probe is of a drive-level twin
         self.wheels = [m.joint(N.WHEEL_JOINT.format(i)) for i in range(len(self.drive.contacts))]
@@ -82,7 +86,7 @@ class _Probe(MuJoCoSimulator):
     def _step(self) -> None:
         super()._step()
         m, d = self.model, self.data
-        if d.time < self.t0:
+        if not self.t0 <= d.time <= self.t1 + 0.5 * m.opt.timestep:  # t1's step included
             return
         mujoco.mj_forward(m, d)  # contacts and Jacobians at the new state
         log = self.log
@@ -163,17 +167,26 @@ def roller_transitions(params: BallbotParams, drive: Drive, amplitude_deg: float
                        window: float | None = None) -> dict:  # fmt: skip
     """Run the drive-level twin of ``drive`` on id3d's circle (``amplitude_deg``, ``period``)
     to ``settle`` + ``window`` (default: one period) and measure its roller transitions
-    (module docstring; ``settle`` below T_SETUP_S + 10 s measures the spiral-out). Returns
+    (module docstring; ``settle`` below T_SETUP_S + 10 s measures the spiral-out). The
+    controller's model carries the drive, as a scenario's does (make_simulator). Returns
     JSON-ready figures under "figures" and the series of a plot under "series"."""
     variant = variant_of(drive)
-    controller = make_controller("id3d", SpatialModel(params, variant), DEFAULT_GAINS["id3d"])
+    model = SpatialModel(params, variant, drive=drive)
+    controller = make_controller("id3d", model, DEFAULT_GAINS["id3d"])
     reference = make_reference("circle", math.radians(amplitude_deg), period, T_SETUP_S)
-    probe = _Probe(params, variant, controller, reference, MuJoCoOptions(), drive=drive,
-                   t0=settle)  # fmt: skip
-    traj = probe.run(settle + (period if window is None else window))
-    log = probe.log
-    if traj.status != "ok" or len(log.times) < 2:
-        return {"status": traj.status, "reason": traj.metadata.get("reason", ""), "figures": None}
+    end = settle + (period if window is None else window)
+    probe = Probe(params, variant, controller, reference, MuJoCoOptions(), drive=drive,
+                  t0=settle, t1=end)  # fmt: skip
+    traj = probe.run(end)
+    return measured(probe, traj.status, traj.metadata.get("reason", ""))
+
+
+def measured(probe: Probe, status: str = "ok", reason: str = "") -> dict:
+    """The roller transitions a :class:`Probe` recorded (``status``/``reason``: its run's)."""
+    log, drive = probe.log, probe.drive
+    assert drive is not None
+    if status != "ok" or len(log.times) < 2:
+        return {"status": status, "reason": reason, "figures": None}
     t = np.asarray(log.times)
     angle = np.asarray(log.angle)
     driven = [i for i, c in enumerate(drive.contacts) if c.driven]  # the motors' wheels
@@ -211,7 +224,10 @@ def roller_transitions(params: BallbotParams, drive: Drive, amplitude_deg: float
         "slip_relative": float(np.sqrt(np.mean(slip**2)) / max(np.sqrt(np.mean(surface**2)), 1e-12)),
         "penetration_max_m": float(np.max(log.depth)),
     }
-    series = {"t": t, "torque": np.asarray(log.torque), "torque_ripple": torque["residual"],
-              "rate_ripple": rate["residual"], "torque_signature": torque["signature"],
-              "rate_signature": rate["signature"], "driven": driven}  # fmt: skip
+    # the plot's: the first PLOT_S of the window, and the signatures (JSON: a cached result)
+    sel = t < t[0] + PLOT_S
+    series = {"t": t[sel].tolist(), "torque_ripple": torque["residual"][sel].tolist(),
+              "rate_ripple": rate["residual"][sel].tolist(),
+              "torque_signature": torque["signature"].tolist(),
+              "rate_signature": rate["signature"].tolist(), "driven": driven}  # fmt: skip
     return {"status": "ok", "reason": "", "figures": figures, "series": series}

@@ -111,6 +111,9 @@ class Scenario:
     #: {}: the thesis's ideal torques): the standalone model gains its inertia, MuJoCo runs the
     #: drive-level twin (mjcf/drive.py)
     drive: dict = field(default_factory=dict)
+    #: "ripple": a drive-level twin's run also measures its roller transitions over one period
+    #: from the steady window's start (validation/ripple.py), into the result's "probe"
+    probe: str = ""
 
     def key(self) -> str:
         """Hash of everything that determines the result (the name excluded)."""
@@ -121,6 +124,8 @@ class Scenario:
             d.pop("drive")
         else:  # 2: the standalone model's motors saturate too (Drive.saturate)
             d["drive_version"] = DRIVE_VERSION
+        if not d["probe"]:  # the runs without a probe keep their keys
+            d.pop("probe")
         if self.engine != "standalone":  # an edited XML file or another MuJoCo gives others
             d["twin"] = _twin_digest()
         blob = json.dumps({"v": CACHE_VERSION, **d}, sort_keys=True).encode()
@@ -195,6 +200,14 @@ def make_simulator(s: Scenario):
             from ballbot.mjcf.mjx import MJXSimulator
 
             return MJXSimulator(params, s.variant, controller, reference, twin_options)
+        if s.probe:
+            if s.probe != "ripple" or drive is None:
+                raise ValueError(f"{s.name}: probe {s.probe!r} is for a drive-level twin "
+                                 "('ripple')")  # fmt: skip
+            from .ripple import SETTLE_S, Probe
+
+            return Probe(params, s.variant, controller, reference, twin_options, drive=drive,
+                         t0=SETTLE_S, t1=SETTLE_S + s.period)  # fmt: skip
         return MuJoCoSimulator(params, s.variant, controller, reference, twin_options,
                                drive=drive)  # fmt: skip
     raise ValueError(f"unknown engine {s.engine!r}")
@@ -254,8 +267,13 @@ def run_scenario(s: Scenario, cache_dir: Path | None = None) -> dict:
         return cached
     t0 = time.perf_counter()
     try:
-        traj = make_simulator(s).run(s.duration, initial_state_of(s))
+        sim = make_simulator(s)
+        traj = sim.run(s.duration, initial_state_of(s))
         result = summarize(s, traj)
+        if s.probe:
+            from .ripple import measured
+
+            result["probe"] = measured(sim, traj.status, traj.metadata.get("reason", ""))
     except Exception as exc:  # a broken scenario is a recorded failure, not a crash of the sweep
         traj = None
         result = {

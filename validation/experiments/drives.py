@@ -28,7 +28,6 @@ from .. import linearization as LIN
 from ..experiment import AddFigure, Context, Findings, Section, cell, circle_duration, overrides_of
 from ..figures import legend_below, new_figure
 from ..records import Check, Results, Run, Subject, check, not_compared
-from ..ripple import roller_transitions
 from ..scenarios import Scenario
 from .steady_speed import AMPLITUDE_DEG as SPEED_AMPLITUDE_DEG
 from .steady_speed import PERIOD_S as SPEED_PERIOD_S
@@ -80,14 +79,18 @@ def probe_cases() -> list[tuple[str, str, float, float, str]]:
 
 def _scenario(name: str, kind: str, amplitude: float, period: float, tag: str, engine: str,
               ideal: bool, duration: float) -> Scenario:  # fmt: skip
+    """One run of a case; the twin's run of each drive's first case (probe_cases) measures
+    the roller transitions as it goes (validation/ripple.py)."""
     table, _ = drive_table(name)
     params = BallbotParams.named(name)
     variant = VARIANT[kind]
     label = "standalone-ideal" if ideal else engine
+    probed = engine == "mujoco" and (name, kind, amplitude, period, tag) in probe_cases()
     return Scenario(f"{case_of(name, kind, tag)}/{label}", engine=engine, variant=variant,
                     controller="id3d", amplitude_deg=amplitude, period=period,
                     duration=duration, params=overrides_of(params),
-                    drive={} if ideal else dict(table or {}))  # fmt: skip
+                    drive={} if ideal else dict(table or {}),
+                    probe="ripple" if probed else "")  # fmt: skip
 
 
 def runs(ctx: Context) -> list[Run]:
@@ -161,7 +164,7 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
         return Findings()
     poles, pole_rows = [], []
     ripples, ripple_rows, series = [], [], {}
-    for name, kind, amplitude, period, tag in probe_cases():
+    for name, kind, _, _, tag in probe_cases():
         case = case_of(name, kind, tag)
         if not any(r.run.case == case for r in results.where(NAME)):
             continue
@@ -171,14 +174,16 @@ def evaluate(ctx: Context, results: Results, staged: list[Check]) -> Findings:
         pole_rows.append([f"{name} {kind}", *(cell(entry[k]) for k in (
             "standalone_ideal", "standalone_drive", "mujoco", "mujoco_default_ccd")),
             f"{100 * entry['relative']:+.3f} %", f"{100 * entry['spread']:.2f} %"])  # fmt: skip
-        probe = roller_transitions(BallbotParams.named(name), _drive(name, kind), amplitude,
-                                   period)  # fmt: skip
+        twin = next((r for r in results.where(NAME)
+                     if r.run.case == case and r.scenario.probe), None)  # fmt: skip
+        probe = (twin.entry.get("probe") if twin else None) or {
+            "status": twin.status if twin else "not run", "figures": None}
         f = probe["figures"]
         ripples.append({"params": name, "drive": kind, "status": probe["status"], "figures": f})
         if f is None:
             ripple_rows.append([f"{name} {kind}", probe["status"], *["–"] * 8])
             continue
-        series[f"{name} {kind}"] = probe["series"]
+        series[f"{name} {kind}"] = {k: np.asarray(v) for k, v in probe["series"].items()}
         ripple_rows.append([
             f"{name} {kind}",
             f"{cell(f['torque_ripple_rms_Nm'])} of {cell(f['torque_rms_Nm'])}",
