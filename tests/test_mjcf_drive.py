@@ -236,3 +236,34 @@ def test_the_roller_transitions_are_measured():
     assert 0.0 < f["slip_relative"] < 0.1
     assert 0.0 < f["penetration_max_m"] < 1e-3
     assert json.dumps(f, allow_nan=False)
+
+
+def test_a_probed_drive_run_carries_its_roller_transitions_in_its_result(tmp_path):
+    """Scenario.probe="ripple": the drive-level twin's own run records one period from its
+    steady window's start (here t_setup 1 s + settle 1 s) and its cached result carries the
+    figures and the plotted series (JSON, as the cache keeps it); a probe is part of the key.
+    A probe on an ideal twin is refused."""
+    from ballbot.model.params import drive_table
+    from ballbot.validation.scenarios import Scenario, read_cached, run_scenario
+
+    table, _ = drive_table("kugle")
+    s = Scenario("probe/kugle", engine="mujoco", variant="ball_yaw", amplitude_deg=5.0,
+                 period=1.0, t_setup=1.0, settle=1.0, duration=3.0,
+                 params=BallbotParams.named("kugle").to_dict(), drive=dict(table),
+                 probe="ripple")  # fmt: skip
+    assert s.key() != s.with_(probe="").key()
+    result = run_scenario(s, tmp_path)
+    probe = result["probe"]
+    assert result["status"] == probe["status"] == "ok"
+    f = probe["figures"]
+    # from the first step at or past 2 s (the clock's sum of 1 ms steps may fall just short)
+    # to 3 s, every step of the 1 ms twin
+    assert 2.0 - 1e-9 < f["window_s"][0] <= 2.001 + 1e-9
+    assert f["window_s"][1] == pytest.approx(3.0, abs=1e-9) and f["steps"] in (1000, 1001)
+    assert 0.0 < f["penetration_max_m"] < 1e-3 and 0.0 < f["slip_relative"] < 0.1
+    assert len(probe["series"]["t"]) == len(probe["series"]["rate_ripple"]) > 900
+    assert read_cached(s, tmp_path)["probe"] == json.loads(json.dumps(probe))
+    with pytest.raises(ValueError, match="drive-level twin"):
+        from ballbot.validation.scenarios import make_simulator
+
+        make_simulator(s.with_(drive={}))

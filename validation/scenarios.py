@@ -112,7 +112,8 @@ class Scenario:
     #: drive-level twin (mjcf/drive.py)
     drive: dict = field(default_factory=dict)
     #: "ripple": a drive-level twin's run also measures its roller transitions over one period
-    #: from the steady window's start (validation/ripple.py), into the result's "probe"
+    #: from the steady window's start, t_setup + settle (validation/ripple.py), into the
+    #: result's "probe"
     probe: str = ""
 
     def key(self) -> str:
@@ -204,10 +205,11 @@ def make_simulator(s: Scenario):
             if s.probe != "ripple" or drive is None:
                 raise ValueError(f"{s.name}: probe {s.probe!r} is for a drive-level twin "
                                  "('ripple')")  # fmt: skip
-            from .ripple import SETTLE_S, Probe
+            from .ripple import Probe
 
+            start = s.t_setup + s.settle  # the steady window's start: ripple.SETTLE_S's rule
             return Probe(params, s.variant, controller, reference, twin_options, drive=drive,
-                         t0=SETTLE_S, t1=SETTLE_S + s.period)  # fmt: skip
+                         t0=start, t1=start + s.period)  # fmt: skip
         return MuJoCoSimulator(params, s.variant, controller, reference, twin_options,
                                drive=drive)  # fmt: skip
     raise ValueError(f"unknown engine {s.engine!r}")
