@@ -3,6 +3,7 @@ rollers on stock MuJoCo. Physics first (the body is the parameter set's, the res
 rest, the wheels roll on the ball as the drive's map says), then the shipped files are what the
 exporter writes, then the command line runs every controller on the drive."""
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -263,6 +264,12 @@ def test_a_probed_drive_run_carries_its_roller_transitions_in_its_result(tmp_pat
     assert 0.0 < f["penetration_max_m"] < 1e-3 and 0.0 < f["slip_relative"] < 0.1
     assert len(probe["series"]["t"]) == len(probe["series"]["rate_ripple"]) > 900
     assert read_cached(s, tmp_path)["probe"] == json.loads(json.dumps(probe))
+    # an unprobed run's entry is what it was before probes existed (no "probe" field), so the
+    # caches written then stay valid
+    plain = Scenario("probe/none", duration=0.5)
+    assert "probe" not in run_scenario(plain, tmp_path / "c")["scenario"]
+    assert read_cached(plain, tmp_path / "c")["scenario"] == json.loads(json.dumps(
+        {k: v for k, v in dataclasses.asdict(plain).items() if k != "probe"}))
     with pytest.raises(ValueError, match="drive-level twin"):
         from ballbot.validation.scenarios import make_simulator
 

@@ -132,6 +132,14 @@ class Scenario:
         blob = json.dumps({"v": CACHE_VERSION, **d}, sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
+    def record(self) -> dict:
+        """The scenario as its cache entry records it: every field, an empty probe left out
+        (the entries written before probes existed stay valid)."""
+        d = asdict(self)
+        if not d["probe"]:
+            d.pop("probe")
+        return d
+
     def with_(self, **kw) -> Scenario:
         return replace(self, **kw)
 
@@ -284,7 +292,7 @@ def run_scenario(s: Scenario, cache_dir: Path | None = None) -> dict:
             "steady": None,
             "traceback": traceback.format_exc(limit=5),
         }
-    result["scenario"] = {**asdict(s)}
+    result["scenario"] = s.record()
     result["key"] = s.key()
     result["wall_time_s"] = time.perf_counter() - t0
     if cache_dir is not None:
@@ -354,7 +362,7 @@ def read_cached(s: Scenario, cache_dir: Path | None, warn: bool = True) -> dict 
             raise DamagedFile("is not a JSON object")
         if entry.get("digest") != _digest(entry):
             raise DamagedFile("does not match its digest")
-        if entry.get("key") != s.key() or entry.get("scenario") != _plain(asdict(s)):
+        if entry.get("key") != s.key() or entry.get("scenario") != _plain(s.record()):
             raise DamagedFile("is another scenario's")
         if s.keep_trajectory:
             npz = read_regular(path.with_suffix(".npz"), MAX_NPZ_BYTES)
@@ -402,7 +410,7 @@ def _not_run(s: Scenario, exc: BaseException) -> dict:
         "status": "error",
         "reason": f"worker failed: {type(exc).__name__}: {exc}",
         "steady": None,
-        "scenario": {**asdict(s)},
+        "scenario": s.record(),
         "key": s.key(),
         "worker_error": True,
     }
