@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 
 import numpy as np
 import pytest
@@ -124,12 +125,22 @@ def torque_on(path: str, controller, reference, meas):
 
 
 def pytest_configure(config):
-    """JAX's persistent compilation cache under pytest's own cache folder (.pytest_cache): the
+    """SIGINT answered again if the suite was started with it ignored (``make test &`` from a
+    script without job control, or nohup): an ignored signal stays ignored through every exec,
+    so the signal tests' children (tests/test_signals.py) would inherit the ignore, install no
+    KeyboardInterrupt handler, and never answer the Ctrl-C they are sent (seen: seven tests
+    failed so, exit 0 instead of 130). A handler, unlike an ignore, is reset to the default on
+    exec, so the children start as from a terminal. Then:
+
+    JAX's persistent compilation cache under pytest's own cache folder (.pytest_cache): the
     MJX tests' jit of a float32 rollout costs ~19 s to compile and ~4 s to load from the cache
     (measured, 2 cores), so a second run of the suite does not compile again. Set before any
     test imports JAX, which reads these at import; a user's own setting is kept."""
-    if config.cache is not None:
-        os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", str(config.cache.mkdir("jax")))
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    cache = getattr(config, "cache", None)  # None under -p no:cacheprovider
+    if cache is not None:
+        os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", str(cache.mkdir("jax")))
         os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1")
 
 
