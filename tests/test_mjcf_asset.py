@@ -130,7 +130,7 @@ def run(model, kind: str, seconds: float = 5.0, seed: int = 0):
         controls = np.repeat(draws, hold, axis=0)[:steps]
     adr = {p: int(model.sensor(p).adr[0]) for p in PROBES}
     z = adr["probe_ball_pos"] + 2
-    z0 = float(data.xpos[_ids(model, "ball")[0]][2])
+    z0 = float(data.sensordata[z])  # the probe itself, as mj_forward left it at the start
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state = np.empty(mujoco.mj_stateSize(model, spec))
     qvel = slice(1 + model.nq, 1 + model.nq + model.nv)  # FULLPHYSICS: time, qpos, qvel, ...

@@ -117,16 +117,15 @@ class Scenario:
     probe: str = ""
 
     def key(self) -> str:
-        """Hash of everything that determines the result (the name excluded)."""
-        d = asdict(self)
+        """Hash of everything that determines the result (the name excluded): the record,
+        so the runs without a probe keep their keys too."""
+        d = self.record()
         d.pop("name")
         d.pop("keep_trajectory")
         if not d["drive"]:  # the ideal runs keep the keys they had before drives existed
             d.pop("drive")
         else:  # 2: the standalone model's motors saturate too (Drive.saturate)
             d["drive_version"] = DRIVE_VERSION
-        if not d["probe"]:  # the runs without a probe keep their keys
-            d.pop("probe")
         if self.engine != "standalone":  # an edited XML file or another MuJoCo gives others
             d["twin"] = _twin_digest()
         blob = json.dumps({"v": CACHE_VERSION, **d}, sort_keys=True).encode()
