@@ -53,8 +53,8 @@
             shellinertia="false" fluidshape="none" fluidcoef="0.5 0.25 1.5 1 1"/>
       <site type="sphere" group="0" pos="0 0 0" euler="0 0 0" size="0.005 0.005 0.005"
             material="" rgba="0.5 0.5 0.5 1"/>
-      <!-- one actuator default for <motor> and <general>: unlimited (the thesis states no
-           limits), a plain gain, no dynamics, no bias -->
+      <!-- one actuator default for <motor> and <general>: unlimited, a plain gain, no
+           dynamics, no bias; the torque motors set their own ctrlrange -->
       <general ctrllimited="false" forcelimited="false" actlimited="false" ctrlrange="0 0"
                forcerange="0 0" actrange="0 0" gear="1 0 0 0 0 0" group="0" dyntype="none"
                gaintype="fixed" biastype="none" dynprm="1 0 0 0 0 0 0 0 0 0"
@@ -136,12 +136,15 @@
   </equality>
 
   <actuator>
+    <!-- ctrlrange: the motors' limit, 50 N m per body axis for Table 3.3 (the thesis gives none:
+         an assumption, a seventh of the body's m_b g l = 350 N m, which holds an 8.2 deg lean;
+         README.md "Actuators"). ballbot mjcf scales it by m_b g l for another parameter set. -->
     <!-- site on the ball, refsite on the robot: the torque gear*u about axes of B acts on the
          ball as -(...) with this sign, and its reaction on the robot (checked in the tests) -->
     <general name="tau_x" class="ballbot" site="ballbot_ball_centre" refsite="ballbot_joint"
-             gear="0 0 0 -1 0 0"/>
+             ctrllimited="true" ctrlrange="-50 50" gear="0 0 0 -1 0 0"/>
     <general name="tau_y" class="ballbot" site="ballbot_ball_centre" refsite="ballbot_joint"
-             gear="0 0 0 0 -1 0"/>
+             ctrllimited="true" ctrlrange="-50 50" gear="0 0 0 0 -1 0"/>
     <!-- IMD constraint 4 (3.45) as a damper on the relative yaw rate about body z,
          torque -kv (omega_b - omega_r).z_b. Not the tree file's contact pair: between two free
          bodies the pair's normal and sliding rows are live and duplicate the joint equality's

@@ -9,7 +9,8 @@
   Kinematic tree: world -> ball (slide joints x, y, z + ball joint ball_rot) -> robot (origin at
   its centre of mass, ball joint robot_rot located at the ball centre).
   Actuators: ctrl u = (tau_x, tau_y) (N m, in the robot frame B) on robot_rot act +R_b u on the
-  robot and -R_b u on the ball (thesis (3.50), (3.49)). Unlimited: the thesis states no limits.
+  robot and -R_b u on the ball (thesis (3.50), (3.49)). ctrlrange +-50 N m: the motor
+  limit the workbench assumes (the thesis states none; see the actuator block).
   The body's yaw relative to the ball about body z is not actuated and not allowed to slip
   (thesis constraint 4, (3.45)): the contact pair ballbot_imd holds it (see below and README.md).
 
@@ -53,8 +54,8 @@
             shellinertia="false" fluidshape="none" fluidcoef="0.5 0.25 1.5 1 1"/>
       <site type="sphere" group="0" pos="0 0 0" euler="0 0 0" size="0.005 0.005 0.005"
             material="" rgba="0.5 0.5 0.5 1"/>
-      <!-- one actuator default for <motor> and <general>: unlimited (the thesis states no
-           limits), a plain gain, no dynamics, no bias -->
+      <!-- one actuator default for <motor> and <general>: unlimited, a plain gain, no
+           dynamics, no bias; the torque motors set their own ctrlrange -->
       <general ctrllimited="false" forcelimited="false" actlimited="false" ctrlrange="0 0"
                forcerange="0 0" actrange="0 0" gear="1 0 0 0 0 0" group="0" dyntype="none"
                gaintype="fixed" biastype="none" dynprm="1 0 0 0 0 0 0 0 0 0"
@@ -157,8 +158,13 @@
   </contact>
 
   <actuator>
-    <motor name="tau_x" class="ballbot" joint="robot_rot" gear="1 0 0 0 0 0"/>
-    <motor name="tau_y" class="ballbot" joint="robot_rot" gear="0 1 0 0 0 0"/>
+    <!-- ctrlrange: the motors' limit, 50 N m per body axis for Table 3.3 (the thesis gives none:
+         an assumption, a seventh of the body's m_b g l = 350 N m, which holds an 8.2 deg lean;
+         README.md "Actuators"). ballbot mjcf scales it by m_b g l for another parameter set. -->
+    <motor name="tau_x" class="ballbot" joint="robot_rot" gear="1 0 0 0 0 0"
+           ctrllimited="true" ctrlrange="-50 50"/>
+    <motor name="tau_y" class="ballbot" joint="robot_rot" gear="0 1 0 0 0 0"
+           ctrllimited="true" ctrlrange="-50 50"/>
   </actuator>
 
   <sensor>

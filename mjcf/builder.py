@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 
 from ballbot.model import BallbotParams
+from ballbot.model.controllers import body_torque_limit
 
 from . import names as N
 
@@ -203,11 +204,30 @@ def _apply_params(spec: mujoco.MjSpec, p: BallbotParams, form: str = "tree") -> 
         for name in N.BALL_DAMPERS:
             damper = spec.actuator(name)
             damper.biasprm = [0.0, 0.0, -p.D_v, *list(damper.biasprm)[3:]]
+    limit = body_torque_limit(p)
+    for name in N.MOTORS:
+        motor = spec.actuator(name)
+        if motor is not None:  # the IMD files have no tau_z
+            motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            motor.ctrlrange = [-limit, limit]
     for name in (N.BALL_GEOM, N.BALL_VISUAL):
         spec.geom(name).size = [p.r, 0.0, 0.0]
     if spec.geom(N.IMD_GEOMS[1]) is not None:  # the IMD pair's robot sphere: 1 mm above the centre
         spec.geom(N.IMD_GEOMS[1]).pos = [0.0, 0.0, -p.l + N.IMD_PAIR_OFFSET]
     _place_body_geoms(spec, l0, r0, p)
+
+
+def set_torque_limit(model: mujoco.MjModel, limit: float | None) -> None:
+    """Set the body-torque motors' ``ctrlrange`` of the compiled ``model`` to ±``limit`` (N m),
+    or lift it (None). The shipped files' motors stop at the parameter set's limit
+    (:func:`ballbot.model.controllers.body_torque_limit`); the twin of a run without a limit, as
+    the thesis's robot has none, must not."""
+    for name in N.MOTORS:
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+        if i < 0:
+            continue
+        model.actuator_ctrllimited[i] = limit is not None
+        model.actuator_ctrlrange[i] = [0.0, 0.0] if limit is None else [-limit, limit]
 
 
 def _shipped_lengths(spec: mujoco.MjSpec, form: str) -> tuple[float, float]:

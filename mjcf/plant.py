@@ -46,7 +46,7 @@ from ballbot.model.simulation import check_fall_tilt, run_metadata, versions
 from ballbot.model.spatial import ModelError
 from ballbot.model.trajectory import Trajectory, attitude_series
 
-from .builder import INTEGRATORS, build_model, visual_geoms
+from .builder import INTEGRATORS, build_model, set_torque_limit, visual_geoms
 from .mapping import MAP_SIZE, map_spec, state_map
 
 # The compiled MuJoCo loop (mjcf/_loop.c, typed by mjcf/_loop.pyi): the same shared C as
@@ -218,6 +218,8 @@ class MuJoCoSimulator:
                 form=opt.form,
                 option_set=opt.option_set,
             )
+            # the motors stop where the controller clips: at its limit, or nowhere (the thesis)
+            set_torque_limit(self.model, getattr(controller, "torque_limit", None))
         else:
             from .drive import build_drive_model, variant_of
 

@@ -97,6 +97,22 @@ class Gains:
                 raise ValueError(f"gain {name} must be finite and >= 0, got {v}")
 
 
+#: N m per component of τ_b for Table 3.3, the body torque the shipped ideal MJCF files' motors
+#: reach (their ``ctrlrange``) and the limit of the report's controller comparison. The thesis
+#: gives no motor data: this is an assumption, a seventh of the body's gravity torque lying flat
+#: (m_b g l = 350 N m), so that the motors hold an 8.2° lean statically (docs/design.md §2).
+THESIS_TORQUE_LIMIT = 50.0
+
+
+def body_torque_limit(params: BallbotParams) -> float:
+    """The motors' limit per component of τ_b (N m) for ``params``: :data:`THESIS_TORQUE_LIMIT`
+    scaled by the robot's gravity torque m_b g l against Table 3.3's (cmu: 50.0, kugle: 9.555)."""
+    thesis = BallbotParams.thesis()
+    return THESIS_TORQUE_LIMIT * (params.m_b * params.g * params.l) / (
+        thesis.m_b * thesis.g * thesis.l
+    )
+
+
 def check_torque_limit(limit: float | None) -> float | None:
     """``limit`` (N m, > 0) as a float, or None for no limit."""
     if limit is None:

@@ -24,6 +24,7 @@ from ballbot.mjcf import (
     xml_path,
 )
 from ballbot.mjcf import names as N
+from ballbot.mjcf.builder import set_torque_limit
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 from ballbot.model.controllers import Gains, make_controller
@@ -305,6 +306,7 @@ def test_instantaneous_dynamics_agree(variant, imd):
     rate is non-zero, so at a consistent state it has no instantaneous equivalent."""
     rng = np.random.default_rng(8)
     model = build_model(None, variant, imd=imd)
+    set_torque_limit(model, None)  # torques beyond the motors' 50 N m: the dynamics, unclamped
     smap = StateMap(model)
     data = mujoco.MjData(model)
     m, states = consistent_states(variant, rng, 20)
@@ -732,3 +734,47 @@ def test_an_exported_robot_ignores_an_including_scenes_defaults(tmp_path, varian
 
     robot, _ = export(BallbotParams.named("kugle"), variant, tmp_path, form=form)
     assert D.differences(D.scene(robot), D.scene(robot, D.HOSTILE), D.robot_names(robot)) == []
+
+
+def _motor_ranges(model):
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in N.MOTORS]
+    ids = [i for i in ids if i >= 0]
+    return model.actuator_ctrllimited[ids], model.actuator_ctrlrange[ids]
+
+
+@pytest.mark.parametrize("scene", sorted(p.name for p in xml_path().parent.glob("scene*.xml")
+                                         if "rollers" not in p.name and "omni" not in p.name))
+def test_every_shipped_torque_motor_stops_at_the_parameter_sets_limit(scene):
+    """The body-torque motors of every shipped ideal scene are limited to ±50 N m, Table 3.3's
+    ``body_torque_limit`` (an assumption, documented in the files and model.controllers), so a
+    Gymnasium ``MujocoEnv`` around the file as it is gets a real action space."""
+    from ballbot.model.controllers import THESIS_TORQUE_LIMIT, body_torque_limit
+
+    assert body_torque_limit(BallbotParams.thesis()) == THESIS_TORQUE_LIMIT == 50.0
+    model = mujoco.MjModel.from_xml_path(str(xml_path().parent / scene))
+    limited, ranges = _motor_ranges(model)
+    assert len(limited) in (2, 3) and limited.all()
+    assert np.array_equal(ranges, [[-50.0, 50.0]] * len(limited))
+
+
+def test_the_exporter_scales_the_limit_and_the_twin_lifts_it(tmp_path):
+    """``ballbot mjcf`` writes another robot's limit, 50 N m × its m_b g l over Table 3.3's
+    (kugle: 66.8 against 349.7 N m, so 9.555 N m; written to the exporter's six digits, hence
+    the 1e-5); the twin of a run sets the controller's own
+    limit, or none (the thesis's robot has no limit: a clamp there would bend every
+    comparison whose torque passes 50 N m)."""
+    kugle = BallbotParams.named("kugle")
+    export(kugle, "ball_yaw", tmp_path)
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "scene.xml"))
+    expected = 50.0 * (kugle.m_b * kugle.g * kugle.l) / (51.66 * 9.81 * 0.69)
+    assert np.allclose(_motor_ranges(model)[1], [[-expected, expected]] * 3, rtol=1e-5)
+    assert abs(expected - 9.555) < 1e-3
+    ref = CircleReference(np.radians(5.0), 5.0, 5.0)
+    for limit in (None, 20.0):
+        plant = SpatialModel(BallbotParams.thesis(), "ball_yaw")
+        ctrl = make_controller("pd", plant, Gains(1000.0, 200.0), torque_limit=limit)
+        sim = MuJoCoSimulator(BallbotParams.thesis(), "ball_yaw", ctrl, ref)
+        limited, ranges = _motor_ranges(sim.model)
+        assert limited.all() == (limit is not None) and limited.any() == (limit is not None)
+        if limit is not None:
+            assert np.array_equal(ranges, [[-20.0, 20.0]] * 3)

@@ -34,7 +34,12 @@ from __future__ import annotations
 import math
 
 from ballbot.mjcf.names import MJCF_VARIANTS
-from ballbot.model.controllers import CONTROLLERS, DEFAULT_GAINS
+from ballbot.model.controllers import (
+    CONTROLLERS,
+    DEFAULT_GAINS,
+    THESIS_TORQUE_LIMIT,
+    body_torque_limit,
+)
 
 from ..experiment import Context, Findings, Section, cell, paired_forms
 from ..pairs import pair_checks
@@ -43,10 +48,9 @@ from ..scenarios import Scenario, run_all
 
 NAME = "controllers"
 VARIANTS = MJCF_VARIANTS  # the twin's variants (mjcf.names)
-#: N m per component of τ_b for Table 3.3: an assumption (the thesis gives no motor data), a
-#: seventh of the body's gravity torque lying flat (m_b g l = 350 N m), so that it holds an 8.2°
-#: lean statically; another robot gets the same fraction of its own m_b g l (:func:`torque_limit`)
-TORQUE_LIMIT = 50.0
+#: N m per component of τ_b for Table 3.3 (the model's, also the shipped MJCF's ctrlrange); another
+#: robot gets the same fraction of its own m_b g l (:func:`torque_limit`)
+TORQUE_LIMIT = THESIS_TORQUE_LIMIT
 TRACK_AMPLITUDE_DEG = 5.0  # the circle's: its torque stays below the limit for every controller
 RECOVERY_S = 8.0
 UPRIGHT_DEG = 1.0
@@ -71,9 +75,11 @@ def _against_thesis(params: dict | None, measure) -> float:
 
 
 def torque_limit(params: dict | None = None) -> float:
-    """:data:`TORQUE_LIMIT` scaled by the robot's m_b g l against Table 3.3's (``params``: the
-    overrides of Table 3.3 of the robot compared)."""
-    return TORQUE_LIMIT * _against_thesis(params, lambda p: p.m_b * p.g * p.l)
+    """The motors' limit per component of τ_b of the robot whose overrides of Table 3.3 are
+    ``params`` (model.controllers.body_torque_limit)."""
+    from ballbot.model import BallbotParams
+
+    return body_torque_limit(BallbotParams.thesis().with_overrides(params or {}))
 
 
 def push_max(params: dict | None = None) -> float:
