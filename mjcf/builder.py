@@ -376,6 +376,15 @@ def build_model(
     The ``home`` keyframe is re-placed at this model's static penetration.
     """
     spec = build_spec(params, variant, scene, timestep, integrator, form, option_set, imd)
+    return compile_scene(spec, variant, imd, scene)
+
+
+def compile_scene(
+    spec: mujoco.MjSpec, variant: str, imd: str | None = None, scene: bool = True
+) -> mujoco.MjModel:
+    """Compile a spec of :func:`build_spec` (or one edited after it, such as a floor replaced by
+    terrain that is flat under the robot): a scene's ``home`` keyframe re-placed at the model's
+    static penetration, the IMD form ``imd`` set on the compiled model."""
     model = spec.compile()
     if scene:
         _place_home(spec, model)

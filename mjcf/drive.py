@@ -52,13 +52,12 @@ from .builder import (
     TwinError,
     _bisect,
     _header,
-    _place_home,
     _scene_for,
     _with_shipped_defaults,
     _without_globals,
     build_spec,
+    compile_scene,
     full_precision,
-    set_imd_form,
     xml_path,
 )
 from .mapping import composite_at_qpos0, descendants
@@ -308,14 +307,8 @@ def build_drive_spec(
 
 def build_drive_model(params: BallbotParams, drive: Drive, **kw: Any) -> mujoco.MjModel:
     """The compiled drive-level twin (a scene, its ``home`` keyframe at rest)."""
-    spec = build_drive_spec(params, drive, **kw)
-    model = spec.compile()
-    if kw.get("scene", True):
-        _place_home(spec, model)
-        model = spec.compile()
-    if variant_of(drive) == "imd":
-        set_imd_form(model, None)
-    return model
+    return compile_scene(build_drive_spec(params, drive, **kw), variant_of(drive), None,
+                         kw.get("scene", True))  # fmt: skip
 
 
 def export_drive(params: BallbotParams, drive: Drive, out: str | Path, **kw: Any) -> list[Path]:

@@ -19,8 +19,9 @@ ALLOWED = {
     "model": set(),
     "mjcf": {"model"},
     "viz": {"model"},
-    "validation": {"model", "mjcf", "viz"},
-    "cli": {"model", "mjcf", "validation", "viz"},
+    "envs": {"model", "mjcf"},
+    "validation": {"model", "mjcf", "viz", "envs"},
+    "cli": {"model", "mjcf", "validation", "viz", "envs"},
 }
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ballbot.mjcf import build_model, state_map
-from ballbot.mjcf.builder import imd_of
+from ballbot.mjcf.builder import imd_of, set_torque_limit
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
 
@@ -64,6 +64,7 @@ class Twin:
         model = build_model(
             p, variant, timestep=timestep, integrator=integrator, imd=imd, form=form
         )
+        set_torque_limit(model, None)  # the stages' torques are the thesis's: no motor limit
         return model, state_map(model), mujoco.MjData(model)
 
 
