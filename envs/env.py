@@ -33,7 +33,7 @@ DRIVES = ("ideal", *KINDS)
 DRIVE_PARAMS = {"omni": "kugle", "imd-rollers": "cmu"}
 #: the variant each drive is built for (mjcf/drive.py)
 DRIVE_VARIANT = {"omni": "ball_yaw", "imd-rollers": "imd"}
-PHYSICS = ("fast", "scene", "defaults")
+PHYSICS = ("fast", "scene", "defaults", "mjx")
 
 
 class RenderError(RuntimeError):
@@ -54,7 +54,8 @@ class BallbotEnv(gym.Env):
             set that records the drive (omni: kugle, imd-rollers: cmu).
         privileged: append the privileged state to the observation (module backends).
         physics: the ideal MJCF's option set: ``fast`` (RK4 5 ms, ~100× real time), ``scene``
-            (the accurate RK4 1 ms) or ``defaults``. The drive files run their scene at 2 ms.
+            (the accurate RK4 1 ms), ``defaults`` or ``mjx`` (the MJX scene's options on the CPU, to
+            compare with :mod:`ballbot.envs.mjx`). The drive files run their scene at 2 ms.
         terrain_height: the terrain's peak-to-peak height (m; ``terrain`` only).
         render_mode: None or ``rgb_array``; ``width``, ``height``: the image's size.
     """

@@ -216,7 +216,7 @@ def test_reset_options_are_what_the_docs_say():
     ({"drive": "omni", "variant": "imd"}, "built for the ball_yaw"),
     ({"drive": "omni", "params": "thesis"}, "record no drive"),
     ({"terrain_height": -1.0}, "terrain_height"), ({"params": "nosuchset"}, "nosuchset"),
-    ({"render_mode": "human"}, "render_mode"), ({"physics": "mjx"}, "physics"),
+    ({"render_mode": "human"}, "render_mode"), ({"physics": "warp"}, "physics"),
 ])  # fmt: skip
 def test_bad_options_are_refused_by_name(kwargs, word):
     with pytest.raises(ValueError, match=word):
@@ -427,3 +427,42 @@ def test_the_baselines_order_as_they_should():
         assert lqr["steps"] == 1000 and not lqr["fell"], (env_id, lqr)
         assert rnd["fell"] and rnd["steps"] < 200, (env_id, rnd)
         assert lqr["return"] > 900 > 100 > rnd["return"]
+
+
+# -- 4. batched on MJX -------------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_the_mjx_environment_batches_and_matches_the_cpu_one():
+    """``ballbot.envs.mjx``: reset and step ``vmap``-ed and jitted over a batch of 3 on the CPU.
+    The same key gives the same batch bit for bit; with the CPU environment on the MJX scene's
+    options started from the same attitude and command and given row 0's LQR actions (open
+    loop), row 0 after 1 s agrees to 1e-3 (MJX runs float32: the attitude's 1e-7 relative steps add up) and
+    its reward is the same function's value."""
+    import jax
+    import jax.numpy as jnp
+
+    from ballbot.envs import mjx as E
+
+    env = E.make("track_velocity")
+    reset, step = jax.jit(jax.vmap(env.reset)), jax.jit(jax.vmap(env.step))
+    keys = jax.random.split(jax.random.PRNGKey(0), 3)
+    states = reset(keys)
+    again = reset(keys)
+    assert np.array_equal(np.asarray(states.obs), np.asarray(again.obs))
+    assert states.obs.shape == (3, env.n_obs) and env.n_obs == len(E.obs_names())
+    cpu = gym.make("Ballbot/TrackVelocity-v0", physics="mjx").unwrapped
+    assert cpu.obs_names == E.obs_names()
+    obs0 = np.asarray(states.obs)
+    x0 = SpatialModel(cpu.params, "ball_yaw").consistent_state(q_b=obs0[0, :4].astype(float))
+    obs, _ = cpu.reset(seed=0, options={"x0": x0, "command": np.asarray(states.command[0])})
+    policies = [Policy(cpu, "lqr") for _ in range(3)]
+    for _ in range(100):
+        batch = np.asarray(states.obs)
+        actions = np.stack([policies[i](batch[i]) for i in range(3)])
+        states = step(states, jnp.asarray(actions))
+        obs, r, *_ = cpu.step(actions[0])
+    row = np.asarray(states.obs[0])
+    assert not np.any(np.asarray(states.done))
+    assert np.max(np.abs(row - obs)) < 1e-3, np.abs(row - obs)
+    assert abs(float(states.reward[0]) - r) < 1e-3
