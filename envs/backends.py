@@ -57,7 +57,7 @@ class Senses:
     yaw_rate: float  # the body's about world z, rad/s
     wheel_angle: np.ndarray  # (n_wheels,) rad; empty without a drive
     wheel_rate: np.ndarray  # (n_wheels,) rad/s
-    privileged: np.ndarray  # (12,): p_r, v_r, w_b, w_r in W
+    privileged: np.ndarray  # (12,): p_r, v_r, w_b, w_r in W (empty unless asked for)
 
 
 def _limits(params: BallbotParams, drive: Drive | None, n_inputs: int) -> np.ndarray:
@@ -119,6 +119,8 @@ class MuJoCoBackend:
         self._wheel_dof = [m.jnt_dofadr[m.joint(N.WHEEL_JOINT.format(i)).id]
                            for i in range(self.n_wheels)]  # fmt: skip
         self._robot = m.body(N.ROBOT_BODY).id
+        self._ball_v = [int(m.jnt_dofadr[m.joint(n).id]) for n in N.SLIDE_JOINTS]
+        self.privileged = False  # the full kinematics only when the observation has them
         self._home = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, N.HOME_KEY)
 
     def reset(self, x0: np.ndarray | None) -> None:
@@ -145,19 +147,24 @@ class MuJoCoBackend:
 
     def senses(self) -> Senses:
         d = self.data
-        k = self.map.velocities(d.qpos, d.qvel)
         p_r = self.map.ball_position(d.qpos)
-        q_b = np.array(d.sensordata[self._quat : self._quat + 4])
-        gyro = np.array(d.sensordata[self._gyro : self._gyro + 3])
+        v_r = d.qvel[self._ball_v]  # the ball's slide joints: its centre's velocity in W
+        q_b = d.sensordata[self._quat : self._quat + 4].copy()
+        gyro = d.sensordata[self._gyro : self._gyro + 3].copy()
+        if self.privileged:
+            k = self.map.velocities(d.qpos, d.qvel)
+            privileged = np.concatenate([p_r, k.v_r, k.w_b, k.w_r])
+        else:
+            privileged = np.zeros(0)
         return Senses(
             q_b=q_b,
             gyro=gyro,
             ball_xy=p_r[:2].copy(),
-            ball_vxy=k.v_r[:2].copy(),
+            ball_vxy=v_r[:2],
             yaw_rate=float((quat.to_matrix(q_b) @ gyro)[2]),
-            wheel_angle=np.array([d.sensordata[a] for a in self._enc]),
-            wheel_rate=np.array([d.qvel[a] for a in self._wheel_dof]),
-            privileged=np.concatenate([p_r, k.v_r, k.w_b, k.w_r]),
+            wheel_angle=d.sensordata[self._enc],
+            wheel_rate=d.qvel[self._wheel_dof],
+            privileged=privileged,
         )
 
     def thesis_state(self) -> np.ndarray:

@@ -112,6 +112,8 @@ class BallbotEnv(gym.Env):
             )
         else:
             self.backend = StandaloneBackend(self.params, variant, self.drive, self.dt)
+        if isinstance(self.backend, MuJoCoBackend):
+            self.backend.privileged = self.privileged
         n_act = len(self.backend.ctrl_high)
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         self.obs_names = self._obs_names()
@@ -204,10 +206,11 @@ class BallbotEnv(gym.Env):
             return self._last_obs, 0.0, True, False, info
         obs, s = self._observe()
         self._last_obs = obs
+        tilt = float(tasks.tilt(np, s.q_b))
         r = tasks.reward(np, self.task, s.q_b, s.ball_xy, s.ball_vxy, s.yaw_rate, self.command,
-                         a, self.yaw_actuated)  # fmt: skip
-        terminated = bool(tasks.fallen(np, s.q_b))
-        info["tilt_deg"] = math.degrees(float(tasks.tilt(np, s.q_b)))
+                         a, self.yaw_actuated, tilt)  # fmt: skip
+        terminated = tilt > math.radians(tasks.FALL_TILT_DEG)  # tasks.fallen, from this tilt
+        info["tilt_deg"] = math.degrees(tilt)
         return obs, float(r), terminated, False, info
 
     # -- rendering ---------------------------------------------------------------------------

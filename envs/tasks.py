@@ -81,14 +81,16 @@ def reward(
     command: Any,
     action: Any,
     yaw_actuated: bool,
+    tilt_rad: Any = None,
 ) -> Any:
     """The step's reward (docs/envs.md §2), from the state after the step.
 
     ``ball_xy``, ``ball_vxy``: the ball centre's horizontal position and velocity in W;
     ``yaw_rate``: the body's about world z; ``command``: (v_x, v_y, yaw rate) (balance: zeros);
-    ``action``: the normalised action. Balance keeps station at the origin; the velocity tasks
-    track the command."""
-    r = ALIVE - W_TILT * tilt(xp, q_b) ** 2 - W_ACTION * xp.sum(action**2, axis=-1)
+    ``action``: the normalised action; ``tilt_rad``: :func:`tilt` of ``q_b`` where the caller
+    has it. Balance keeps station at the origin; the velocity tasks track the command."""
+    angle = tilt(xp, q_b) if tilt_rad is None else tilt_rad
+    r = ALIVE - W_TILT * angle**2 - W_ACTION * xp.sum(action**2, axis=-1)
     v_err = ball_vxy - command[..., :2]
     r = r - W_VELOCITY * xp.sum(v_err**2, axis=-1)
     if task == "balance":

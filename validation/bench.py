@@ -39,6 +39,8 @@ from ballbot.model.fileio import atomic_target, strict_json
 from ballbot.model.simulation import versions
 
 from .checks import random_states
+from .envs_bench import envs_bench
+from .envs_bench import table as envs_table
 from .records import Results, Run
 from .scenarios import Scenario, make_simulator, run_all
 from .sweep import sweep_scenarios
@@ -379,12 +381,15 @@ def bench(quick: bool = False, jobs: int | None = None, grid: str = "sample") ->
         # what bounds the drive scenes' speed, and what each change costs in accuracy (~10 min)
         "drive_limits": [] if quick else drive_limits(40.0),
         "sweep": sweep_throughput(sample=1 if quick else 4, jobs=jobs, grid=grid),
+        "envs": envs_bench(quick),
     }
     out["wall_s"] = time.perf_counter() - t0
     return out
 
 
 def table(result: dict) -> str:
+    if "step_cost" not in result:  # bench --envs
+        return envs_table(result["envs"])
     lines = ["standalone derivative vs mj_step (same states):"]
     for r in result["step_cost"]:
         lines.append(
@@ -443,6 +448,8 @@ def table(result: dict) -> str:
         f"({s['full_grid_runs']} runs) ≈ {s['full_grid_runs'] / s['runs_per_minute']:.2f} min at "
         "this rate"
     )
+    if "envs" in result:
+        lines.append(envs_table(result["envs"]))
     return "\n".join(lines)
 
 

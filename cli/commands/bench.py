@@ -15,8 +15,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "bench",
         help="measure model cost vs mj_step, closed-loop real-time factors, sweep throughput",
         description="Performance in one run on this machine: the standalone derivative vs "
-        "mj_step on the same states, the Fig 4.3 closed loop on each engine and controller, and "
-        "sweep throughput for the default report's grids.",
+        "mj_step on the same states, the Fig 4.3 closed loop on each engine and controller, "
+        "sweep throughput for the default report's grids, and the Gymnasium environments' "
+        "baselines, speed and sim gap.",
     )
     bench.add_argument(
         "--json",
@@ -26,6 +27,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="also write the results as JSON",
     )
     bench.add_argument("--quick", action="store_true", help="shorter runs (a smoke test)")
+    bench.add_argument(
+        "--envs",
+        action="store_true",
+        help="only the Gymnasium environments: the policies' returns per task, steps per second "
+        "of the MuJoCo, standalone and MJX environments, and their sim gap to the standalone "
+        "model (docs/envs.md)",
+    )
     bench.add_argument(
         "--grid",
         choices=("sample", "default", "full"),
@@ -46,7 +54,12 @@ def run(args) -> int:
 
     check_jobs(args.jobs)
     require_own_file("--json", args.json, "a benchmark record")  # proved by the manifest
-    result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid)
+    if args.envs:
+        from ballbot.validation.envs_bench import envs_bench
+
+        result = {"envs": envs_bench(quick=args.quick)}
+    else:
+        result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid)
     print(table(result))
     if args.json is not None:
         write_json(result, args.json)
