@@ -25,11 +25,11 @@ test: $(STAMP)
 TYPEROOT := $(VENV)/typeroot
 typecheck: $(STAMP)
 	@mkdir -p $(TYPEROOT)/ballbot
-	@for d in cli model mjcf validation viz; do ln -sfn $(CURDIR)/$$d $(TYPEROOT)/ballbot/$$d; done
+	@for d in cli model mjcf validation viz envs; do ln -sfn $(CURDIR)/$$d $(TYPEROOT)/ballbot/$$d; done
 	cd $(TYPEROOT) && $(CURDIR)/$(BIN)/mypy --config-file $(CURDIR)/pyproject.toml --strict \
 		-p ballbot.model -p ballbot.mjcf
 	cd $(TYPEROOT) && $(CURDIR)/$(BIN)/mypy --config-file $(CURDIR)/pyproject.toml \
-		-p ballbot.cli -p ballbot.validation -p ballbot.viz
+		-p ballbot.cli -p ballbot.validation -p ballbot.viz -p ballbot.envs
 
 # The inner loop: the physics and unit tests of the model, its controllers and the design's
 # citations (under a minute on 2 cores); `make test` runs everything.

@@ -206,7 +206,7 @@ class StandaloneBackend:
             tau = np.zeros(3)
             tau[: len(torque)] = torque
             return tau
-        tau = self.drive.body_torque(torque, self.params.r)
+        tau = self.drive.body_torque(list(torque), self.params.r)
         if self.model.n_inputs == 2:
             tau[2] = 0.0  # the IMD's body-z torque is its constraint's (model/drive.py)
         return tau

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -60,7 +60,7 @@ class BallbotEnv(gym.Env):
         render_mode: None or ``rgb_array``; ``width``, ``height``: the image's size.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {
+    metadata = {  # noqa: RUF012  (Gymnasium's Env declares it an instance attribute)
         "render_modes": ["rgb_array"],
         "render_fps": round(1.0 / tasks.CONTROL_DT),
     }
@@ -115,6 +115,7 @@ class BallbotEnv(gym.Env):
         if isinstance(self.backend, MuJoCoBackend):
             self.backend.privileged = self.privileged
         n_act = len(self.backend.ctrl_high)
+        self.n_act = n_act
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         self.obs_names = self._obs_names()
         n_obs = len(self.obs_names)
@@ -191,8 +192,8 @@ class BallbotEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         a = np.asarray(action, dtype=float).reshape(-1)
-        if a.shape != self.action_space.shape or not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be {self.action_space.shape[0]} finite numbers, got "
+        if a.shape != (self.n_act,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be {self.n_act} finite numbers, got "
                              f"{action!r}")  # fmt: skip
         a = np.clip(a, -1.0, 1.0)
         push = tasks.draw_push(self.np_random, self.sizes, self.dt) if self.task == "balance" else None

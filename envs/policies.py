@@ -36,12 +36,16 @@ class Policy:
     def __init__(self, env: gym.Env, name: str = "lqr", seed: int = 0) -> None:
         if name not in POLICIES:
             raise ValueError(f"unknown policy {name!r}; choose one of {', '.join(POLICIES)}")
-        self.env = env.unwrapped
+        from .env import BallbotEnv
+
+        u = env.unwrapped
+        if not isinstance(u, BallbotEnv):
+            raise TypeError(f"a policy drives a ballbot environment, not {type(u).__name__}")
+        self.env = u
         self.name = name
         self.seed = seed
-        u = self.env
         self.index = {n: i for i, n in enumerate(u.obs_names)}
-        self.shape = env.action_space.shape
+        self.shape = (u.n_act,)
         self.controller: Any = None
         if name in CONTROLLERS:
             plant = SpatialModel(u.params, u.variant)

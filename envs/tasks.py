@@ -45,7 +45,8 @@ INITIAL_TILT_DEG = 3.0  # the largest initial tilt at reset, about a random hori
 @dataclass(frozen=True)
 class ScaledTask:
     """A task's physical sizes for one robot: Table 3.3's, scaled by the robot's momentum scale
-    m_b √(g l) (pushes) and speed scale √(g l) (commands) against Table 3.3's."""
+    m_b √(g l) (pushes), its speed scale √(g l) (the commanded speed) and its rate scale
+    √(g / l) (the commanded yaw rate) against Table 3.3's."""
 
     push_max: float
     speed_max: float
@@ -55,8 +56,9 @@ class ScaledTask:
     def of(cls, params: BallbotParams) -> ScaledTask:
         t = BallbotParams.thesis()
         speed = math.sqrt(params.g * params.l) / math.sqrt(t.g * t.l)
+        rate = math.sqrt(params.g / params.l) / math.sqrt(t.g / t.l)
         momentum = params.m_b * speed / t.m_b
-        return cls(PUSH_MAX_NS * momentum, SPEED_MAX * speed, YAW_RATE_MAX * speed)
+        return cls(PUSH_MAX_NS * momentum, SPEED_MAX * speed, YAW_RATE_MAX * rate)
 
 
 def tilt(xp: Any, q_b: Any) -> Any:

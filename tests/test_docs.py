@@ -8,10 +8,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DESIGN = ROOT / "docs" / "design.md"
-SOURCES = ("model", "mjcf", "validation", "viz", "tests", "tools", "docs")
+SOURCES = ("model", "mjcf", "validation", "viz", "envs", "tests", "tools", "docs")
 SUFFIXES = {".py", ".c", ".md", ".toml", ".xml"}
 
 SECTION = re.compile(r"docs/design\.md §(\d+(?:\.\d+)?)")
+#: the environments' document, cited as docs/envs.md §N (its own numbered sections)
+ENVS = ROOT / "docs" / "envs.md"
+ENVS_SECTION = re.compile(r"docs/envs\.md §(\d+(?:\.\d+)?)")
 ERRATA = re.compile(r"\berrat(?:um|a) (E\d+(?:(?:, | and )E\d+)*)")
 OUTSIDE = re.compile(r"\bDESIGN(?: §| E\d| erratum)|DEVELOPERS\.md|\.\./shared/")
 
@@ -40,6 +43,7 @@ def test_the_design_defines_its_sections_and_each_erratum_once():
 
 def test_every_citation_in_the_repository_resolves_to_the_design():
     sections, errata = _defined()
+    envs_sections = set(re.findall(r"^##+ (\d+(?:\.\d+)?)\.? ", ENVS.read_text(), flags=re.M))
     unresolved, outside, cited = [], [], 0
     for path in _files():
         if path == Path(__file__):
@@ -50,6 +54,10 @@ def test_every_citation_in_the_repository_resolves_to_the_design():
                 cited += 1
                 if section not in sections:
                     unresolved.append(f"{where}: §{section}")
+            for section in ENVS_SECTION.findall(line):
+                cited += 1
+                if section not in envs_sections:
+                    unresolved.append(f"{where}: docs/envs.md §{section}")
             for group in ERRATA.findall(line):
                 for name in re.findall(r"E\d+", group):
                     cited += 1

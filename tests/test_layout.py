@@ -1,4 +1,4 @@
-"""The direction of imports (docs/design.md §1), read from every import statement of the five
+"""The direction of imports (docs/design.md §1), read from every import statement of the six
 source folders: at module level, inside functions (lazy) and under ``TYPE_CHECKING`` alike.
 
 A type-only import is still a dependency a reader has to follow, and the graph tools count it,

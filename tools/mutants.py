@@ -56,7 +56,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PACKAGES = ("cli", "model", "mjcf", "validation", "viz")  # the ballbot.* subpackages (pyproject.toml)
+PACKAGES = ("cli", "model", "mjcf", "validation", "viz", "envs")  # the ballbot.* subpackages (pyproject.toml)
 PYTHON = sys.executable
 TIMEOUT_S = 900  # per mutant; a mutant that makes its killers hang counts as killed (noted)
 

@@ -14,7 +14,6 @@ input.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -37,17 +36,6 @@ def _evaluate(env, act) -> list[float]:
     return returns
 
 
-def _ours(path: Path) -> bool:
-    """Whether ``path`` is a regular file this script wrote (its keys), so it may be replaced."""
-    if not path.is_file():
-        return False
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return False
-    return isinstance(data, dict) and {"env", "improves", "trained_returns"} <= set(data)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=200_000, help="training steps (all envs)")
@@ -58,9 +46,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps <= 0 or args.envs <= 0:
         print("ppo_check: --steps and --envs must be positive", file=sys.stderr)
         return 2
-    if args.json is not None and args.json.exists() and not _ours(args.json):
-        print(f"ppo_check: {args.json} exists and is not a ppo_check record: not replacing it",
-              file=sys.stderr)  # fmt: skip
+    from ballbot.cli.commands.common import UsageError, require_own_file
+
+    try:  # the workbench's rule: replace only a file its folder's manifest says it wrote
+        require_own_file("--json", args.json, "a training record")
+    except UsageError as exc:
+        print(f"ppo_check: {exc}", file=sys.stderr)
         return 2
     try:
         import gymnasium as gym
@@ -101,10 +92,13 @@ def main(argv: list[str] | None = None) -> int:
           f"return {result['trained_mean']:.1f} (random policy {result['random_mean']:.1f}, "
           f"margin {margin:.1f}) -> {'improves' if ok else 'does NOT improve'}")  # fmt: skip
     if args.json is not None:
+        from ballbot.model.fileio import atomic_target, strict_json
+        from ballbot.validation.staging import claim_file
+
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        tmp = args.json.with_name(args.json.name + ".tmp")
-        tmp.write_text(json.dumps(result, indent=1, allow_nan=False))
-        tmp.replace(args.json)
+        with atomic_target(args.json) as tmp:
+            tmp.write_text(strict_json(result))
+        claim_file(args.json)
     return 0 if ok else 1
 
 

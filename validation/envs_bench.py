@@ -167,7 +167,7 @@ def sim_gap() -> list[dict]:
 
 def envs_bench(quick: bool = False) -> dict:
     t0 = time.perf_counter()
-    out = {
+    out: dict[str, Any] = {
         "baselines": baselines(2 if quick else N_EPISODES),
         "speed": speed(quick),
         "sim_gap": sim_gap(),
