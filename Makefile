@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 REPORT_DIR ?= out/report
 
-.PHONY: test test-fast typecheck report lint venv clean
+.PHONY: test test-fast typecheck report lint venv clean ppo-check
 
 $(STAMP): pyproject.toml model/_core.c mjcf/_loop.c $(wildcard model/_*.h) mjcf/_map.h
 	$(PYTHON) -m venv $(VENV)
@@ -49,6 +49,13 @@ lint: $(STAMP)
 # Exit status 1 when a check fails. Scenario results are cached in out/report/cache.
 report: $(STAMP)
 	$(BIN)/ballbot validate --out $(REPORT_DIR)
+
+# The PPO training check (docs/envs.md §7), outside `make test`: installs the train extra
+# (stable-baselines3, the CPU build of PyTorch; about 700 MB) and trains for 200k steps (~2 min)
+PPO_STEPS ?= 200000
+ppo-check: $(STAMP)
+	$(BIN)/pip install --quiet -e '.[dev,train]'
+	$(BIN)/python tools/ppo_check.py --steps $(PPO_STEPS) --json out/ppo/balance.json
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .ruff_cache

@@ -112,14 +112,11 @@ class MuJoCoBackend:
         if not np.allclose(self.ctrl_high, expected):
             raise ValueError(f"the model's ctrlrange {self.ctrl_high} is not the parameter "
                              f"set's limit {expected}")  # fmt: skip
-        self._quat = _sensor(m, "body_quat")
-        self._gyro = _sensor(m, "body_gyro")
         self.n_wheels = 0 if drive is None else len(drive.contacts)
-        self._enc = [_sensor(m, N.ENCODER.format(i)) for i in range(self.n_wheels)]
-        self._wheel_dof = [m.jnt_dofadr[m.joint(N.WHEEL_JOINT.format(i)).id]
-                           for i in range(self.n_wheels)]  # fmt: skip
+        wheels = [m.joint(N.WHEEL_JOINT.format(i)).id for i in range(self.n_wheels)]
+        self._wheel_qpos = [int(m.jnt_qposadr[j]) for j in wheels]  # what its encoder reads
+        self._wheel_dof = [int(m.jnt_dofadr[j]) for j in wheels]
         self._robot = m.body(N.ROBOT_BODY).id
-        self._ball_v = [int(m.jnt_dofadr[m.joint(n).id]) for n in N.SLIDE_JOINTS]
         self.privileged = False  # the full kinematics only when the observation has them
         self._home = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, N.HOME_KEY)
 
@@ -146,23 +143,20 @@ class MuJoCoBackend:
             raise EngineFailure(f"MuJoCo warning {', '.join(w.name for w in bad)}")
 
     def senses(self) -> Senses:
+        # From qpos and qvel, not from the sensors or xquat: mj_step evaluates those at the
+        # start of its last step, so after it they are one time step old (docs/envs.md §1)
         d = self.data
+        k = self.map.velocities(d.qpos, d.qvel)
         p_r = self.map.ball_position(d.qpos)
-        v_r = d.qvel[self._ball_v]  # the ball's slide joints: its centre's velocity in W
-        q_b = d.sensordata[self._quat : self._quat + 4].copy()
-        gyro = d.sensordata[self._gyro : self._gyro + 3].copy()
-        if self.privileged:
-            k = self.map.velocities(d.qpos, d.qvel)
-            privileged = np.concatenate([p_r, k.v_r, k.w_b, k.w_r])
-        else:
-            privileged = np.zeros(0)
+        R_b = quat.to_matrix(k.q_b)
+        privileged = np.concatenate([p_r, k.v_r, k.w_b, k.w_r]) if self.privileged else np.zeros(0)
         return Senses(
-            q_b=q_b,
-            gyro=gyro,
+            q_b=k.q_b,
+            gyro=R_b.T @ k.w_b,
             ball_xy=p_r[:2].copy(),
-            ball_vxy=v_r[:2],
-            yaw_rate=float((quat.to_matrix(q_b) @ gyro)[2]),
-            wheel_angle=d.sensordata[self._enc],
+            ball_vxy=k.v_r[:2].copy(),
+            yaw_rate=float(k.w_b[2]),
+            wheel_angle=d.qpos[self._wheel_qpos],
             wheel_rate=d.qvel[self._wheel_dof],
             privileged=privileged,
         )
@@ -173,10 +167,6 @@ class MuJoCoBackend:
 
 def _has(model: mujoco.MjModel, name: str) -> bool:
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name) >= 0
-
-
-def _sensor(model: mujoco.MjModel, name: str) -> int:
-    return int(model.sensor_adr[model.sensor(name).id])
 
 
 class StandaloneBackend:

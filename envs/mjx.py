@@ -28,6 +28,7 @@ import mujoco
 
 from ballbot.mjcf import names as N
 from ballbot.mjcf.builder import build_model, set_torque_limit
+from ballbot.mjcf.mapping import Layout
 from ballbot.model.controllers import body_torque_limit
 
 from . import tasks
@@ -83,19 +84,25 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
     n_act = len(motors)
     ids = jnp.array(motors)
     robot = model.body(N.ROBOT_BODY).id
-    robot_quat = model.jnt_qposadr[model.joint(N.ROBOT_JOINT).id]
     home = jnp.asarray(model.key_qpos[model.key(N.HOME_KEY).id], dtype=jnp.float32)
     sizes = tasks.ScaledTask.of(p)
     yaw_actuated = variant == "ball_yaw"
     max_steps = round(tasks.EPISODE_S / tasks.CONTROL_DT)
     data0 = mjx.make_data(mx)
 
+    L = Layout.of(model)
+    axes = jnp.asarray(L.slide_axis.T)
+    origin = jnp.asarray(L.ball_origin)
+
     def observe(d: Any, command: Any) -> tuple[Any, ...]:
+        # d is after mjx.forward: xquat and cvel are of the current qpos, qvel (after a step
+        # they are of its start, as on the CPU)
         q_b = d.xquat[robot]
         R = d.xmat[robot].reshape(3, 3)
         w_b = d.cvel[robot, :3]  # the body's angular velocity in W
         gyro = R.T @ w_b
-        ball_xy, ball_vxy = d.qpos[0:2], d.qvel[0:2]  # the ball's slide joints (W)
+        ball_xy = (origin + axes @ d.qpos[L.slide_qpos])[:2]  # the ball's slide joints (W)
+        ball_vxy = (axes @ d.qvel[L.slide_dof])[:2]
         obs = jnp.concatenate([q_b, gyro, ball_xy, ball_vxy, command]).astype(jnp.float32)
         return obs, q_b, ball_xy, ball_vxy, w_b[2]
 
@@ -115,7 +122,7 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
                    if yaw_actuated else 0.0)  # fmt: skip
             command = jnp.array([speed * jnp.cos(head), speed * jnp.sin(head), yaw])
         # the ball's rotation is the identity at home, so robot_rot's quaternion is q_b
-        qpos = home.at[robot_quat : robot_quat + 4].set(q)
+        qpos = home.at[L.robot_qpos : L.robot_qpos + 4].set(q)
         d = mjx.forward(mx, data0.replace(qpos=qpos))
         obs, *_ = observe(d, command)
         return State(d, obs, jnp.float32(0.0), jnp.bool_(False), command, jnp.int32(0), key)
@@ -137,7 +144,7 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
             return mjx.step(mx, d.replace(xfrc_applied=d.xfrc_applied.at[robot, :3].set(f)))
 
         d = jax.lax.fori_loop(0, n_sub, substep, d)
-        d = d.replace(xfrc_applied=jnp.zeros_like(d.xfrc_applied))
+        d = mjx.forward(mx, d.replace(xfrc_applied=jnp.zeros_like(d.xfrc_applied)))
         obs, q_b, ball_xy, ball_vxy, yaw_rate = observe(d, state.command)
         r = tasks.reward(jnp, task, q_b, ball_xy, ball_vxy, yaw_rate, state.command, a,
                          yaw_actuated)  # fmt: skip

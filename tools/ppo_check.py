@@ -6,9 +6,9 @@ needs the ``train`` extra (``pip install -e '.[train]'``).
 
 Trains on ``--envs`` copies (stable-baselines3's ``make_vec_env``, in one process) from seed 0,
 then evaluates the trained policy (deterministic actions) and the random policy on the same 10
-seeded episodes (seeds 1000 to 1009). Exit status 0 when the trained mean return is above the
-random one by more than 3 of the random returns' standard deviations, 1 otherwise, 2 on bad
-input.
+seeded episodes (seeds 1000 to 1009), and the trained policy, unchanged, on the other engine.
+Exit status 0 when the trained mean return is above the random one by more than 3 of the random
+returns' standard deviations, 1 otherwise, 2 on bad input.
 """
 
 from __future__ import annotations
@@ -79,6 +79,10 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(0)
     shape = env.action_space.shape
     random = _evaluate(env, lambda o: rng.uniform(-1.0, 1.0, shape).astype(np.float32))
+    # the same policy on the other engine, unchanged: the sim gap as a policy meets it
+    other = "mujoco" if args.engine == "standalone" else "standalone"
+    transfer = _evaluate(gym.make("Ballbot/Balance-v0", engine=other),
+                         lambda o: model.predict(o, deterministic=True)[0])  # fmt: skip
     margin = 3.0 * float(np.std(random))
     ok = float(np.mean(trained)) > float(np.mean(random)) + margin
     result = {
@@ -86,11 +90,13 @@ def main(argv: list[str] | None = None) -> int:
         "train_s": train_s, "steps_per_s": args.steps / train_s,
         "trained_returns": trained, "random_returns": random,
         "trained_mean": float(np.mean(trained)), "random_mean": float(np.mean(random)),
-        "improves": ok,
+        "improves": ok, "other_engine": other, "other_engine_returns": transfer,
+        "other_engine_mean": float(np.mean(transfer)),
     }  # fmt: skip
     print(f"PPO on Ballbot/Balance-v0 ({args.engine}), {args.steps} steps in {train_s:.0f} s: "
           f"return {result['trained_mean']:.1f} (random policy {result['random_mean']:.1f}, "
-          f"margin {margin:.1f}) -> {'improves' if ok else 'does NOT improve'}")  # fmt: skip
+          f"margin {margin:.1f}) -> {'improves' if ok else 'does NOT improve'}; on the {other} "
+          f"engine, unchanged: {result['other_engine_mean']:.1f}")  # fmt: skip
     if args.json is not None:
         from ballbot.model.fileio import atomic_target, strict_json
         from ballbot.validation.staging import claim_file
