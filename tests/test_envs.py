@@ -373,8 +373,8 @@ def test_the_engines_agree_under_the_same_policy(opts, tol):
 
 def test_the_encoders_mean_the_same_on_both_engines():
     """The omni drive's wheel rates on MuJoCo (the hinges' qvel) are the standalone model's
-    D.1 rates of the same state while the robot rolls at 0.4 m/s: averaged over 0.5 s (the
-X
+    D.1 rates of the same state while the robot rolls at 0.4 m/s, averaged over 0.5 s (the
+    rollers' ripple), to 1 % of their size (measured 0.35 %: the wheels creep on the rollers'
     soft contacts). The two engines give a policy the same encoder convention and sign."""
     env = gym.make("Ballbot/TrackVelocity-v0", drive="omni").unwrapped
     obs, _ = env.reset(seed=3, options={"command": [0.4, 0.0, 0.0]})
