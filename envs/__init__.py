@@ -12,7 +12,12 @@ are :mod:`ballbot.envs.policies`.
 
 from __future__ import annotations
 
-import gymnasium as gym
+try:
+    import gymnasium as gym
+except ImportError as exc:  # the extra is not installed
+    raise ImportError(
+        "ballbot.envs needs Gymnasium: pip install 'ballbot-workbench[envs]'"
+    ) from exc
 
 from .tasks import CONTROL_DT, EPISODE_S, IDS
 

@@ -109,4 +109,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.default_int_handler)  # SIGTERM takes Ctrl-C's path
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:
+        print("ppo_check: interrupted; nothing written", file=sys.stderr)
+        sys.exit(130)
