@@ -92,12 +92,21 @@ class BallbotEnv(gym.Env):
         if task == "terrain" and engine != "mujoco":
             raise ValueError("the terrain task runs on the mujoco engine only (the standalone "
                              "model's ball rolls on a plane)")  # fmt: skip
-        if not (math.isfinite(terrain_height) and terrain_height > 0):
+        if physics != "fast" and (drive != "ideal" or engine != "mujoco"):
+            why = ("the drive files run their own scene at 2 ms" if drive != "ideal"
+                   else "the standalone engine integrates with its own RK4")  # fmt: skip
+            raise ValueError(f"physics={physics!r} sets the ideal MJCF's options; {why}")
+        if not (isinstance(terrain_height, (int, float)) and math.isfinite(terrain_height)
+                and terrain_height > 0):  # fmt: skip
             raise ValueError(f"terrain_height must be a positive number of metres, got "
                              f"{terrain_height!r}")  # fmt: skip
         spec = params if params is not None else DRIVE_PARAMS.get(drive, "thesis")
         self.params, self.params_label = resolve_params(spec)
-        self.drive = resolve_drive(drive, spec)
+        try:
+            self.drive = resolve_drive(drive, spec)
+        except ValueError as exc:  # the model's message speaks of the command line's flags
+            raise ValueError(f"drive={drive!r}, params={str(spec)!r}: "
+                             f"{str(exc).split(': ', 1)[-1]}") from None
         self.task, self.variant, self.engine_name = task, variant, engine
         self.privileged = bool(privileged)
         self.render_mode, self.width, self.height = render_mode, int(width), int(height)
@@ -160,31 +169,46 @@ class BallbotEnv(gym.Env):
         - ``command``: the velocity command (v_x, v_y, yaw rate) instead of a random one;
         - ``terrain``: False keeps the last episode's terrain (``terrain`` task).
         """
-        super().reset(seed=seed)
         options = dict(options or {})
         unknown = set(options) - {"x0", "tilt_deg", "command", "terrain"}
         if unknown:
             raise ValueError(f"unknown reset option(s) {', '.join(sorted(unknown))}; known: "
                              "x0, tilt_deg, command, terrain")  # fmt: skip
+        # every option checked before anything changes: a refused reset leaves the env as it was
+        x0 = None
+        if "x0" in options:
+            x0 = self.thesis.project(S.check_state(np.asarray(options["x0"], dtype=float)))
+        tilt_deg = options.get("tilt_deg", tasks.INITIAL_TILT_DEG)
+        if not (isinstance(tilt_deg, (int, float)) and math.isfinite(tilt_deg)
+                and 0.0 <= tilt_deg < tasks.FALL_TILT_DEG):  # fmt: skip
+            raise ValueError(f"tilt_deg must be a number in [0, {tasks.FALL_TILT_DEG:g}), got "
+                             f"{tilt_deg!r}")  # fmt: skip
+        command = None
+        if "command" in options:
+            command = np.asarray(options["command"], dtype=float)
+            if command.shape != (3,) or not np.all(np.isfinite(command)):
+                raise ValueError(f"command must be 3 finite numbers (v_x, v_y, yaw rate), got "
+                                 f"{options['command']!r}")  # fmt: skip
+            if self.task == "balance" and np.any(command != 0.0):
+                raise ValueError("the balance task keeps station: it takes no command (use "
+                                 "Ballbot/TrackVelocity-v0)")  # fmt: skip
+            if not self.yaw_actuated and command[2] != 0.0:
+                raise ValueError("the IMD's yaw is not actuated: its command's yaw rate must "
+                                 "be 0")  # fmt: skip
+        keep = options.get("terrain", True)
+        if not isinstance(keep, bool):
+            raise ValueError(f"terrain must be True or False, got {keep!r}")
+        super().reset(seed=seed)
         rng = self.np_random
-        if self.terrain_height is not None and options.get("terrain", True):
+        if self.terrain_height is not None and keep:
             assert isinstance(self.backend, MuJoCoBackend)
             T.write(self.backend.model, T.heights(rng, self.terrain_height))
             if self._renderer is not None:
                 self._upload_terrain()
-        if "x0" in options:
-            x0 = S.check_state(np.asarray(options["x0"], dtype=float))
-        else:
-            tilt_deg = float(options.get("tilt_deg", tasks.INITIAL_TILT_DEG))
-            if not (math.isfinite(tilt_deg) and 0.0 <= tilt_deg < tasks.FALL_TILT_DEG):
-                raise ValueError(f"tilt_deg must be in [0, {tasks.FALL_TILT_DEG}), got {tilt_deg}")
-            x0 = self.thesis.consistent_state(q_b=tasks.draw_tilt(rng, tilt_deg))
+        if x0 is None:
+            x0 = self.thesis.consistent_state(q_b=tasks.draw_tilt(rng, float(tilt_deg)))
         drawn = tasks.draw_command(rng, self.task, self.sizes, self.yaw_actuated)
-        command = np.asarray(options.get("command", drawn), dtype=float)
-        if command.shape != (3,) or not np.all(np.isfinite(command)):
-            raise ValueError(f"command must be 3 finite numbers (v_x, v_y, yaw rate), got "
-                             f"{options.get('command')!r}")  # fmt: skip
-        self.command = command
+        self.command = drawn if command is None else command
         self.backend.reset(x0)
         obs, _ = self._observe()
         self._last_obs = obs
@@ -204,7 +228,7 @@ class BallbotEnv(gym.Env):
             self.backend.step(a * self.backend.ctrl_high, push)
         except EngineFailure as exc:
             info["failure"] = str(exc)
-            return self._last_obs, 0.0, True, False, info
+            return self._last_obs.copy(), 0.0, True, False, info
         obs, s = self._observe()
         self._last_obs = obs
         tilt = float(tasks.tilt(np, s.q_b))
@@ -226,11 +250,12 @@ class BallbotEnv(gym.Env):
         if self._renderer is None:
             self._make_renderer(mujoco)
         model, data, smap = self._view
-        if isinstance(self.backend, MuJoCoBackend):
-            data = self.backend.data
+        if isinstance(self.backend, MuJoCoBackend):  # the current state, on a scratch copy: the
+            sim = self.backend.data  # simulation's own data is a step old after mj_step
+            data.qpos[:], data.qvel[:] = sim.qpos, sim.qvel
         else:
             smap.set_state(data, self.backend.thesis_state())
-            mujoco.mj_forward(model, data)
+        mujoco.mj_forward(model, data)
         camera = mujoco.MjvCamera()
         camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
         camera.trackbodyid = model.body("robot").id
@@ -241,7 +266,7 @@ class BallbotEnv(gym.Env):
     def _make_renderer(self, mujoco: Any) -> None:
         if isinstance(self.backend, MuJoCoBackend):
             model = self.backend.model
-            self._view = (model, None, None)
+            self._view = (model, mujoco.MjData(model), None)
         else:  # the standalone state drawn on the twin's model
             view = MuJoCoBackend(self.params, self.variant, self.drive, self.dt)
             self._view = (view.model, view.data, view.map)
@@ -264,6 +289,7 @@ class BallbotEnv(gym.Env):
 
         assert isinstance(self.backend, MuJoCoBackend)
         m = self.backend.model
+        # mujoco.Renderer has no public call for this: its context is the private attribute
         ctx = self._renderer._mjr_context
         mujoco.mjr_uploadHField(m, ctx, m.hfield(T.HFIELD).id)
 

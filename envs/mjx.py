@@ -10,8 +10,8 @@ per 10 ms control period), the ideal drive only (the drive-level files' rollers 
 scenes). The observation, the reward and the fall are those of the CPU environment: the same
 functions of :mod:`ballbot.envs.tasks` (called with ``jax.numpy``) on the same quantities, read
 from the MJX state instead of the sensors. A state whose episode is done (a fall, a non-finite
-state, or the 1000-step limit) is not reset here: ``reset`` the rows you want (``jnp.where`` on
-``done``), as batched RL loops do.
+state, or the 1000-step limit, which ``truncated`` tells apart) is not reset here: ``reset`` the
+rows you want (``jnp.where`` on ``done``), as batched RL loops do.
 
 Randomness: each state carries its own key; ``reset`` draws the initial tilt and the command
 from it and ``step`` the pushes, the distributions of the CPU tasks (not the same numbers: JAX's
@@ -29,6 +29,7 @@ import mujoco
 from ballbot.mjcf import names as N
 from ballbot.mjcf.builder import build_model, set_torque_limit
 from ballbot.mjcf.mapping import Layout
+from ballbot.mjcf.names import MJCF_VARIANTS
 from ballbot.model.controllers import body_torque_limit
 
 from . import tasks
@@ -40,7 +41,8 @@ class State(NamedTuple):
     data: Any  # mjx.Data
     obs: Any  # (n_obs,) float32
     reward: Any  # ()
-    done: Any  # () bool
+    done: Any  # () bool: terminated or truncated
+    truncated: Any  # () bool: the time limit, not a fall (bootstrap from it)
     command: Any  # (3,)
     steps: Any  # () int32
     key: Any  # PRNG key
@@ -72,6 +74,8 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
     if task not in ("balance", "track_velocity"):
         raise ValueError(f"the MJX environment has the flat tasks balance and track_velocity, "
                          f"not {task!r} (terrain: the CPU environment)")  # fmt: skip
+    if variant not in MJCF_VARIANTS:
+        raise ValueError(f"unknown variant {variant!r}; choose one of {', '.join(MJCF_VARIANTS)}")
     p, _ = resolve_params(params)
     model = build_model(p, variant, option_set="mjx")
     limit = body_torque_limit(p)
@@ -125,9 +129,12 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
         qpos = home.at[L.robot_qpos : L.robot_qpos + 4].set(q)
         d = mjx.forward(mx, data0.replace(qpos=qpos))
         obs, *_ = observe(d, command)
-        return State(d, obs, jnp.float32(0.0), jnp.bool_(False), command, jnp.int32(0), key)
+        no = jnp.bool_(False)
+        return State(d, obs, jnp.float32(0.0), no, no, command, jnp.int32(0), key)
 
     def step(state: State, action: Any) -> State:
+        if jnp.shape(action) != (n_act,):  # shapes are static: checked when jax traces
+            raise ValueError(f"action must have shape ({n_act},), got {jnp.shape(action)}")
         a = jnp.clip(jnp.asarray(action, dtype=jnp.float32), -1.0, 1.0)
         key, k_when, k_size, k_head = jax.random.split(state.key, 4)
         if task == "balance":  # tasks.draw_push's Poisson pushes
@@ -150,9 +157,10 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
                          yaw_actuated)  # fmt: skip
         finite = jnp.all(jnp.isfinite(d.qpos)) & jnp.all(jnp.isfinite(d.qvel))
         steps = state.steps + 1
-        done = state.done | tasks.fallen(jnp, q_b) | ~finite | (steps >= max_steps)
-        return State(d, obs, jnp.where(finite, r, 0.0).astype(jnp.float32), done, state.command,
-                     steps, key)  # fmt: skip
+        terminated = (state.done & ~state.truncated) | tasks.fallen(jnp, q_b) | ~finite
+        truncated = ~terminated & (state.truncated | (steps >= max_steps))
+        return State(d, obs, jnp.where(finite, r, 0.0).astype(jnp.float32),
+                     terminated | truncated, truncated, state.command, steps, key)  # fmt: skip
 
     return MjxEnv(task, variant, n_act, 7 + 4 + 3, reset, step, model)
 

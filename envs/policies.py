@@ -12,7 +12,8 @@ divided by the actuators' limits.
 - ``pd``, ``id25``, ``id3d``: the thesis's controllers at their default gains, holding the body
   upright (they track a tilt reference and know no position, so they drift where they are
   pushed and do not follow a velocity command);
-- ``random``: uniform actions from a seeded generator; ``zero``: no torque.
+- ``random``: uniform actions from a generator seeded at each :meth:`Policy.reset` (by
+  :func:`episode`, with the episode's seed); ``zero``: no torque.
 """
 
 from __future__ import annotations
@@ -54,9 +55,11 @@ class Policy:
             )
         self.reset()
 
-    def reset(self) -> None:
+    def reset(self, seed: int | None = None) -> None:
+        """A new episode: the clock at 0, and the random policy's generator seeded with
+        ``seed`` (None: the policy's own seed)."""
         self.t = 0.0
-        self.rng = np.random.default_rng(self.seed)
+        self.rng = np.random.default_rng(self.seed if seed is None else seed)
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         if self.name == "random":
@@ -88,7 +91,7 @@ def episode(env: gym.Env, policy: Policy, seed: int) -> dict[str, Any]:
     """One episode of ``policy`` from ``env.reset(seed=seed)``: its return, length, and whether
     it ended in a fall (terminated) or at the time limit (truncated)."""
     obs, _ = env.reset(seed=seed)
-    policy.reset()
+    policy.reset(seed)  # the random policy's actions differ from episode to episode too
     total, n = 0.0, 0
     while True:
         obs, reward, terminated, truncated, info = env.step(policy(obs))

@@ -197,10 +197,26 @@ def test_reset_options_are_what_the_docs_say():
         q_b=quat.from_rotation_vector([0.05, 0.0, 0.0]), ball_xy=(1.0, 2.0))
     obs, _ = env.reset(seed=1, options={"x0": x0})
     assert np.allclose(obs[7:9], [1.0, 2.0]) and np.allclose(obs[:4], x0[6:10])
+    state = env.np_random.bit_generator.state
     for bad, word in (({"tilt": 1}, "unknown reset option"), ({"tilt_deg": 45}, "tilt_deg"),
-                      ({"command": [1, 2]}, "command")):  # fmt: skip
+                      ({"tilt_deg": None}, "tilt_deg"), ({"command": [1, 2]}, "command"),
+                      ({"terrain": "no"}, "terrain")):  # fmt: skip
         with pytest.raises(ValueError, match=word):
-            env.reset(options=bad)
+            env.reset(seed=99, options=bad)
+    assert env.np_random.bit_generator.state == state  # refused before anything changed
+    with pytest.raises(ValueError, match="takes no command"):
+        gym.make("Ballbot/Balance-v0").reset(options={"command": [0.1, 0, 0]})
+    with pytest.raises(ValueError, match="yaw is not actuated"):
+        gym.make("Ballbot/TrackVelocity-v0", variant="imd").reset(options={"command": [0, 0, 0.1]})
+    # x0 is projected on the MuJoCo engine too: a ball 5 cm up and sliding comes back to rolling
+    lifted = x0.copy()
+    lifted[15] += 0.05
+    lifted[16] += 5.0
+    for engine in ("mujoco", "standalone"):
+        e = gym.make("Ballbot/Balance-v0", engine=engine, privileged=True).unwrapped
+        o, _ = e.reset(seed=0, options={"x0": lifted})
+        assert abs(o[e.obs_names.index("p_r_z")] - e.params.r) < 1e-6, engine
+        assert abs(o[e.obs_names.index("v_r_x")] - e.params.r * o[e.obs_names.index("w_r_y")]) < 1e-5
     terrain = gym.make("Ballbot/Terrain-v0").unwrapped
     terrain.reset(seed=5)
     field = terrain.backend.model.hfield_data.copy()
@@ -217,6 +233,8 @@ def test_reset_options_are_what_the_docs_say():
     ({"drive": "omni", "params": "thesis"}, "record no drive"),
     ({"terrain_height": -1.0}, "terrain_height"), ({"params": "nosuchset"}, "nosuchset"),
     ({"render_mode": "human"}, "render_mode"), ({"physics": "warp"}, "physics"),
+    ({"physics": "scene", "drive": "omni"}, "drive files"),
+    ({"physics": "scene", "engine": "standalone"}, "standalone engine"),
 ])  # fmt: skip
 def test_bad_options_are_refused_by_name(kwargs, word):
     with pytest.raises(ValueError, match=word):
@@ -427,6 +445,10 @@ def test_the_baselines_order_as_they_should():
         assert lqr["steps"] == 1000 and not lqr["fell"], (env_id, lqr)
         assert rnd["fell"] and rnd["steps"] < 200, (env_id, rnd)
         assert lqr["return"] > 900 > 100 > rnd["return"]
+    # the random policy is reseeded by each episode's seed: two episodes, two action streams
+    env = gym.make("Ballbot/Balance-v0", engine="standalone")
+    policy = Policy(env, "random")
+    assert episode(env, policy, 1) != episode(env, policy, 2)
 
 
 # -- 4. batched on MJX -------------------------------------------------------------------------------
