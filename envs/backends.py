@@ -7,7 +7,8 @@ hold them for one control period, and answer what a robot senses (docs/envs.md Â
 - odometry: the ball centre's horizontal position and velocity in W (what a ballbot integrates
   from its ball or wheel encoders when the ball rolls);
 - a drive's wheel encoders: each wheel's angle and rate;
-- privileged state, on request: the ball's position, velocity and rate, and the body's rate, in W.
+- privileged state (the observation has it on request): the ball's position and velocity, the
+  body's rate and the ball's rate, in W.
 
 The MuJoCo backend steps the scene at its own time step; the standalone one integrates the
 thesis's model with classic RK4 at :data:`STANDALONE_SUBSTEPS` steps per control period and
@@ -23,7 +24,7 @@ import mujoco
 import numpy as np
 
 from ballbot.mjcf import names as N
-from ballbot.mjcf.builder import build_spec, compile_scene, set_torque_limit
+from ballbot.mjcf.builder import build_spec, compile_scene
 from ballbot.mjcf.mapping import state_map
 from ballbot.model import BallbotParams, SpatialModel
 from ballbot.model import quaternion as quat
@@ -57,7 +58,7 @@ class Senses:
     yaw_rate: float  # the body's about world z, rad/s
     wheel_angle: np.ndarray  # (n_wheels,) rad; empty without a drive
     wheel_rate: np.ndarray  # (n_wheels,) rad/s
-    privileged: np.ndarray  # (12,): p_r, v_r, w_b, w_r in W (empty unless asked for)
+    privileged: np.ndarray  # (12,): p_r, v_r, w_b, w_r in W
 
 
 def _limits(params: BallbotParams, drive: Drive | None, n_inputs: int) -> np.ndarray:
@@ -101,9 +102,8 @@ class MuJoCoBackend:
         if self.n_sub < 1 or not math.isclose(self.n_sub * m.opt.timestep, control_dt):
             raise ValueError(f"the control period {control_dt} s is not a whole number of the "
                              f"model's {m.opt.timestep} s steps")  # fmt: skip
-        if drive is None:
+        if drive is None:  # the builder set their ctrlrange from params (checked below)
             names = [n for n in N.MOTORS if _has(m, n)]  # the IMD's are two
-            set_torque_limit(m, body_torque_limit(params))
         else:
             names = [N.WHEEL_MOTOR.format(i) for i, c in enumerate(drive.contacts) if c.driven]
         self.actuators = np.array([m.actuator(n).id for n in names])
@@ -117,13 +117,12 @@ class MuJoCoBackend:
         self._wheel_qpos = [int(m.jnt_qposadr[j]) for j in wheels]  # what its encoder reads
         self._wheel_dof = [int(m.jnt_dofadr[j]) for j in wheels]
         self._robot = m.body(N.ROBOT_BODY).id
-        self.privileged = False  # the full kinematics only when the observation has them
         self._home = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, N.HOME_KEY)
 
-    def reset(self, x0: np.ndarray | None) -> None:
+    def reset(self, x0: np.ndarray) -> None:
+        """Start from the consistent thesis state ``x0`` (the environment projects it)."""
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
-        if x0 is not None:
-            self.map.set_state(self.data, x0)
+        self.map.set_state(self.data, x0)
         mujoco.mj_forward(self.model, self.data)
 
     def step(self, torque: np.ndarray, push: np.ndarray | None) -> None:
@@ -149,7 +148,6 @@ class MuJoCoBackend:
         k = self.map.velocities(d.qpos, d.qvel)
         p_r = self.map.ball_position(d.qpos)
         R_b = quat.to_matrix(k.q_b)
-        privileged = np.concatenate([p_r, k.v_r, k.w_b, k.w_r]) if self.privileged else np.zeros(0)
         return Senses(
             q_b=k.q_b,
             gyro=R_b.T @ k.w_b,
@@ -158,7 +156,7 @@ class MuJoCoBackend:
             yaw_rate=float(k.w_b[2]),
             wheel_angle=d.qpos[self._wheel_qpos],
             wheel_rate=d.qvel[self._wheel_dof],
-            privileged=privileged,
+            privileged=np.concatenate([p_r, k.v_r, k.w_b, k.w_r]),
         )
 
     def thesis_state(self) -> np.ndarray:
@@ -186,8 +184,9 @@ class StandaloneBackend:
         self.x = self.model.consistent_state()
         self.wheel_angle = np.zeros(self.n_wheels)
 
-    def reset(self, x0: np.ndarray | None) -> None:
-        self.x = self.model.consistent_state() if x0 is None else self.model.project(x0)
+    def reset(self, x0: np.ndarray) -> None:
+        """Start from the consistent thesis state ``x0`` (the environment projects it)."""
+        self.x = np.array(x0, dtype=float)
         self.wheel_angle = np.zeros(self.n_wheels)
 
     def body_torque(self, torque: np.ndarray) -> np.ndarray:

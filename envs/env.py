@@ -17,6 +17,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ballbot.mjcf.drive import VARIANT as DRIVE_VARIANT  # the variant each drive is built for
 from ballbot.mjcf.names import MJCF_VARIANTS
 from ballbot.model import SpatialModel
 from ballbot.model import state as S
@@ -31,8 +32,6 @@ ENGINES = ("mujoco", "standalone")
 DRIVES = ("ideal", *KINDS)
 #: the shipped parameter set that records each drive (the default ``params`` for it)
 DRIVE_PARAMS = {"omni": "kugle", "imd-rollers": "cmu"}
-#: the variant each drive is built for (mjcf/drive.py)
-DRIVE_VARIANT = {"omni": "ball_yaw", "imd-rollers": "imd"}
 PHYSICS = ("fast", "scene", "defaults", "mjx")
 
 
@@ -56,7 +55,7 @@ class BallbotEnv(gym.Env):
         physics: the ideal MJCF's option set: ``fast`` (RK4 5 ms, ~100× real time), ``scene``
             (the accurate RK4 1 ms), ``defaults`` or ``mjx`` (the MJX scene's options on the CPU, to
             compare with :mod:`ballbot.envs.mjx`). The drive files run their scene at 2 ms.
-        terrain_height: the terrain's peak-to-peak height (m; ``terrain`` only).
+        terrain_height: the terrain's largest height (m; ``terrain`` only).
         render_mode: None or ``rgb_array``; ``width``, ``height``: the image's size.
     """
 
@@ -113,16 +112,16 @@ class BallbotEnv(gym.Env):
         self.dt = tasks.CONTROL_DT
         self.sizes = tasks.ScaledTask.of(self.params)
         self.yaw_actuated = variant == "ball_yaw"
-        self.thesis = SpatialModel(self.params, variant, drive=self.drive)
         self.terrain_height = terrain_height if task == "terrain" else None
         if engine == "mujoco":
             self.backend: MuJoCoBackend | StandaloneBackend = MuJoCoBackend(
                 self.params, variant, self.drive, self.dt, physics, self.terrain_height
             )
+            #: the thesis's model of this robot: initial states, and the x0 projection
+            self.thesis = SpatialModel(self.params, variant, drive=self.drive)
         else:
             self.backend = StandaloneBackend(self.params, variant, self.drive, self.dt)
-        if isinstance(self.backend, MuJoCoBackend):
-            self.backend.privileged = self.privileged
+            self.thesis = self.backend.model
         n_act = len(self.backend.ctrl_high)
         self.n_act = n_act
         self.action_space = spaces.Box(-1.0, 1.0, (n_act,), np.float32)
@@ -140,11 +139,10 @@ class BallbotEnv(gym.Env):
     # -- the observation ---------------------------------------------------------------------
 
     def _obs_names(self) -> list[str]:
-        names = ["q_w", "q_x", "q_y", "q_z", "gyro_x", "gyro_y", "gyro_z",
-                 "ball_x", "ball_y", "ball_vx", "ball_vy"]  # fmt: skip
         n = self.backend.n_wheels
+        names = [*tasks.IMU_ODOMETRY_OBS]
         names += [f"wheel{i}_angle" for i in range(n)] + [f"wheel{i}_rate" for i in range(n)]
-        names += ["command_vx", "command_vy", "command_yaw_rate"]
+        names += tasks.COMMAND_OBS
         if self.privileged:
             names += [f"{q}_{a}" for q in ("p_r", "v_r", "w_b", "w_r") for a in "xyz"]
         return names
@@ -234,7 +232,7 @@ class BallbotEnv(gym.Env):
         tilt = float(tasks.tilt(np, s.q_b))
         r = tasks.reward(np, self.task, s.q_b, s.ball_xy, s.ball_vxy, s.yaw_rate, self.command,
                          a, self.yaw_actuated, tilt)  # fmt: skip
-        terminated = tilt > math.radians(tasks.FALL_TILT_DEG)  # tasks.fallen, from this tilt
+        terminated = bool(tasks.past_fall(tilt))
         info["tilt_deg"] = math.degrees(tilt)
         return obs, float(r), terminated, False, info
 

@@ -27,7 +27,7 @@ from typing import Any, NamedTuple
 import mujoco
 
 from ballbot.mjcf import names as N
-from ballbot.mjcf.builder import build_model, set_torque_limit
+from ballbot.mjcf.builder import build_model
 from ballbot.mjcf.mapping import Layout
 from ballbot.mjcf.names import MJCF_VARIANTS
 from ballbot.model.controllers import body_torque_limit
@@ -78,8 +78,7 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
         raise ValueError(f"unknown variant {variant!r}; choose one of {', '.join(MJCF_VARIANTS)}")
     p, _ = resolve_params(params)
     model = build_model(p, variant, option_set="mjx")
-    limit = body_torque_limit(p)
-    set_torque_limit(model, limit)
+    limit = body_torque_limit(p)  # the motors' ctrlrange (the builder sets it from p)
     mx = mjx.put_model(model)
     dt = model.opt.timestep
     n_sub = round(tasks.CONTROL_DT / dt)
@@ -114,8 +113,7 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
         key, k_tilt, k_axis, k_speed, k_head, k_yaw = jax.random.split(key, 6)
         angle = jnp.radians(jax.random.uniform(k_tilt, (), maxval=tasks.INITIAL_TILT_DEG))
         heading = jax.random.uniform(k_axis, (), minval=-math.pi, maxval=math.pi)
-        s = jnp.sin(angle / 2)
-        q = jnp.array([jnp.cos(angle / 2), s * jnp.cos(heading), s * jnp.sin(heading), 0.0])
+        q = jnp.array(tasks.tilt_quaternion(jnp, angle, heading))
         if task == "balance":
             command = jnp.zeros(3)
         else:
@@ -124,7 +122,7 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
             yaw = (jax.random.uniform(k_yaw, (), minval=-sizes.yaw_rate_max,
                                       maxval=sizes.yaw_rate_max)
                    if yaw_actuated else 0.0)  # fmt: skip
-            command = jnp.array([speed * jnp.cos(head), speed * jnp.sin(head), yaw])
+            command = jnp.array([*tasks.planar(jnp, speed, head), yaw])
         # the ball's rotation is the identity at home, so robot_rot's quaternion is q_b
         qpos = home.at[L.robot_qpos : L.robot_qpos + 4].set(q)
         d = mjx.forward(mx, data0.replace(qpos=qpos))
@@ -137,11 +135,11 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
             raise ValueError(f"action must have shape ({n_act},), got {jnp.shape(action)}")
         a = jnp.clip(jnp.asarray(action, dtype=jnp.float32), -1.0, 1.0)
         key, k_when, k_size, k_head = jax.random.split(state.key, 4)
-        if task == "balance":  # tasks.draw_push's Poisson pushes
+        if task == "balance":  # tasks.draw_push's pushes
             hit = jax.random.uniform(k_when) < tasks.CONTROL_DT / tasks.PUSH_EVERY_S
             size = jax.random.uniform(k_size, (), maxval=sizes.push_max) * hit
             head = jax.random.uniform(k_head, (), minval=-math.pi, maxval=math.pi)
-            force = jnp.array([size * jnp.cos(head), size * jnp.sin(head), 0.0]) / dt
+            force = jnp.array([*tasks.planar(jnp, size, head), 0.0]) / dt
         else:
             force = jnp.zeros(3)
         d = state.data.replace(ctrl=state.data.ctrl.at[ids].set(a * limit))
@@ -162,11 +160,10 @@ def make(task: str = "balance", variant: str = "ball_yaw", params: str = "thesis
         return State(d, obs, jnp.where(finite, r, 0.0).astype(jnp.float32),
                      terminated | truncated, truncated, state.command, steps, key)  # fmt: skip
 
-    return MjxEnv(task, variant, n_act, 7 + 4 + 3, reset, step, model)
+    return MjxEnv(task, variant, n_act, len(obs_names()), reset, step, model)
 
 
 def obs_names() -> list[str]:
     """The MJX observation's entries (the CPU environment's without a drive or privileges)."""
-    return ["q_w", "q_x", "q_y", "q_z", "gyro_x", "gyro_y", "gyro_z", "ball_x", "ball_y",
-            "ball_vx", "ball_vy", "command_vx", "command_vy", "command_yaw_rate"]  # fmt: skip
+    return [*tasks.IMU_ODOMETRY_OBS, *tasks.COMMAND_OBS]
 

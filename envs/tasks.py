@@ -61,6 +61,13 @@ class ScaledTask:
         return cls(PUSH_MAX_NS * momentum, SPEED_MAX * speed, YAW_RATE_MAX * rate)
 
 
+#: the observation's entries every environment has, before a drive's encoders, and after them
+#: (ballbot.envs.env, ballbot.envs.mjx; docs/envs.md §1)
+IMU_ODOMETRY_OBS = ("q_w", "q_x", "q_y", "q_z", "gyro_x", "gyro_y", "gyro_z",
+                    "ball_x", "ball_y", "ball_vx", "ball_vy")  # fmt: skip
+COMMAND_OBS = ("command_vx", "command_vy", "command_yaw_rate")
+
+
 def tilt(xp: Any, q_b: Any) -> Any:
     """The body's tilt (rad): the angle between body z and world z, from q_b = [w, x, y, z]
     (the last axis)."""
@@ -68,9 +75,14 @@ def tilt(xp: Any, q_b: Any) -> Any:
     return xp.arccos(xp.clip(zz, -1.0, 1.0))
 
 
+def past_fall(tilt_rad: Any) -> Any:
+    """True where a tilt (rad) is past :data:`FALL_TILT_DEG`."""
+    return tilt_rad > math.radians(FALL_TILT_DEG)
+
+
 def fallen(xp: Any, q_b: Any) -> Any:
     """True where the body has tilted past :data:`FALL_TILT_DEG`."""
-    return tilt(xp, q_b) > math.radians(FALL_TILT_DEG)
+    return past_fall(tilt(xp, q_b))
 
 
 def reward(
@@ -102,6 +114,21 @@ def reward(
     return r
 
 
+# The draws' shapes, written once for numpy's draws (with ``xp=math``) and for JAX's (jax.numpy):
+# each takes the uniform samples and returns the entries.
+
+
+def planar(xp: Any, size: Any, heading: Any) -> tuple[Any, Any]:
+    """The horizontal vector of length ``size`` at ``heading`` (rad from world x)."""
+    return size * xp.cos(heading), size * xp.sin(heading)
+
+
+def tilt_quaternion(xp: Any, angle: Any, heading: Any) -> tuple[Any, Any, Any, Any]:
+    """q_b tilted by ``angle`` (rad) about the horizontal axis at ``heading``, no yaw."""
+    s = xp.sin(angle / 2.0)
+    return xp.cos(angle / 2.0), s * xp.cos(heading), s * xp.sin(heading), 0.0
+
+
 def draw_command(rng: np.random.Generator, task: str, sizes: ScaledTask, yaw_actuated: bool):
     """A velocity command (v_x, v_y, yaw rate): zeros for balance; else a speed uniform in
     [0, speed_max] in a uniform direction and a yaw rate uniform in ±yaw_rate_max (0 for the
@@ -111,18 +138,19 @@ def draw_command(rng: np.random.Generator, task: str, sizes: ScaledTask, yaw_act
     speed = rng.uniform(0.0, sizes.speed_max)
     heading = rng.uniform(-math.pi, math.pi)
     yaw = rng.uniform(-sizes.yaw_rate_max, sizes.yaw_rate_max) if yaw_actuated else 0.0
-    return np.array([speed * math.cos(heading), speed * math.sin(heading), yaw])
+    return np.array([*planar(math, speed, heading), yaw])
 
 
 def draw_push(rng: np.random.Generator, sizes: ScaledTask, dt: float) -> np.ndarray | None:
-    """A horizontal impulse (N s, in W) on the body's COM in this control step, or None: pushes
-    arrive as a Poisson process of mean interval :data:`PUSH_EVERY_S`, each of a magnitude
-    uniform in [0, push_max] in a uniform direction. Balance only."""
+    """A horizontal impulse (N s, in W) on the body's COM in this control step, or None: a push
+    arrives in a step with probability dt / :data:`PUSH_EVERY_S` (a Poisson process of that
+    mean interval, at most one per step), of a magnitude uniform in [0, push_max] in a uniform
+    direction. Balance only."""
     if rng.uniform() >= dt / PUSH_EVERY_S:
         return None
     size = rng.uniform(0.0, sizes.push_max)
     heading = rng.uniform(-math.pi, math.pi)
-    return np.array([size * math.cos(heading), size * math.sin(heading), 0.0])
+    return np.array([*planar(math, size, heading), 0.0])
 
 
 def draw_tilt(rng: np.random.Generator, max_deg: float = INITIAL_TILT_DEG) -> np.ndarray:
@@ -130,5 +158,4 @@ def draw_tilt(rng: np.random.Generator, max_deg: float = INITIAL_TILT_DEG) -> np
     axis, no yaw."""
     angle = math.radians(rng.uniform(0.0, max_deg))
     heading = rng.uniform(-math.pi, math.pi)
-    s = math.sin(angle / 2.0)
-    return np.array([math.cos(angle / 2.0), s * math.cos(heading), s * math.sin(heading), 0.0])
+    return np.array(tilt_quaternion(math, angle, heading))
