@@ -271,8 +271,7 @@ def _child(code: str, gl: str | None) -> subprocess.CompletedProcess:
 def test_rgb_array_renders_offscreen_and_check_env_passes_with_rendering():
     """Under EGL: ``check_env`` with its render checks, and an image of each engine (the
     standalone state drawn on the twin) that shows the robot: not one colour, and the robot's
-    pixels move when it leans. (Saved as tools/screenshots would: out/envs/render_*.png by
-    ``ballbot bench --envs``.)"""
+    pixels move when it leans."""
     code = """
 import warnings, numpy as np, gymnasium as gym, ballbot.envs
 from gymnasium.utils.env_checker import check_env

@@ -367,14 +367,24 @@ def sweep_throughput(sample: int = 4, jobs: int | None = None, grid: str = "samp
     }
 
 
-def bench(quick: bool = False, jobs: int | None = None, grid: str = "sample") -> dict:
+def bench(
+    quick: bool = False, jobs: int | None = None, grid: str = "sample", envs_only: bool = False
+) -> dict:
+    """Every measurement, or (``envs_only``, ``bench --envs``) the environments' only; either
+    record says what it ran on."""
     t0 = time.perf_counter()
-    out = {
+    out: dict = {
         "versions": {**versions(), "mujoco": mujoco.__version__},
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
         "parameters": BallbotParams.thesis().to_dict(),
         "quick": quick,
         "compiled_available": fast.available(),
+    }
+    if envs_only:
+        out["envs"] = envs_bench(quick)
+        out["wall_s"] = time.perf_counter() - t0
+        return out
+    out |= {
         "step_cost": step_costs(number=300 if quick else 2000, repeats=3 if quick else 5),
         "closed_loop": closed_loop(10.0 if quick else 60.0, python_too=not quick),
         "drive_scenes": drive_scenes(2.0 if quick else 20.0),

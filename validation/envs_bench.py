@@ -151,10 +151,10 @@ def sim_gap() -> list[dict]:
     for kw, label in (({}, "ideal"), ({"drive": "omni"}, "omni")):
         ref_env = _make("Ballbot/TrackVelocity-v0", engine="standalone", **kw)
         ref, actions = _states(ref_env, Policy(ref_env, "lqr"))
-        engines = [("mujoco fast", {}), ("mujoco scene", {"physics": "scene"}),
-                   ("mujoco mjx options", {"physics": "mjx"})]
-        if label == "omni":  # the drive files have one option set: their scene's, at 2 ms
-            engines = [("mujoco drive 2 ms", {})]
+        # the drive files have one option set: their scene's, at 2 ms
+        engines = ([("mujoco fast", {}), ("mujoco scene", {"physics": "scene"}),
+                    ("mujoco mjx options", {"physics": "mjx"})]
+                   if label == "ideal" else [("mujoco drive 2 ms", {})])  # fmt: skip
         for name, extra in engines:
             env = _make("Ballbot/TrackVelocity-v0", **kw, **extra)
             closed, _ = _states(env, Policy(env, "lqr"))
@@ -176,6 +176,13 @@ def envs_bench(quick: bool = False) -> dict:
     return out
 
 
+def _shown(gap: dict) -> str:
+    if gap.get("fell"):
+        return "fell"
+    return (f"tilt {gap['tilt_rad']:.1e} rad, position {gap['ball_position_m']:.1e} m, "
+            f"velocity {gap['ball_velocity_m_s']:.1e} m/s")
+
+
 def table(result: dict) -> str:
     lines = ["environments: returns per task (mean over seeded episodes; falls of n):"]
     for r in result["baselines"]:
@@ -195,12 +202,7 @@ def table(result: dict) -> str:
     lines.append(f"  GPU: {s['gpu']}")
     lines.append("sim gap against the standalone model (TrackVelocity, LQR, same seed):")
     for g in result["sim_gap"]:
-        def fmt(d: dict) -> str:
-            if d.get("fell"):
-                return "fell"
-            return (f"tilt {d['tilt_rad']:.1e} rad, position {d['ball_position_m']:.1e} m, "
-                    f"velocity {d['ball_velocity_m_s']:.1e} m/s")
         lines.append(f"  {g['drive']:5s} {g['engine']:18s} at {g['t_s']:4.0f} s  same policy: "
-                     f"{fmt(g['same_policy'])};  same actions: {fmt(g['same_actions'])}")
+                     f"{_shown(g['same_policy'])};  same actions: {_shown(g['same_actions'])}")
     return "\n".join(lines)
 

@@ -54,12 +54,7 @@ def run(args) -> int:
 
     check_jobs(args.jobs)
     require_own_file("--json", args.json, "a benchmark record")  # proved by the manifest
-    if args.envs:
-        from ballbot.validation.envs_bench import envs_bench
-
-        result = {"envs": envs_bench(quick=args.quick)}
-    else:
-        result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid)
+    result = bench(quick=args.quick, jobs=args.jobs, grid=args.grid, envs_only=args.envs)
     print(table(result))
     if args.json is not None:
         write_json(result, args.json)
